@@ -1,0 +1,42 @@
+//! Command-line interface: argument parsing (clap) validates only; each subcommand's
+//! `run` does the work. `spcoslam` with no subcommand runs the main job.
+
+mod simulate;
+mod world;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Online spatial-concept and lexical acquisition with SLAM: a simulation-in-the-loop testbed.
+#[derive(Debug, Parser)]
+#[command(name = "spcoslam", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Simulate a teaching session into a session directory.
+    Simulate(simulate::SimulateArgs),
+    /// Inspect world files.
+    #[command(subcommand)]
+    World(world::WorldCommand),
+}
+
+/// Parses arguments and runs; errors are printed with their causes.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => simulate::run(&simulate::SimulateArgs::default()),
+        Some(Command::Simulate(args)) => simulate::run(&args),
+        Some(Command::World(cmd)) => world::run(&cmd),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,107 @@
+//! `spcoslam simulate`.
+
+use anyhow::{Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use spcoslam::session::write_session;
+use spcoslam::sim::{simulate, Scenario};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// Arguments of `spcoslam simulate`.
+#[derive(Debug, Default, Args)]
+pub struct SimulateArgs {
+    /// Scenario file [default: the embedded scenarios/office.toml].
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Seed of every random stream [default: the scenario's].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output directory [default: a fresh directory under runs/].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace a non-empty output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Loads the scenario named by `path`, or the embedded default.
+pub fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
+    Ok(match path {
+        Some(p) => Scenario::load(p)?,
+        None => Scenario::embedded_default()?,
+    })
+}
+
+/// A directory under `runs/` that does not exist yet: `runs/NAME-seedS`, then `-2`, `-3`, ...
+fn fresh_run_dir(name: &str, seed: u64) -> PathBuf {
+    let base = format!("runs/{name}-seed{seed}");
+    let mut dir = PathBuf::from(&base);
+    let mut k = 2;
+    while dir.exists() {
+        dir = PathBuf::from(format!("{base}-{k}"));
+        k += 1;
+    }
+    dir
+}
+
+/// Runs `spcoslam simulate`.
+pub fn run(args: &SimulateArgs) -> Result<()> {
+    let started = Instant::now();
+    let mut scenario = load_scenario(args.scenario.as_deref())?;
+    if let Some(seed) = args.seed {
+        scenario = scenario.with_seed(seed);
+    }
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| fresh_run_dir(&scenario.name, scenario.seed));
+    let show = !args.quiet && std::io::stderr().is_terminal();
+    let bar = Mutex::new(show.then(|| {
+        let b = ProgressBar::new(1);
+        b.set_style(
+            ProgressStyle::with_template("{prefix:>9} [{bar:40}] {pos}/{len} {elapsed}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        b
+    }));
+    let progress = |stage: &str, done: usize, total: usize| {
+        if let Ok(guard) = bar.lock() {
+            if let Some(b) = guard.as_ref() {
+                b.set_prefix(stage.to_string());
+                b.set_length(total as u64);
+                b.set_position(done as u64);
+            }
+        }
+    };
+    let session = simulate(&scenario, &progress)
+        .with_context(|| format!("simulating {}", scenario.source.path().display()))?;
+    if let Ok(Some(b)) = bar.lock().map(|mut g| g.take()) {
+        b.finish_and_clear();
+    }
+    let dir = write_session(&session, &out, args.force)?;
+    let distance: f64 = session
+        .truth
+        .poses
+        .windows(2)
+        .map(|w| w[0].between(&w[1]).translation_norm())
+        .sum();
+    eprintln!(
+        "simulated {} (seed {}): {} teaching steps, {} frames ({:.0} s, {:.0} m driven) in {:.2} s -> {}",
+        scenario.name,
+        scenario.seed,
+        session.meta.steps,
+        session.meta.frames,
+        session.meta.frames as f64 * session.meta.frame_period,
+        distance,
+        started.elapsed().as_secs_f64(),
+        dir.display()
+    );
+    Ok(())
+}

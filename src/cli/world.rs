@@ -1,0 +1,61 @@
+//! `spcoslam world ...`.
+
+use super::simulate::load_scenario;
+use anyhow::{bail, Result};
+use clap::{Args, Subcommand};
+use spcoslam::config::SourceFile;
+use spcoslam::render::render_world;
+use spcoslam::sim::{plan_tour, World};
+use std::path::PathBuf;
+
+/// Subcommands of `spcoslam world`.
+#[derive(Debug, Subcommand)]
+pub enum WorldCommand {
+    /// Draw a world (and a scenario's planned tour) as PNG.
+    Render(RenderArgs),
+}
+
+/// Arguments of `spcoslam world render`.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// World file.
+    pub world: PathBuf,
+    /// Output PNG.
+    #[arg(long)]
+    pub png: PathBuf,
+    /// Scenario whose planned tour is drawn (its world must be this one).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Pixels per metre.
+    #[arg(long, default_value_t = 40.0)]
+    pub scale: f64,
+}
+
+/// Runs a `spcoslam world` subcommand.
+pub fn run(cmd: &WorldCommand) -> Result<()> {
+    let WorldCommand::Render(args) = cmd;
+    if !(args.scale.is_finite() && args.scale > 0.0 && args.scale <= 400.0) {
+        bail!(
+            "--scale must be in (0, 400] pixels per metre, got {}",
+            args.scale
+        );
+    }
+    let world = World::from_source(&SourceFile::read(&args.world)?)?;
+    let legs = match &args.scenario {
+        Some(path) => {
+            let scenario = load_scenario(Some(path))?;
+            if scenario.world != world {
+                bail!(
+                    "{}: its world is not {}",
+                    path.display(),
+                    args.world.display()
+                );
+            }
+            plan_tour(&scenario)?
+        }
+        None => Vec::new(),
+    };
+    render_world(&world, &legs, args.scale).save_png(&args.png)?;
+    eprintln!("wrote {}", args.png.display());
+    Ok(())
+}

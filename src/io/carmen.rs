@@ -1,0 +1,233 @@
+//! CARMEN log files (`.clf`): reading FLASER, ODOM and ROBOTLASER1 messages, and
+//! writing FLASER lines.
+//!
+//! - `FLASER n r1..rn x y theta odom_x odom_y odom_theta ipc_timestamp host logger_timestamp`
+//! - `ODOM x y theta tv rv accel ipc_timestamp host logger_timestamp`
+//! - `ROBOTLASER1 type start_angle fov resolution max_range accuracy remission_mode
+//!   n r1..rn m e1..em laser_x laser_y laser_theta robot_x robot_y robot_theta tv rv
+//!   forward_safety side_safety turn_axis ipc_timestamp host logger_timestamp`
+//!
+//! Other messages (PARAM, SYNC, raw lasers, ...) and `#` comments are skipped.
+
+use super::{Fields, FileError};
+use crate::math::Pose2;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Geometry of a laser whose messages do not carry it (FLASER).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LaserGeometry {
+    /// Angle of the first ray relative to the robot's heading (rad).
+    pub start_angle: f64,
+    /// Angle between consecutive rays (rad).
+    pub increment: f64,
+    /// Maximum range (m); readings at or above it are "no return".
+    pub max_range: f64,
+}
+
+/// One laser scan of a log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaserScan {
+    /// 1-based line in the log.
+    pub line: usize,
+    /// Ranges (m).
+    pub ranges: Vec<f32>,
+    /// Start angle and spacing, when the message carries them (ROBOTLASER1).
+    pub geometry: Option<LaserGeometry>,
+    /// Pose of the laser (as logged: raw odometry in most logs).
+    pub laser_pose: Pose2,
+    /// Odometry of the robot at the scan.
+    pub odometry: Pose2,
+    /// IPC timestamp (s), the key of ground-truth relations.
+    pub timestamp: f64,
+}
+
+/// One odometry message.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OdometryReading {
+    /// 1-based line in the log.
+    pub line: usize,
+    /// The pose.
+    pub pose: Pose2,
+    /// IPC timestamp (s).
+    pub timestamp: f64,
+}
+
+/// A message read from a log.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Record {
+    /// FLASER or ROBOTLASER1.
+    Laser(LaserScan),
+    /// ODOM.
+    Odometry(OdometryReading),
+}
+
+/// Reads the log at `path`.
+pub fn read_log(path: &Path) -> Result<Vec<Record>, FileError> {
+    parse_log(path, &super::read_text(path)?)
+}
+
+/// Parses the text of a log; `path` names it in errors.
+pub fn parse_log(path: &Path, text: &str) -> Result<Vec<Record>, FileError> {
+    let mut out = Vec::new();
+    for (k, line) in text.lines().enumerate() {
+        let number = k + 1;
+        let mut f = Fields::new(path, number, line);
+        let Ok(kind) = f.word("message") else {
+            continue;
+        };
+        match kind {
+            "FLASER" => out.push(Record::Laser(parse_flaser(f, number)?)),
+            "ROBOTLASER1" => out.push(Record::Laser(parse_robotlaser1(f, number)?)),
+            "ODOM" => out.push(Record::Odometry(parse_odom(f, number)?)),
+            _ => {}
+        }
+    }
+    Ok(out)
+}
+
+fn pose(f: &mut Fields, name: &str) -> Result<Pose2, FileError> {
+    let x = f.next(&format!("{name}_x"))?;
+    let y = f.next(&format!("{name}_y"))?;
+    let theta = f.next(&format!("{name}_theta"))?;
+    Ok(Pose2::new(x, y, theta))
+}
+
+fn ranges(f: &mut Fields) -> Result<Vec<f32>, FileError> {
+    let n: usize = f.next("num_readings")?;
+    (0..n).map(|i| f.next(&format!("range[{i}]"))).collect()
+}
+
+fn trailer(mut f: Fields) -> Result<f64, FileError> {
+    let timestamp = f.next("ipc_timestamp")?;
+    f.word("ipc_hostname")?;
+    f.next::<f64>("logger_timestamp")?;
+    f.end()?;
+    Ok(timestamp)
+}
+
+fn parse_flaser(mut f: Fields, line: usize) -> Result<LaserScan, FileError> {
+    let ranges = ranges(&mut f)?;
+    let laser_pose = pose(&mut f, "laser")?;
+    let odometry = pose(&mut f, "odom")?;
+    let timestamp = trailer(f)?;
+    Ok(LaserScan {
+        line,
+        ranges,
+        geometry: None,
+        laser_pose,
+        odometry,
+        timestamp,
+    })
+}
+
+fn parse_robotlaser1(mut f: Fields, line: usize) -> Result<LaserScan, FileError> {
+    f.next::<i64>("laser_type")?;
+    let start_angle = f.next("start_angle")?;
+    f.next::<f64>("field_of_view")?;
+    let increment = f.next("angular_resolution")?;
+    let max_range = f.next("maximum_range")?;
+    f.next::<f64>("accuracy")?;
+    f.next::<i64>("remission_mode")?;
+    let ranges = ranges(&mut f)?;
+    let m: usize = f.next("num_remissions")?;
+    for i in 0..m {
+        f.next::<f64>(&format!("remission[{i}]"))?;
+    }
+    let laser_pose = pose(&mut f, "laser_pose")?;
+    let odometry = pose(&mut f, "robot_pose")?;
+    for field in [
+        "laser_tv",
+        "laser_rv",
+        "forward_safety_dist",
+        "side_safety_dist",
+        "turn_axis",
+    ] {
+        f.next::<f64>(field)?;
+    }
+    let timestamp = trailer(f)?;
+    let geometry = Some(LaserGeometry {
+        start_angle,
+        increment,
+        max_range,
+    });
+    Ok(LaserScan {
+        line,
+        ranges,
+        geometry,
+        laser_pose,
+        odometry,
+        timestamp,
+    })
+}
+
+fn parse_odom(mut f: Fields, line: usize) -> Result<OdometryReading, FileError> {
+    let pose = pose(&mut f, "odom")?;
+    for field in ["tv", "rv", "accel"] {
+        f.next::<f64>(field)?;
+    }
+    let timestamp = trailer(f)?;
+    Ok(OdometryReading {
+        line,
+        pose,
+        timestamp,
+    })
+}
+
+/// Appends one FLASER line; the laser pose is the odometry, as in raw logs.
+pub fn write_flaser(
+    out: &mut String,
+    ranges: &[f32],
+    odometry: &Pose2,
+    timestamp: f64,
+    host: &str,
+) {
+    let _ = write!(out, "FLASER {}", ranges.len());
+    for r in ranges {
+        let _ = write!(out, " {r}");
+    }
+    let p = odometry;
+    let _ = writeln!(
+        out,
+        " {x} {y} {t} {x} {y} {t} {timestamp} {host} {timestamp}",
+        x = p.x,
+        y = p.y,
+        t = p.theta
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_all_three_messages_and_skips_others() {
+        let text = "# comment\nPARAM robot_front_laser_max 81.9\n\
+            FLASER 3 1.5 2.0 81.91 1.0 2.0 0.5 1.1 2.1 0.6 100.25 host 0.1\n\
+            ODOM 1.0 2.0 0.5 0.3 0.0 0.0 100.5 host 0.2\n\
+            ROBOTLASER1 0 -1.57 3.14 1.57 80.0 0.01 0 3 1 2 3 0 0.1 0.2 0.3 0.4 0.5 0.6 0 0 0 0 0 101 host 0.3\n";
+        let records = parse_log(Path::new("t.clf"), text).unwrap();
+        assert_eq!(records.len(), 3);
+        let Record::Laser(l) = &records[0] else {
+            panic!()
+        };
+        assert_eq!(l.ranges, vec![1.5, 2.0, 81.91]);
+        assert_eq!((l.odometry.x, l.timestamp, l.line), (1.1, 100.25, 3));
+        let Record::Laser(r) = &records[2] else {
+            panic!()
+        };
+        assert_eq!(r.geometry.unwrap().increment, 1.57);
+        assert_eq!((r.odometry.x, r.laser_pose.theta), (0.4, 0.3));
+    }
+
+    #[test]
+    fn malformed_line_names_line_and_field() {
+        let text = "\nFLASER 2 1.0 x 0 0 0 0 0 0 1 h 1\n";
+        let e = parse_log(Path::new("t.clf"), text).unwrap_err().to_string();
+        assert!(e.starts_with("t.clf:2: range[1]: `x` is not"), "{e}");
+        let e = parse_log(Path::new("t.clf"), "FLASER 2 1.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("t.clf:1: range[1]: missing"), "{e}");
+    }
+}

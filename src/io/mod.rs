@@ -1,0 +1,117 @@
+//! File formats shared by every stage: atomic writes, CARMEN logs, TUM trajectories,
+//! ROS map_server occupancy maps.
+
+mod atomic;
+pub mod carmen;
+pub mod map_server;
+pub mod tum;
+
+pub use atomic::{write_atomic, StagedDir};
+
+use std::path::{Path, PathBuf};
+
+/// A file that could not be read, written or parsed.
+#[derive(Debug, thiserror::Error)]
+pub enum FileError {
+    /// The operating system refused.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// A line of the file is malformed.
+    #[error("{}:{line}: {field}: {message}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// The field that is wrong.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl FileError {
+    /// Wraps an I/O error with the path it concerns.
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
+        FileError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    /// A parse error at `line` of `path`.
+    pub fn parse(
+        path: &Path,
+        line: usize,
+        field: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
+        FileError::Parse {
+            path: path.to_path_buf(),
+            line,
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Reads a whole text file.
+pub fn read_text(path: &Path) -> Result<String, FileError> {
+    std::fs::read_to_string(path).map_err(|e| FileError::io(path, e))
+}
+
+/// Whitespace-separated fields of one line, parsed with errors naming line and field.
+pub struct Fields<'a> {
+    path: &'a Path,
+    line: usize,
+    tokens: std::str::SplitWhitespace<'a>,
+}
+
+impl<'a> Fields<'a> {
+    /// The fields of `text`, line `line` of `path`.
+    pub fn new(path: &'a Path, line: usize, text: &'a str) -> Self {
+        Self {
+            path,
+            line,
+            tokens: text.split_whitespace(),
+        }
+    }
+
+    /// The next field as text.
+    pub fn word(&mut self, field: &str) -> Result<&'a str, FileError> {
+        self.tokens
+            .next()
+            .ok_or_else(|| FileError::parse(self.path, self.line, field, "missing"))
+    }
+
+    /// The next field parsed as `T`.
+    pub fn next<T: std::str::FromStr>(&mut self, field: &str) -> Result<T, FileError> {
+        let w = self.word(field)?;
+        w.parse().map_err(|_| {
+            FileError::parse(
+                self.path,
+                self.line,
+                field,
+                format!("`{w}` is not a valid {}", std::any::type_name::<T>()),
+            )
+        })
+    }
+
+    /// Fails if fields remain.
+    pub fn end(mut self) -> Result<(), FileError> {
+        match self.tokens.next() {
+            None => Ok(()),
+            Some(w) => Err(FileError::parse(
+                self.path,
+                self.line,
+                "end of line",
+                format!("unexpected `{w}`"),
+            )),
+        }
+    }
+}

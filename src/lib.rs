@@ -1,0 +1,17 @@
+//! # spcoslam
+//!
+//! A simulation-in-the-loop testbed for online spatial-concept and lexical acquisition
+//! with SLAM (SpCoSLAM; Taniguchi et al., IROS 2017).
+//!
+//! Data flows one way: world + scenario → [`sim`] → [`session`] (observations | ground
+//! truth) → learner → estimates → evaluation → report. See `ARCHITECTURE.md`.
+#![deny(missing_docs)]
+
+pub mod config;
+pub mod grid;
+pub mod io;
+pub mod math;
+pub mod render;
+pub mod rng;
+pub mod session;
+pub mod sim;

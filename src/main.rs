@@ -1,0 +1,7 @@
+//! The `spcoslam` command line.
+
+mod cli;
+
+fn main() -> std::process::ExitCode {
+    cli::main()
+}

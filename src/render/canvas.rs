@@ -1,0 +1,144 @@
+//! An RGB raster with the few primitives the figures need, text in an 8×8 bitmap font,
+//! written as PNG.
+
+use crate::io::{write_atomic, FileError};
+use std::path::Path;
+
+/// A colour.
+pub type Rgb = [u8; 3];
+
+/// An RGB image, row 0 at the top.
+#[derive(Debug, Clone)]
+pub struct Canvas {
+    width: usize,
+    height: usize,
+    pixels: Vec<Rgb>,
+}
+
+impl Canvas {
+    /// A canvas filled with `background`.
+    pub fn new(width: usize, height: usize, background: Rgb) -> Self {
+        Self {
+            width,
+            height,
+            pixels: vec![background; width * height],
+        }
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// The colour at `(x, y)`.
+    pub fn pixel(&self, x: usize, y: usize) -> Rgb {
+        self.pixels[y * self.width + x]
+    }
+
+    /// Sets one pixel; coordinates outside the canvas are ignored.
+    pub fn set(&mut self, x: i64, y: i64, c: Rgb) {
+        if x >= 0 && y >= 0 && (x as usize) < self.width && (y as usize) < self.height {
+            self.pixels[y as usize * self.width + x as usize] = c;
+        }
+    }
+
+    /// Blends `c` over one pixel with opacity `alpha` in [0, 1].
+    pub fn blend(&mut self, x: i64, y: i64, c: Rgb, alpha: f64) {
+        if x >= 0 && y >= 0 && (x as usize) < self.width && (y as usize) < self.height {
+            let p = &mut self.pixels[y as usize * self.width + x as usize];
+            for k in 0..3 {
+                p[k] = (f64::from(p[k]) * (1.0 - alpha) + f64::from(c[k]) * alpha).round() as u8;
+            }
+        }
+    }
+
+    /// Fills the axis-aligned pixel rectangle with corners `(x0, y0)` and `(x1, y1)`.
+    pub fn fill_rect(&mut self, x0: i64, y0: i64, x1: i64, y1: i64, c: Rgb, alpha: f64) {
+        for y in y0.min(y1)..=y0.max(y1) {
+            for x in x0.min(x1)..=x0.max(x1) {
+                self.blend(x, y, c, alpha);
+            }
+        }
+    }
+
+    /// A line `width` pixels thick from `a` to `b`.
+    pub fn line(&mut self, a: [f64; 2], b: [f64; 2], c: Rgb, width: f64) {
+        let length = (b[0] - a[0]).hypot(b[1] - a[1]);
+        let steps = (length * 2.0).ceil().max(1.0) as usize;
+        let r = (width / 2.0).max(0.5);
+        for k in 0..=steps {
+            let t = k as f64 / steps as f64;
+            let (x, y) = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]));
+            self.disc([x, y], r, c);
+        }
+    }
+
+    /// A filled disc.
+    pub fn disc(&mut self, center: [f64; 2], radius: f64, c: Rgb) {
+        let (x0, x1) = (
+            (center[0] - radius).floor() as i64,
+            (center[0] + radius).ceil() as i64,
+        );
+        let (y0, y1) = (
+            (center[1] - radius).floor() as i64,
+            (center[1] + radius).ceil() as i64,
+        );
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let (dx, dy) = (x as f64 + 0.5 - center[0], y as f64 + 0.5 - center[1]);
+                if dx.hypot(dy) <= radius {
+                    self.set(x, y, c);
+                }
+            }
+        }
+    }
+
+    /// Text with its top-left corner at `(x, y)`, each glyph 8×8 pixels times `scale`.
+    pub fn text(&mut self, x: i64, y: i64, text: &str, c: Rgb, scale: i64) {
+        use font8x8::UnicodeFonts;
+        for (k, ch) in text.chars().enumerate() {
+            let glyph = font8x8::BASIC_FONTS.get(ch).unwrap_or([0; 8]);
+            for (row, bits) in glyph.iter().enumerate() {
+                for col in 0..8 {
+                    if bits & (1 << col) != 0 {
+                        let gx = x + (k as i64 * 8 + col) * scale;
+                        let gy = y + row as i64 * scale;
+                        self.fill_rect(gx, gy, gx + scale - 1, gy + scale - 1, c, 1.0);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Width in pixels of `text` at `scale`.
+    pub fn text_width(text: &str, scale: i64) -> i64 {
+        text.chars().count() as i64 * 8 * scale
+    }
+
+    /// The PNG bytes.
+    pub fn to_png(&self) -> Result<Vec<u8>, png::EncodingError> {
+        let mut out = Vec::new();
+        {
+            let mut encoder = png::Encoder::new(&mut out, self.width as u32, self.height as u32);
+            encoder.set_color(png::ColorType::Rgb);
+            encoder.set_depth(png::BitDepth::Eight);
+            let mut writer = encoder.write_header()?;
+            let flat: Vec<u8> = self.pixels.iter().flatten().copied().collect();
+            writer.write_image_data(&flat)?;
+        }
+        Ok(out)
+    }
+
+    /// Writes the PNG to `path` atomically.
+    pub fn save_png(&self, path: &Path) -> Result<(), FileError> {
+        let bytes = self
+            .to_png()
+            .map_err(|e| FileError::io(path, std::io::Error::other(e)))?;
+        write_atomic(path, &bytes)
+    }
+}

@@ -1,0 +1,55 @@
+//! Seeded, independent random streams.
+//!
+//! Every random draw in the project comes from a ChaCha8 stream derived from the
+//! session seed, a [`Channel`] and an index (a frame, a particle, an utterance), so
+//! that adding draws to one channel never shifts another, and results do not depend
+//! on how work is split across threads.
+
+use rand::rngs::ChaCha8Rng;
+use rand::SeedableRng;
+
+/// What a stream is used for. Each channel is a separate ChaCha stream id.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u64)]
+pub enum Channel {
+    /// Order of teaching places when the tour is a rule.
+    Tour = 1,
+    /// Goal positions inside place rectangles.
+    Goals = 2,
+    /// Lidar range noise and dropouts (indexed by frame).
+    Lidar = 3,
+    /// Odometry noise (indexed by frame).
+    Odometry = 4,
+    /// Image-feature prototypes and views.
+    Vision = 5,
+    /// The speech channel (indexed by utterance).
+    Speech = 6,
+}
+
+/// Words (32-bit) reserved per index inside a channel: 2³² words, 16 GiB of output.
+const WORDS_PER_INDEX: u128 = 1 << 32;
+
+/// The stream for `channel` and `index` under `seed`.
+pub fn stream(seed: u64, channel: Channel, index: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(channel as u64);
+    rng.set_word_pos(u128::from(index) * WORDS_PER_INDEX);
+    rng
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::RngExt;
+
+    #[test]
+    fn streams_are_reproducible_and_distinct() {
+        let a: u64 = stream(7, Channel::Lidar, 3).random();
+        let b: u64 = stream(7, Channel::Lidar, 3).random();
+        let c: u64 = stream(7, Channel::Lidar, 4).random();
+        let d: u64 = stream(7, Channel::Odometry, 3).random();
+        let e: u64 = stream(8, Channel::Lidar, 3).random();
+        assert_eq!(a, b);
+        assert!(a != c && a != d && a != e);
+    }
+}

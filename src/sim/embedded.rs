@@ -1,0 +1,45 @@
+//! The shipped worlds and scenarios, compiled into the binary so that `spcoslam` runs
+//! with no files at hand.
+
+use crate::config::{ConfigError, SourceFile};
+use std::path::PathBuf;
+
+/// Every shipped file: its path in the repository and its text.
+pub const FILES: &[(&str, &str)] = &[
+    (
+        "worlds/office.toml",
+        include_str!("../../worlds/office.toml"),
+    ),
+    (
+        "worlds/apartment.toml",
+        include_str!("../../worlds/apartment.toml"),
+    ),
+    (
+        "scenarios/office.toml",
+        include_str!("../../scenarios/office.toml"),
+    ),
+    (
+        "scenarios/apartment.toml",
+        include_str!("../../scenarios/apartment.toml"),
+    ),
+    (
+        "scenarios/noisy-odometry.toml",
+        include_str!("../../scenarios/noisy-odometry.toml"),
+    ),
+    (
+        "scenarios/sparse-lidar.toml",
+        include_str!("../../scenarios/sparse-lidar.toml"),
+    ),
+];
+
+/// The shipped file at `path` (e.g. `worlds/office.toml`).
+pub fn source(path: &str) -> Result<SourceFile, ConfigError> {
+    FILES
+        .iter()
+        .find(|(p, _)| *p == path)
+        .map(|(p, text)| SourceFile::from_text(format!("<embedded>/{p}"), *text))
+        .ok_or_else(|| ConfigError::Io {
+            path: PathBuf::from(format!("<embedded>/{path}")),
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file is embedded"),
+        })
+}

@@ -1,0 +1,81 @@
+//! The simulator: a rapier2d world, a robot driving a tour of teaching places, and its
+//! sensors (lidar, odometry, image features), producing a [`Session`](crate::session::Session).
+//!
+//! Stages of [`simulate`], in order:
+//! 1. `tour` — the place taught at each step (`scenario.tour`);
+//! 2. `goal` — a reachable free spot inside each place's rectangle;
+//! 3. `plan_path` + `follow` — A* on the inflated raster, then a unicycle controller:
+//!    the true pose of every frame;
+//! 4. `integrate_odometry` — drifting wheel odometry;
+//! 5. `exact_scan` + `noisy_scan` — lidar rays through rapier, in parallel over frames;
+//! 6. `prototype` + `view` — image-feature histograms at teaching events.
+
+mod drive;
+mod embedded;
+mod geometry;
+mod lidar;
+mod odometry;
+mod planner;
+mod raster;
+mod scenario;
+mod scene;
+mod simulate;
+mod vision;
+mod world;
+
+pub use drive::{command_towards, follow, integrate, Command, ARRIVAL_TOLERANCE};
+pub use embedded::FILES as EMBEDDED_FILES;
+pub use geometry::{Obstacle, Rect};
+pub use lidar::{exact_scan, noisy_scan};
+pub use odometry::{integrate_odometry, noisy_motion};
+pub use planner::{plan_path, reachable};
+pub use raster::{occupancy, FreeSpace, Terrain, GOAL_INSET, RASTER_RESOLUTION};
+pub use scenario::{
+    LidarConfig, OdometryConfig, Rename, RobotConfig, Scenario, Tour, VisionConfig, BALANCED,
+    DEFAULT_SCENARIO,
+};
+pub use scene::Scene;
+pub use simulate::{plan_tour, simulate, Leg, Progress};
+pub use vision::{multinomial, prototype, view};
+pub use world::{Place, World, DEFAULT_WALL_THICKNESS};
+
+use crate::config::ConfigError;
+
+/// Why a simulation could not be run.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// A world or scenario file is unusable.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The planner found no path although the place passed the reachability check.
+    #[error("step {step}: no collision-free path to place `{place}`")]
+    NoPath {
+        /// Teaching step.
+        step: usize,
+        /// Place id.
+        place: String,
+    },
+    /// The controller did not reach its goal in time.
+    #[error("step {step}: the robot did not reach place `{place}` within {seconds:.0} s")]
+    Stuck {
+        /// Teaching step.
+        step: usize,
+        /// Place id.
+        place: String,
+        /// Time allowed.
+        seconds: f64,
+    },
+    /// The robot's disc touched an obstacle (a planner or controller fault).
+    #[error("frame {frame}: the robot touched a wall or box at ({x:.3}, {y:.3})")]
+    Collision {
+        /// Frame.
+        frame: usize,
+        /// Position x (m).
+        x: f64,
+        /// Position y (m).
+        y: f64,
+    },
+    /// Image features could not be drawn.
+    #[error("image features: {0}")]
+    Vision(String),
+}

@@ -1,0 +1,515 @@
+//! Scenario files (`scenarios/*.toml`): which world, which seed, the tour of teaching
+//! places, the robot and its sensors. See `scenarios/office.toml` for every key.
+
+use super::embedded;
+use super::raster::Terrain;
+use super::world::{check_positive, World};
+use crate::config::{ConfigError, SourceFile};
+use crate::math::MotionNoise;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    name: Option<String>,
+    world: String,
+    seed: u64,
+    #[serde(default = "default_steps")]
+    steps: usize,
+    #[serde(default)]
+    tour: TourFile,
+    #[serde(default)]
+    robot: RobotConfig,
+    #[serde(default)]
+    lidar: LidarConfig,
+    #[serde(default)]
+    odometry: OdometryConfig,
+    #[serde(default)]
+    vision: VisionConfig,
+    /// Parsed only to reject unknown keys until the speech channel defines some.
+    #[serde(default)]
+    #[allow(dead_code)]
+    speech: SpeechFile,
+    #[serde(default)]
+    rename: Vec<RenameFile>,
+}
+
+fn default_steps() -> usize {
+    50
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum TourFile {
+    Rule(String),
+    Places(Vec<String>),
+}
+
+impl Default for TourFile {
+    fn default() -> Self {
+        TourFile::Rule(BALANCED.to_string())
+    }
+}
+
+/// The tour rule "random order, each place about equally often".
+pub const BALANCED: &str = "balanced";
+
+/// The `[speech]` table: reserved for the speech channel, which has no keys yet.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpeechFile {}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RenameFile {
+    step: usize,
+    place: String,
+    name: String,
+}
+
+/// The order of teaching places.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Tour {
+    /// Random order from the tour stream, each place about equally often: a sequence of
+    /// random permutations of all places, never the same place twice in a row.
+    Balanced,
+    /// These place indices in this order, repeated until `steps` events are reached.
+    Places(Vec<usize>),
+}
+
+/// The robot's body and speed limits.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotConfig {
+    /// Radius of the robot's disc (m).
+    pub radius: f64,
+    /// Safety margin kept between the disc and obstacles when planning (m).
+    pub margin: f64,
+    /// Maximum forward speed (m/s).
+    pub max_linear: f64,
+    /// Maximum turning rate (rad/s).
+    pub max_angular: f64,
+}
+
+impl Default for RobotConfig {
+    fn default() -> Self {
+        Self {
+            radius: 0.2,
+            margin: 0.1,
+            max_linear: 0.5,
+            max_angular: 1.0,
+        }
+    }
+}
+
+/// A planar laser range finder mounted at the robot's centre, facing forward.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LidarConfig {
+    /// Rays per scan.
+    pub beams: usize,
+    /// Field of view (degrees, at most 360). Below 360 the first and last rays lie on its
+    /// edges (361 beams over 180° is 0.5° spacing); at 360 they are spaced 360°/beams.
+    pub fov_deg: f64,
+    /// Maximum range (m); rays without a return read exactly this.
+    pub max_range: f64,
+    /// Scans (and simulation frames) per second.
+    pub rate_hz: f64,
+    /// Standard deviation of Gaussian range noise (m).
+    pub range_sigma: f64,
+    /// Probability that a ray returns nothing (reads `max_range`).
+    pub dropout: f64,
+}
+
+impl Default for LidarConfig {
+    fn default() -> Self {
+        Self {
+            beams: 360,
+            fov_deg: 360.0,
+            max_range: 12.0,
+            rate_hz: 5.0,
+            range_sigma: 0.01,
+            dropout: 0.0,
+        }
+    }
+}
+
+impl LidarConfig {
+    /// Angle of the first ray, relative to the robot's heading (rad).
+    pub fn min_angle(&self) -> f64 {
+        -self.fov_deg.to_radians() / 2.0
+    }
+
+    /// Angle between consecutive rays (rad).
+    pub fn increment(&self) -> f64 {
+        let fov = self.fov_deg.to_radians();
+        if self.fov_deg >= 360.0 {
+            fov / self.beams as f64
+        } else if self.beams > 1 {
+            fov / (self.beams - 1) as f64
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Wheel odometry: gmapping's proportional noise plus optional systematic bias.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OdometryConfig {
+    /// Translation error per metre of translation (m/m), gmapping's `srr`.
+    pub srr: f64,
+    /// Rotation error per metre of translation (rad/m), gmapping's `srt`.
+    pub srt: f64,
+    /// Translation error per radian of rotation (m/rad), gmapping's `str`.
+    pub str: f64,
+    /// Rotation error per radian of rotation (rad/rad), gmapping's `stt`.
+    pub stt: f64,
+    /// Systematic scale error of travelled distance (0.01 reads 1 % long).
+    pub scale_bias: f64,
+    /// Systematic heading drift per metre travelled (rad/m), as from unequal wheels.
+    pub rotation_bias: f64,
+}
+
+impl Default for OdometryConfig {
+    fn default() -> Self {
+        let n = MotionNoise::default();
+        Self {
+            srr: n.srr,
+            srt: n.srt,
+            str: n.str,
+            stt: n.stt,
+            scale_bias: 0.0,
+            rotation_bias: 0.0,
+        }
+    }
+}
+
+impl OdometryConfig {
+    /// The random part of the error as gmapping's motion model.
+    pub fn noise(&self) -> MotionNoise {
+        MotionNoise {
+            srr: self.srr,
+            srt: self.srt,
+            str: self.str,
+            stt: self.stt,
+        }
+    }
+}
+
+/// Image-feature histograms (bag-of-features counts, like a Places205 CNN's classes).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VisionConfig {
+    /// Feature dimensions.
+    pub dimensions: usize,
+    /// Counts per image (the multinomial's number of trials).
+    pub counts: u32,
+    /// Per-dimension concentration of the symmetric Dirichlet that draws each scene
+    /// category's prototype (small: peaked, distinct prototypes).
+    pub prototype_concentration: f64,
+    /// Total concentration of the Dirichlet around the prototype that draws each view
+    /// (large: views close to their prototype).
+    pub view_concentration: f64,
+}
+
+impl Default for VisionConfig {
+    fn default() -> Self {
+        Self {
+            dimensions: 205,
+            counts: 100,
+            prototype_concentration: 0.2,
+            view_concentration: 50.0,
+        }
+    }
+}
+
+/// A place's name changes from a teaching step on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Rename {
+    /// First teaching step (1-based) with the new name.
+    pub step: usize,
+    /// Index of the place in the world.
+    pub place: usize,
+    /// The new name.
+    pub name: String,
+}
+
+/// A validated scenario with its world.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Name (the file's stem unless given).
+    pub name: String,
+    /// The world file as written (for provenance in the session).
+    pub world_source: SourceFile,
+    /// The scenario file as written.
+    pub source: SourceFile,
+    /// The validated world.
+    pub world: World,
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// Teaching events.
+    pub steps: usize,
+    /// Teaching order.
+    pub tour: Tour,
+    /// The robot.
+    pub robot: RobotConfig,
+    /// The laser.
+    pub lidar: LidarConfig,
+    /// Odometry.
+    pub odometry: OdometryConfig,
+    /// Image features.
+    pub vision: VisionConfig,
+    /// Name changes, sorted by step.
+    pub renames: Vec<Rename>,
+    /// The world rasterised for this robot: occupancy, free space, goal cells.
+    pub terrain: Terrain,
+}
+
+/// Path of the default scenario, which is embedded in the binary.
+pub const DEFAULT_SCENARIO: &str = "scenarios/office.toml";
+
+impl Scenario {
+    /// Reads a scenario file and the world file it names (relative to the scenario).
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let source = SourceFile::read(path)?;
+        let world_path = |rel: &str| path.parent().unwrap_or(Path::new(".")).join(rel);
+        Self::from_source(source, |rel| SourceFile::read(&world_path(rel)))
+    }
+
+    /// The default scenario (`scenarios/office.toml`), from the copy inside the binary.
+    pub fn embedded_default() -> Result<Self, ConfigError> {
+        Self::embedded(DEFAULT_SCENARIO)
+    }
+
+    /// A scenario shipped in `scenarios/`, from the copy inside the binary.
+    pub fn embedded(path: &str) -> Result<Self, ConfigError> {
+        let source = embedded::source(path)?;
+        let dir = Path::new(path)
+            .parent()
+            .unwrap_or(Path::new(""))
+            .to_path_buf();
+        Self::from_source(source, |rel| embedded::source(&normalize(&dir.join(rel))))
+    }
+
+    fn from_source(
+        source: SourceFile,
+        read_world: impl FnOnce(&str) -> Result<SourceFile, ConfigError>,
+    ) -> Result<Self, ConfigError> {
+        let file: ScenarioFile = source.parse()?;
+        let world_source = read_world(&file.world).map_err(|e| match e {
+            ConfigError::Io { path, source: io } => source.error(
+                "world",
+                format!("cannot read world file {}: {io}", path.display()),
+            ),
+            other => other,
+        })?;
+        let world = World::from_source(&world_source)?;
+        let src = &source;
+        if file.steps == 0 {
+            return Err(src.error("steps", "must be at least 1"));
+        }
+        let tour = match &file.tour {
+            TourFile::Rule(rule) if rule == BALANCED => Tour::Balanced,
+            TourFile::Rule(rule) => {
+                return Err(src.error(
+                    "tour",
+                    format!(
+                        "unknown tour rule `{rule}`; use \"{BALANCED}\" or a list of place ids"
+                    ),
+                ))
+            }
+            TourFile::Places(ids) if ids.is_empty() => {
+                return Err(src.error("tour", "the tour lists no places"))
+            }
+            TourFile::Places(ids) => Tour::Places(
+                ids.iter()
+                    .enumerate()
+                    .map(|(i, id)| place_index(src, &world, &format!("tour[{i}]"), id))
+                    .collect::<Result<_, _>>()?,
+            ),
+        };
+        validate_robot(src, &file.robot)?;
+        validate_lidar(src, &file.lidar)?;
+        validate_odometry(src, &file.odometry)?;
+        validate_vision(src, &file.vision)?;
+        let mut renames = Vec::new();
+        for (i, r) in file.rename.iter().enumerate() {
+            let field = format!("rename[{i}]");
+            if r.step == 0 || r.step > file.steps {
+                return Err(src.error(
+                    &format!("{field}.step"),
+                    format!("step {} is outside 1..={}", r.step, file.steps),
+                ));
+            }
+            if r.name.is_empty() || !r.name.chars().all(|c| c.is_ascii_alphabetic()) {
+                return Err(src.error(
+                    &format!("{field}.name"),
+                    format!("`{}` is not syllable romaji", r.name),
+                ));
+            }
+            let place = place_index(src, &world, &format!("{field}.place"), &r.place)?;
+            renames.push(Rename {
+                step: r.step,
+                place,
+                name: r.name.clone(),
+            });
+        }
+        renames.sort_by_key(|r| r.step);
+        let terrain = Terrain::new(&world, &world_source, &file.robot)?;
+        let name = file.name.clone().unwrap_or_else(|| {
+            source
+                .path()
+                .file_stem()
+                .map_or("scenario".into(), |s| s.to_string_lossy().into_owned())
+        });
+        Ok(Scenario {
+            name,
+            world_source,
+            source,
+            world,
+            seed: file.seed,
+            steps: file.steps,
+            tour,
+            robot: file.robot,
+            lidar: file.lidar,
+            odometry: file.odometry,
+            vision: file.vision,
+            renames,
+            terrain,
+        })
+    }
+
+    /// The same scenario with another seed.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// The name of place `place` at teaching step `step` (1-based), renames applied.
+    pub fn name_at(&self, place: usize, step: usize) -> &str {
+        self.renames
+            .iter()
+            .rev()
+            .find(|r| r.place == place && r.step <= step)
+            .map_or(self.world.places[place].name.as_str(), |r| r.name.as_str())
+    }
+
+    /// An error pointing into the scenario file.
+    pub fn error(&self, field: &str, message: impl Into<String>) -> ConfigError {
+        self.source.error(field, message)
+    }
+}
+
+fn place_index(
+    src: &SourceFile,
+    world: &World,
+    field: &str,
+    id: &str,
+) -> Result<usize, ConfigError> {
+    world.place_index(id).ok_or_else(|| {
+        let known: Vec<&str> = world.places.iter().map(|p| p.id.as_str()).collect();
+        src.error(
+            field,
+            format!(
+                "unknown place id `{id}`; the world has {}",
+                known.join(", ")
+            ),
+        )
+    })
+}
+
+fn validate_robot(src: &SourceFile, r: &RobotConfig) -> Result<(), ConfigError> {
+    check_positive(src, "robot.radius", r.radius)?;
+    check_non_negative(src, "robot.margin", r.margin)?;
+    check_positive(src, "robot.max_linear", r.max_linear)?;
+    check_positive(src, "robot.max_angular", r.max_angular)
+}
+
+fn validate_lidar(src: &SourceFile, l: &LidarConfig) -> Result<(), ConfigError> {
+    if l.beams == 0 {
+        return Err(src.error("lidar.beams", "must be at least 1"));
+    }
+    check_positive(src, "lidar.fov_deg", l.fov_deg)?;
+    if l.fov_deg > 360.0 {
+        return Err(src.error(
+            "lidar.fov_deg",
+            format!("must be at most 360, got {}", l.fov_deg),
+        ));
+    }
+    check_positive(src, "lidar.max_range", l.max_range)?;
+    check_positive(src, "lidar.rate_hz", l.rate_hz)?;
+    check_non_negative(src, "lidar.range_sigma", l.range_sigma)?;
+    if !(0.0..1.0).contains(&l.dropout) {
+        return Err(src.error(
+            "lidar.dropout",
+            format!("must be in [0, 1), got {}", l.dropout),
+        ));
+    }
+    Ok(())
+}
+
+fn validate_odometry(src: &SourceFile, o: &OdometryConfig) -> Result<(), ConfigError> {
+    for (key, v) in [
+        ("srr", o.srr),
+        ("srt", o.srt),
+        ("str", o.str),
+        ("stt", o.stt),
+    ] {
+        check_non_negative(src, &format!("odometry.{key}"), v)?;
+    }
+    for (key, v) in [
+        ("scale_bias", o.scale_bias),
+        ("rotation_bias", o.rotation_bias),
+    ] {
+        if !v.is_finite() {
+            return Err(src.error(&format!("odometry.{key}"), "must be a finite number"));
+        }
+    }
+    if o.scale_bias <= -1.0 {
+        return Err(src.error("odometry.scale_bias", "must be above -1"));
+    }
+    Ok(())
+}
+
+fn validate_vision(src: &SourceFile, v: &VisionConfig) -> Result<(), ConfigError> {
+    if v.dimensions == 0 {
+        return Err(src.error("vision.dimensions", "must be at least 1"));
+    }
+    if v.counts == 0 {
+        return Err(src.error("vision.counts", "must be at least 1"));
+    }
+    check_positive(
+        src,
+        "vision.prototype_concentration",
+        v.prototype_concentration,
+    )?;
+    check_positive(src, "vision.view_concentration", v.view_concentration)
+}
+
+fn check_non_negative(src: &SourceFile, field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(src.error(field, format!("must be zero or positive, got {v}")))
+    }
+}
+
+/// `a/b/../c` → `a/c`, as a `/`-separated string (paths inside the binary).
+fn normalize(path: &Path) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for c in path.components() {
+        match c {
+            std::path::Component::ParentDir => {
+                parts.pop();
+            }
+            std::path::Component::Normal(s) => parts.push(s.to_string_lossy().into_owned()),
+            _ => {}
+        }
+    }
+    PathBuf::from_iter(&parts)
+        .to_string_lossy()
+        .replace('\\', "/")
+}

@@ -1,0 +1,95 @@
+//! The rapier2d scene: walls and boxes as fixed colliders, the robot as a kinematic disc,
+//! and the geometric queries the simulator needs (lidar rays, overlap tests).
+
+use super::geometry::Obstacle;
+use crate::math::Pose2;
+use rapier2d::prelude::*;
+
+/// Walls, boxes and the robot in a rapier [`PhysicsWorld`].
+pub struct Scene {
+    physics: PhysicsWorld,
+    robot: RigidBodyHandle,
+    robot_radius: f64,
+}
+
+impl Scene {
+    /// Builds the scene and updates rapier's broad phase so that queries see every collider.
+    pub fn new(obstacles: &[Obstacle], robot_radius: f64, robot_pose: Pose2) -> Self {
+        let mut physics = PhysicsWorld::new();
+        physics.gravity = Vector::ZERO;
+        let ground = physics.insert_body(RigidBodyBuilder::fixed());
+        for o in obstacles {
+            let collider = ColliderBuilder::cuboid(o.half[0] as Real, o.half[1] as Real)
+                .translation(Vector::new(o.center[0] as Real, o.center[1] as Real))
+                .rotation(o.angle as Real);
+            physics.insert_collider(collider, Some(ground));
+        }
+        let (robot, _) = physics.insert(
+            RigidBodyBuilder::kinematic_position_based().pose(to_rapier(&robot_pose)),
+            ColliderBuilder::ball(robot_radius as Real),
+        );
+        physics.detect_collisions(&(), &());
+        Self {
+            physics,
+            robot,
+            robot_radius,
+        }
+    }
+
+    /// Moves the robot's disc to `pose` (its broad-phase entry follows at the next update).
+    pub fn set_robot_pose(&mut self, pose: &Pose2) {
+        self.physics.bodies[self.robot].set_position(to_rapier(pose), true);
+    }
+
+    fn obstacles_only(&self) -> QueryFilter<'_> {
+        QueryFilter::default().exclude_rigid_body(self.robot)
+    }
+
+    /// Distance along the ray from `origin` at world angle `angle` to the first obstacle,
+    /// if one lies within `max_range`. The robot's own disc is never hit.
+    pub fn cast_ray(&self, origin: [f64; 2], angle: f64, max_range: f64) -> Option<f64> {
+        self.cast_rays(origin, std::iter::once(angle), max_range)
+            .pop()
+            .flatten()
+    }
+
+    /// [`Scene::cast_ray`] for many angles from one origin, through one query pipeline.
+    pub fn cast_rays(
+        &self,
+        origin: [f64; 2],
+        angles: impl Iterator<Item = f64>,
+        max_range: f64,
+    ) -> Vec<Option<f64>> {
+        let pipeline = self
+            .physics
+            .query_pipeline_with_filter(self.obstacles_only());
+        let from = Vector::new(origin[0] as Real, origin[1] as Real);
+        angles
+            .map(|angle| {
+                let (s, c) = angle.sin_cos();
+                let ray = Ray::new(from, Vector::new(c as Real, s as Real));
+                pipeline
+                    .cast_ray(&ray, max_range as Real, true)
+                    .map(|(_, toi)| f64::from(toi))
+            })
+            .collect()
+    }
+
+    /// Whether the robot's disc, placed at `center`, would touch an obstacle.
+    pub fn disc_collides(&self, center: [f64; 2]) -> bool {
+        let pose = Pose::new(Vector::new(center[0] as Real, center[1] as Real), 0.0);
+        let ball = Ball::new(self.robot_radius as Real);
+        let pipeline = self
+            .physics
+            .query_pipeline_with_filter(self.obstacles_only());
+        let touching = pipeline.intersect_shape(pose, &ball).next().is_some();
+        touching
+    }
+}
+
+fn to_rapier(pose: &Pose2) -> Pose {
+    Pose::new(
+        Vector::new(pose.x as Real, pose.y as Real),
+        pose.theta as Real,
+    )
+}

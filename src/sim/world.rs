@@ -1,0 +1,263 @@
+//! World files (`worlds/*.toml`): walls, boxes and teaching places, validated.
+//!
+//! See `worlds/office.toml` for a commented example of every key.
+
+use super::geometry::{Obstacle, Rect};
+use crate::config::{ConfigError, SourceFile};
+use crate::math::Pose2;
+use serde::{Deserialize, Serialize};
+
+/// Default wall thickness (m).
+pub const DEFAULT_WALL_THICKNESS: f64 = 0.1;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WorldFile {
+    name: String,
+    bounds: BoundsFile,
+    start: Option<StartFile>,
+    #[serde(default)]
+    walls: Vec<WallFile>,
+    #[serde(default)]
+    boxes: Vec<BoxFile>,
+    #[serde(default)]
+    places: Vec<PlaceFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BoundsFile {
+    min: [f64; 2],
+    max: [f64; 2],
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StartFile {
+    position: [f64; 2],
+    #[serde(default)]
+    heading_deg: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WallFile {
+    from: [f64; 2],
+    to: [f64; 2],
+    #[serde(default = "default_thickness")]
+    thickness: f64,
+}
+
+fn default_thickness() -> f64 {
+    DEFAULT_WALL_THICKNESS
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BoxFile {
+    center: [f64; 2],
+    size: [f64; 2],
+    #[serde(default)]
+    angle_deg: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlaceFile {
+    id: String,
+    name: String,
+    category: String,
+    center: [f64; 2],
+    size: [f64; 2],
+}
+
+/// A teaching place: where the robot stands when the person names it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Place {
+    /// Stable identifier, used by tours, renames and ground truth.
+    pub id: String,
+    /// The spoken name (syllable romaji) at the start of a session.
+    pub name: String,
+    /// Scene category; places of one category share an image-feature prototype.
+    pub category: String,
+    /// The rectangle the robot stands in when taught.
+    pub rect: Rect,
+}
+
+/// A validated world.
+#[derive(Debug, Clone, PartialEq)]
+pub struct World {
+    /// The world's name.
+    pub name: String,
+    /// Everything lies inside these bounds.
+    pub bounds: Rect,
+    /// The robot's pose when a session starts.
+    pub start: Pose2,
+    /// Walls (first, in file order) and boxes, as solid oriented boxes.
+    pub obstacles: Vec<Obstacle>,
+    /// Number of leading entries of `obstacles` that are walls.
+    pub wall_count: usize,
+    /// Teaching places, in file order.
+    pub places: Vec<Place>,
+}
+
+impl World {
+    /// Parses and validates a world file.
+    pub fn from_source(src: &SourceFile) -> Result<Self, ConfigError> {
+        let file: WorldFile = src.parse()?;
+        let bounds = Rect {
+            min: file.bounds.min,
+            max: file.bounds.max,
+        };
+        check_finite(src, "bounds.min", &file.bounds.min)?;
+        check_finite(src, "bounds.max", &file.bounds.max)?;
+        if bounds.min[0] >= bounds.max[0] || bounds.min[1] >= bounds.max[1] {
+            return Err(src.error("bounds", "`min` must be below and left of `max`"));
+        }
+        let mut obstacles = Vec::new();
+        for (i, w) in file.walls.iter().enumerate() {
+            let field = format!("walls[{i}]");
+            check_finite(src, &field, &[w.from[0], w.from[1], w.to[0], w.to[1]])?;
+            check_positive(src, &format!("{field}.thickness"), w.thickness)?;
+            if w.from == w.to {
+                return Err(src.error(
+                    &format!("{field}.to"),
+                    "a wall needs distinct `from` and `to`",
+                ));
+            }
+            obstacles.push(Obstacle::wall(w.from, w.to, w.thickness));
+        }
+        for (i, b) in file.boxes.iter().enumerate() {
+            let field = format!("boxes[{i}]");
+            check_finite(src, &format!("{field}.center"), &b.center)?;
+            check_positive(src, &format!("{field}.size"), b.size[0].min(b.size[1]))?;
+            obstacles.push(Obstacle {
+                center: b.center,
+                half: [b.size[0] / 2.0, b.size[1] / 2.0],
+                angle: b.angle_deg.to_radians(),
+            });
+        }
+        let places = validate_places(src, &file.places, &bounds)?;
+        let start = match &file.start {
+            Some(s) => Pose2::new(s.position[0], s.position[1], s.heading_deg.to_radians()),
+            None => {
+                let [x, y] = places[0].rect.center();
+                Pose2::new(x, y, 0.0)
+            }
+        };
+        let world = World {
+            name: file.name,
+            bounds,
+            start,
+            wall_count: file.walls.len(),
+            obstacles,
+            places,
+        };
+        world.check_free_space(src)?;
+        Ok(world)
+    }
+
+    /// The place with identifier `id`.
+    pub fn place(&self, id: &str) -> Option<&Place> {
+        self.places.iter().find(|p| p.id == id)
+    }
+
+    /// Index of the place with identifier `id`.
+    pub fn place_index(&self, id: &str) -> Option<usize> {
+        self.places.iter().position(|p| p.id == id)
+    }
+
+    /// Place rectangles and the start must be clear of walls and boxes.
+    fn check_free_space(&self, src: &SourceFile) -> Result<(), ConfigError> {
+        for (i, p) in self.places.iter().enumerate() {
+            if self.obstacles.iter().any(|o| o.overlaps_rect(&p.rect)) {
+                return Err(src.error(
+                    &format!("places[{i}]"),
+                    format!("place `{}`: its rectangle overlaps a wall or box", p.id),
+                ));
+            }
+        }
+        let start = [self.start.x, self.start.y];
+        let inside_obstacle = self
+            .obstacles
+            .iter()
+            .any(|o| o.signed_distance(start) <= 0.0);
+        if !self.bounds.contains(start) || inside_obstacle {
+            return Err(src.error(
+                "start.position",
+                "the start lies outside the bounds or inside a wall or box",
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn validate_places(
+    src: &SourceFile,
+    files: &[PlaceFile],
+    bounds: &Rect,
+) -> Result<Vec<Place>, ConfigError> {
+    if files.is_empty() {
+        return Err(src.error("places", "a world needs at least one `[[places]]` entry"));
+    }
+    let mut places: Vec<Place> = Vec::with_capacity(files.len());
+    for (i, p) in files.iter().enumerate() {
+        let field = format!("places[{i}]");
+        for (key, value) in [("id", &p.id), ("name", &p.name), ("category", &p.category)] {
+            if value.trim().is_empty() {
+                return Err(src.error(&format!("{field}.{key}"), "must not be empty"));
+            }
+        }
+        if !p.name.chars().all(|c| c.is_ascii_alphabetic()) {
+            return Err(src.error(
+                &format!("{field}.name"),
+                format!(
+                    "`{}` is not syllable romaji (letters only, e.g. \"kyuukeijo\")",
+                    p.name
+                ),
+            ));
+        }
+        check_finite(src, &format!("{field}.center"), &p.center)?;
+        check_positive(src, &format!("{field}.size"), p.size[0].min(p.size[1]))?;
+        let rect = Rect::from_center_size(p.center, p.size);
+        if !bounds.contains_rect(&rect) {
+            return Err(src.error(&field, format!("place `{}` lies outside the bounds", p.id)));
+        }
+        if let Some(other) = places.iter().find(|q| q.id == p.id) {
+            return Err(src.error(
+                &format!("{field}.id"),
+                format!("duplicate place id `{}`", other.id),
+            ));
+        }
+        if let Some(other) = places.iter().find(|q| q.rect.overlaps(&rect)) {
+            return Err(src.error(
+                &field,
+                format!("place `{}` overlaps place `{}`", p.id, other.id),
+            ));
+        }
+        places.push(Place {
+            id: p.id.clone(),
+            name: p.name.clone(),
+            category: p.category.clone(),
+            rect,
+        });
+    }
+    Ok(places)
+}
+
+fn check_finite(src: &SourceFile, field: &str, values: &[f64]) -> Result<(), ConfigError> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(src.error(field, "must be a finite number"))
+    }
+}
+
+/// Fails unless `value` is a finite number above zero.
+pub(crate) fn check_positive(src: &SourceFile, field: &str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(src.error(field, format!("must be positive, got {value}")))
+    }
+}

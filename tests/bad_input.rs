@@ -1,0 +1,334 @@
+//! Issue 2: malformed or inconsistent worlds and scenarios give errors naming file, line,
+//! column and field — never a panic.
+
+use spcoslam::sim::Scenario;
+use std::path::Path;
+use std::process::Command;
+
+const WORLD: &str = r#"name = "tiny"
+[bounds]
+min = [0.0, 0.0]
+max = [10.0, 6.0]
+[[walls]]
+from = [5.0, 0.0]
+to = [5.0, 4.0]
+[[places]]
+id = "a"
+name = "koko"
+category = "room"
+center = [2.0, 3.0]
+size = [1.0, 1.0]
+[[places]]
+id = "b"
+name = "soko"
+category = "room"
+center = [8.0, 3.0]
+size = [1.0, 1.0]
+"#;
+
+const SCENARIO: &str = "world = \"world.toml\"\nseed = 1\nsteps = 4\n";
+
+/// Writes the world and scenario into a fresh directory and loads the scenario.
+fn load(world: &str, scenario: &str) -> Result<Scenario, String> {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("world.toml"), world).unwrap();
+    std::fs::write(dir.path().join("scenario.toml"), scenario).unwrap();
+    Scenario::load(&dir.path().join("scenario.toml")).map_err(|e| {
+        // Paths are temporary: keep the file name only.
+        e.to_string()
+            .replace(&format!("{}/", dir.path().display()), "")
+    })
+}
+
+fn expect_error(world: &str, scenario: &str, prefix: &str, needle: &str) {
+    let err = load(world, scenario).expect_err("the input should be rejected");
+    assert!(
+        err.starts_with(prefix),
+        "error `{err}` should start with `{prefix}`"
+    );
+    assert!(
+        err.contains(needle),
+        "error `{err}` should mention `{needle}`"
+    );
+}
+
+#[test]
+fn the_valid_base_case_loads() {
+    let s = load(WORLD, SCENARIO).unwrap();
+    assert_eq!(s.world.places.len(), 2);
+    assert_eq!(s.steps, 4);
+}
+
+#[test]
+fn unknown_keys_are_named_with_their_position() {
+    let world = WORLD.replace(
+        "category = \"room\"\ncenter = [8.0",
+        "colour = \"red\"\ncategory = \"room\"\ncenter = [8.0",
+    );
+    expect_error(
+        &world,
+        SCENARIO,
+        "world.toml:17:1: places[1].colour:",
+        "unknown field `colour`",
+    );
+    let scenario = format!("{SCENARIO}[lidar]\nbeam = 3\n");
+    expect_error(
+        WORLD,
+        &scenario,
+        "scenario.toml:5:1: lidar.beam:",
+        "unknown field `beam`",
+    );
+}
+
+#[test]
+fn speech_table_rejects_keys_until_the_speech_channel_exists() {
+    assert!(load(WORLD, &format!("{SCENARIO}[speech]\n")).is_ok());
+    let scenario = format!("{SCENARIO}[speech]\nerror_rate = 0.25\n");
+    expect_error(
+        WORLD,
+        &scenario,
+        "scenario.toml:5:1: speech.error_rate:",
+        "unknown field",
+    );
+}
+
+#[test]
+fn syntax_errors_and_wrong_types_point_into_the_file() {
+    expect_error(
+        WORLD,
+        "world = \"world.toml\"\nseed = \n",
+        "scenario.toml:2:",
+        "",
+    );
+    expect_error(
+        WORLD,
+        "world = \"world.toml\"\nseed = \"one\"\n",
+        "scenario.toml:2:8: seed:",
+        "",
+    );
+}
+
+#[test]
+fn unknown_place_ids_are_rejected() {
+    let scenario = format!("{SCENARIO}tour = [\"a\", \"c\"]\n");
+    expect_error(
+        WORLD,
+        &scenario,
+        "scenario.toml:4:14: tour[1]:",
+        "unknown place id `c`",
+    );
+    let scenario = format!("{SCENARIO}[[rename]]\nstep = 2\nplace = \"z\"\nname = \"asoko\"\n");
+    expect_error(
+        WORLD,
+        &scenario,
+        "scenario.toml:6:9: rename[0].place:",
+        "unknown place id `z`",
+    );
+    let scenario = format!("{SCENARIO}[[rename]]\nstep = 9\nplace = \"a\"\nname = \"asoko\"\n");
+    expect_error(
+        WORLD,
+        &scenario,
+        "scenario.toml:5:8: rename[0].step:",
+        "outside 1..=4",
+    );
+}
+
+#[test]
+fn inconsistent_places_are_rejected() {
+    let overlapping = WORLD.replace("center = [8.0, 3.0]", "center = [2.5, 3.0]");
+    expect_error(
+        &overlapping,
+        SCENARIO,
+        "world.toml:14:1: places[1]:",
+        "overlaps place `a`",
+    );
+    let in_wall = WORLD.replace("center = [8.0, 3.0]", "center = [5.0, 3.0]");
+    expect_error(
+        &in_wall,
+        SCENARIO,
+        "world.toml:14:1: places[1]:",
+        "overlaps a wall",
+    );
+    let outside = WORLD.replace("center = [8.0, 3.0]", "center = [9.8, 3.0]");
+    expect_error(
+        &outside,
+        SCENARIO,
+        "world.toml:14:1: places[1]:",
+        "outside the bounds",
+    );
+    let duplicate = WORLD.replace("id = \"b\"", "id = \"a\"");
+    expect_error(
+        &duplicate,
+        SCENARIO,
+        "world.toml:15:6: places[1].id:",
+        "duplicate place id",
+    );
+    let not_romaji = WORLD.replace("name = \"soko\"", "name = \"so ko\"");
+    expect_error(
+        &not_romaji,
+        SCENARIO,
+        "world.toml:16:8: places[1].name:",
+        "not syllable romaji",
+    );
+}
+
+#[test]
+fn unreachable_places_are_rejected() {
+    // Close the gap above the wall: place b is sealed off from the start at place a.
+    let sealed = WORLD.replace("to = [5.0, 4.0]", "to = [5.0, 6.0]");
+    expect_error(
+        &sealed,
+        SCENARIO,
+        "world.toml:14:1: places[1]:",
+        "cannot be reached",
+    );
+    // A gap narrower than the robot (0.6 m with the default margin) is sealed too.
+    let narrow = WORLD.replace("to = [5.0, 4.0]", "to = [5.0, 5.55]");
+    expect_error(
+        &narrow,
+        SCENARIO,
+        "world.toml:14:1: places[1]:",
+        "cannot be reached",
+    );
+    // ... while a wide one is fine.
+    assert!(load(
+        &WORLD.replace("to = [5.0, 4.0]", "to = [5.0, 4.9]"),
+        SCENARIO
+    )
+    .is_ok());
+}
+
+#[test]
+fn non_positive_counts_and_rates_are_rejected() {
+    let cases = [
+        (
+            "[lidar]\nrate_hz = 0.0\n",
+            "scenario.toml:5:11: lidar.rate_hz:",
+            "must be positive",
+        ),
+        (
+            "[lidar]\nbeams = 0\n",
+            "scenario.toml:5:9: lidar.beams:",
+            "at least 1",
+        ),
+        (
+            "[lidar]\ndropout = 1.0\n",
+            "scenario.toml:5:11: lidar.dropout:",
+            "[0, 1)",
+        ),
+        (
+            "[lidar]\nfov_deg = 400.0\n",
+            "scenario.toml:5:11: lidar.fov_deg:",
+            "at most 360",
+        ),
+        (
+            "[lidar]\nrange_sigma = -0.1\n",
+            "scenario.toml:5:15: lidar.range_sigma:",
+            "zero or positive",
+        ),
+        (
+            "[vision]\ncounts = 0\n",
+            "scenario.toml:5:10: vision.counts:",
+            "at least 1",
+        ),
+        (
+            "[vision]\nview_concentration = -1.0\n",
+            "scenario.toml:5:22: vision.view_concentration:",
+            "positive",
+        ),
+        (
+            "[robot]\nradius = -0.2\n",
+            "scenario.toml:5:10: robot.radius:",
+            "positive",
+        ),
+        (
+            "[odometry]\nsrr = -1.0\n",
+            "scenario.toml:5:7: odometry.srr:",
+            "zero or positive",
+        ),
+    ];
+    for (table, prefix, needle) in cases {
+        expect_error(WORLD, &format!("{SCENARIO}{table}"), prefix, needle);
+    }
+    expect_error(
+        WORLD,
+        "world = \"world.toml\"\nseed = 1\nsteps = 0\n",
+        "scenario.toml:3:9: steps:",
+        "at least 1",
+    );
+    let bad_size = WORLD.replace("size = [1.0, 1.0]", "size = [0.0, 1.0]");
+    expect_error(
+        &bad_size,
+        SCENARIO,
+        "world.toml:13:8: places[0].size:",
+        "must be positive",
+    );
+    let bad_wall = WORLD.replace("to = [5.0, 4.0]", "to = [5.0, 4.0]\nthickness = 0.0");
+    expect_error(
+        &bad_wall,
+        SCENARIO,
+        "world.toml:8:13: walls[0].thickness:",
+        "must be positive",
+    );
+}
+
+#[test]
+fn a_missing_world_file_is_named() {
+    expect_error(
+        WORLD,
+        "world = \"nowhere.toml\"\nseed = 1\n",
+        "scenario.toml:1:9: world:",
+        "nowhere.toml",
+    );
+}
+
+/// Runs the binary with whitespace-separated `args` in `cwd`: (success, stderr).
+fn spcoslam(args: &str, cwd: &Path) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_spcoslam"))
+        .args(args.split_whitespace())
+        .current_dir(cwd)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn the_command_line_reports_errors_without_panicking() {
+    let dir = tempfile::tempdir().unwrap();
+    let cwd = dir.path();
+    std::fs::write(cwd.join("world.toml"), WORLD).unwrap();
+    let bad = format!("{SCENARIO}[lidar]\nrate_hz = -1.0\n");
+    std::fs::write(cwd.join("scenario.toml"), bad).unwrap();
+    let (ok, err) = spcoslam("simulate --scenario scenario.toml --quiet", cwd);
+    assert!(!ok);
+    assert!(
+        err.starts_with("error: ") && err.contains("scenario.toml:5:11: lidar.rate_hz"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+
+    std::fs::write(cwd.join("scenario.toml"), SCENARIO).unwrap();
+    std::fs::create_dir(cwd.join("full")).unwrap();
+    std::fs::write(cwd.join("full/x"), "keep").unwrap();
+    let (ok, err) = spcoslam("simulate --scenario scenario.toml --out full --quiet", cwd);
+    assert!(!ok && err.contains("--force"), "{err}");
+    let (ok, err) = spcoslam(
+        "simulate --scenario scenario.toml --out full --force --quiet",
+        cwd,
+    );
+    assert!(ok, "{err}");
+    assert!(cwd.join("full/session.json").exists() && !cwd.join("full/x").exists());
+
+    let (ok, err) = spcoslam("world render missing.toml --png w.png", cwd);
+    assert!(!ok && err.contains("missing.toml: cannot read"), "{err}");
+    let (ok, err) = spcoslam(
+        "world render world.toml --png w.png --scenario scenario.toml",
+        cwd,
+    );
+    assert!(ok, "{err}");
+    let png = std::fs::read(cwd.join("w.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+}

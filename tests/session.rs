@@ -1,0 +1,204 @@
+//! Issue 2: a whole default session — geometry, teaching events, determinism, exports.
+
+use spcoslam::io::carmen::{read_log, Record};
+use spcoslam::session::{load_session, write_session, Session};
+use spcoslam::sim::{simulate, Scenario};
+use std::path::Path;
+use std::sync::OnceLock;
+
+fn quiet(_: &str, _: usize, _: usize) {}
+
+fn default_session() -> &'static (Scenario, Session) {
+    static CELL: OnceLock<(Scenario, Session)> = OnceLock::new();
+    CELL.get_or_init(|| {
+        let scenario = Scenario::embedded_default().unwrap();
+        let session = simulate(&scenario, &quiet).unwrap();
+        (scenario, session)
+    })
+}
+
+#[test]
+fn robot_never_overlaps_a_wall_and_respects_speed_limits() {
+    let (scenario, session) = default_session();
+    let r = scenario.robot.radius;
+    let dt = session.meta.frame_period;
+    for (k, p) in session.truth.poses.iter().enumerate() {
+        let clearance = scenario
+            .world
+            .obstacles
+            .iter()
+            .map(|o| o.signed_distance([p.x, p.y]))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            clearance >= r,
+            "frame {k}: clearance {clearance} < radius {r}"
+        );
+        assert!(
+            scenario.world.bounds.inflated(-r).contains([p.x, p.y]),
+            "frame {k} outside bounds"
+        );
+    }
+    for w in session.truth.poses.windows(2) {
+        let d = w[0].between(&w[1]);
+        assert!(d.translation_norm() <= scenario.robot.max_linear * dt + 1e-9);
+        assert!(d.theta.abs() <= scenario.robot.max_angular * dt + 1e-9);
+    }
+}
+
+#[test]
+fn every_teaching_event_happens_inside_its_place() {
+    let (scenario, session) = default_session();
+    assert_eq!(session.truth.events.len(), 50);
+    let mut seen = std::collections::BTreeSet::new();
+    for (k, e) in session.truth.events.iter().enumerate() {
+        assert_eq!(e.step, k + 1);
+        let place = scenario.world.place(&e.place).unwrap();
+        assert!(
+            place.rect.contains([e.pose.x, e.pose.y]),
+            "step {}: {:?} not in {}",
+            e.step,
+            e.pose,
+            e.place
+        );
+        assert_eq!(session.truth.poses[e.frame], e.pose);
+        assert_eq!(e.name, place.name);
+        let teaching = session.observations[e.frame].teaching.as_ref().unwrap();
+        assert_eq!(teaching.step, e.step);
+        assert_eq!(teaching.image.len(), scenario.vision.dimensions);
+        assert_eq!(teaching.image.iter().sum::<u32>(), scenario.vision.counts);
+        seen.insert(e.place.clone());
+    }
+    // Balanced tour: every place is taught 5 times in 50 steps.
+    assert_eq!(seen.len(), 10);
+    for place in &scenario.world.places {
+        let n = session
+            .truth
+            .events
+            .iter()
+            .filter(|e| e.place == place.id)
+            .count();
+        assert_eq!(n, 5, "{}", place.id);
+    }
+    let teaching_frames = session
+        .observations
+        .iter()
+        .filter(|o| o.teaching.is_some())
+        .count();
+    assert_eq!(teaching_frames, 50);
+}
+
+fn read_dir_bytes(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let rel = path
+                    .strip_prefix(dir)
+                    .unwrap()
+                    .to_string_lossy()
+                    .into_owned();
+                out.push((rel, std::fs::read(&path).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn same_seed_gives_byte_identical_directories_for_any_thread_count() {
+    let (scenario, session) = default_session();
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b, c) = (
+        tmp.path().join("a"),
+        tmp.path().join("b"),
+        tmp.path().join("c"),
+    );
+    write_session(session, &a, false).unwrap();
+    let one_thread = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let again = one_thread.install(|| simulate(scenario, &quiet).unwrap());
+    write_session(&again, &b, false).unwrap();
+    let (da, db) = (read_dir_bytes(&a), read_dir_bytes(&b));
+    assert_eq!(da.len(), 9);
+    assert!(da == db, "sessions with the same seed differ");
+
+    let other = simulate(&scenario.clone().with_seed(scenario.seed + 1), &quiet).unwrap();
+    write_session(&other, &c, false).unwrap();
+    let dc = read_dir_bytes(&c);
+    for name in [
+        "observations.jsonl",
+        "truth/poses.tum",
+        "truth/teaching.jsonl",
+        "session.clf",
+    ] {
+        let get = |d: &[(String, Vec<u8>)]| d.iter().find(|(n, _)| n == name).unwrap().1.clone();
+        assert_ne!(get(&da), get(&dc), "{name} does not depend on the seed");
+    }
+}
+
+#[test]
+fn session_directory_loads_back_and_carmen_export_parses_to_the_same_numbers() {
+    let (_, session) = default_session();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("s");
+    write_session(session, &dir, false).unwrap();
+    let loaded = load_session(&dir).unwrap();
+    assert_eq!(loaded.meta, session.meta);
+    assert!(
+        loaded.observations == session.observations,
+        "observations differ"
+    );
+    assert_eq!(loaded.truth.events, session.truth.events);
+    assert_eq!(loaded.truth.map, session.truth.map);
+    assert_eq!(loaded.sources, session.sources);
+    // TUM stores the heading as a quaternion: equal up to rounding.
+    assert_eq!(loaded.truth.poses.len(), session.truth.poses.len());
+    for (a, b) in loaded.truth.poses.iter().zip(&session.truth.poses) {
+        assert_eq!((a.x, a.y), (b.x, b.y));
+        assert!(spcoslam::math::normalize_angle(a.theta - b.theta).abs() < 1e-12);
+    }
+
+    let records = read_log(&dir.join("session.clf")).unwrap();
+    assert_eq!(records.len(), session.observations.len());
+    for (r, o) in records.iter().zip(&session.observations) {
+        let Record::Laser(scan) = r else {
+            panic!("not a laser record")
+        };
+        assert_eq!(scan.ranges, o.ranges);
+        assert_eq!(scan.odometry, o.odometry);
+        assert_eq!(scan.laser_pose, o.odometry);
+        assert_eq!(scan.timestamp, o.time);
+    }
+}
+
+#[test]
+fn out_refuses_a_non_empty_directory_unless_forced() {
+    let (_, session) = default_session();
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("keep.txt"), "x").unwrap();
+    let err = write_session(session, tmp.path(), false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("not empty") && err.contains("--force"),
+        "{err}"
+    );
+    assert!(tmp.path().join("keep.txt").exists());
+    write_session(session, tmp.path(), true).unwrap();
+    assert!(!tmp.path().join("keep.txt").exists());
+    assert!(tmp.path().join("session.json").exists());
+    // No staging directory is left beside the output.
+    let leftovers: Vec<_> = std::fs::read_dir(tmp.path().parent().unwrap())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".partial-"))
+        .collect();
+    assert!(leftovers.is_empty());
+}
