@@ -15,3 +15,4 @@ pub mod render;
 pub mod rng;
 pub mod session;
 pub mod sim;
+pub mod speech;

@@ -41,7 +41,9 @@ fn load(world: &str, scenario: &str) -> Result<Scenario, String> {
 }
 
 fn expect_error(world: &str, scenario: &str, prefix: &str, needle: &str) {
-    let err = load(world, scenario).expect_err("the input should be rejected");
+    let Err(err) = load(world, scenario) else {
+        panic!("the input should be rejected with `{prefix}`")
+    };
     assert!(
         err.starts_with(prefix),
         "error `{err}` should start with `{prefix}`"
@@ -81,14 +83,65 @@ fn unknown_keys_are_named_with_their_position() {
 }
 
 #[test]
-fn speech_table_rejects_keys_until_the_speech_channel_exists() {
-    assert!(load(WORLD, &format!("{SCENARIO}[speech]\n")).is_ok());
-    let scenario = format!("{SCENARIO}[speech]\nerror_rate = 0.25\n");
+fn speech_settings_are_checked() {
+    assert!(load(WORLD, &format!("{SCENARIO}[speech]\nerror_rate = 0.1\n")).is_ok());
+    let cases = [
+        (
+            "[speech]\nerror = 0.25\n",
+            "scenario.toml:5:1: speech.error:",
+            "unknown field",
+        ),
+        (
+            "[speech]\nerror_rate = 1.0\n",
+            "scenario.toml:5:14: speech.error_rate:",
+            "[0, 1)",
+        ),
+        (
+            "[speech]\nerror_rate = -0.1\n",
+            "scenario.toml:5:14: speech.error_rate:",
+            "[0, 1)",
+        ),
+        (
+            "[speech]\nrecovery = 2.0\n",
+            "scenario.toml:5:12: speech.recovery:",
+            "[0, 1]",
+        ),
+        (
+            "[speech]\nphrases = []\n",
+            "scenario.toml:5:11: speech.phrases:",
+            "at least one",
+        ),
+        (
+            "[speech]\nphrases = [\"koko|wa|{name}\", \"koko|xa|{name}\"]\n",
+            "scenario.toml:5:30: speech.phrases[1]:",
+            "morpheme 2 of `koko|xa|{name}`: `xa`: no syllable at `xa` (character 1)",
+        ),
+        (
+            "[speech]\nphrases = [\"koko|desu\"]\n",
+            "scenario.toml:5:12: speech.phrases[0]:",
+            "{name}",
+        ),
+    ];
+    for (table, prefix, needle) in cases {
+        expect_error(WORLD, &format!("{SCENARIO}{table}"), prefix, needle);
+    }
+}
+
+#[test]
+fn names_must_be_syllables() {
+    let world = WORLD.replace("name = \"soko\"", "name = \"sokx\"");
+    expect_error(
+        &world,
+        SCENARIO,
+        "world.toml:16:8: places[1].name:",
+        "no syllable at `kx` (character 3)",
+    );
+    let scenario = format!("{SCENARIO}[[rename]]\nstep = 2\nplace = \"a\"\nname = \"kyuukeijx\"\n");
     expect_error(
         WORLD,
         &scenario,
-        "scenario.toml:5:1: speech.error_rate:",
-        "unknown field",
+        "scenario.toml:7:8: rename[0].name:",
+        "no syllable at `jx`",
     );
 }
 

@@ -126,7 +126,8 @@ fn same_seed_gives_byte_identical_directories_for_any_thread_count() {
     let again = one_thread.install(|| simulate(scenario, &quiet).unwrap());
     write_session(&again, &b, false).unwrap();
     let (da, db) = (read_dir_bytes(&a), read_dir_bytes(&b));
-    assert_eq!(da.len(), 9);
+    // 11 fixed files, one lattice per teaching step and one per place.
+    assert_eq!(da.len(), 11 + 50 + 10);
     assert!(da == db, "sessions with the same seed differ");
 
     let other = simulate(&scenario.clone().with_seed(scenario.seed + 1), &quiet).unwrap();
@@ -201,4 +202,79 @@ fn out_refuses_a_non_empty_directory_unless_forced() {
         .filter(|e| e.file_name().to_string_lossy().contains(".partial-"))
         .collect();
     assert!(leftovers.is_empty());
+}
+
+#[test]
+fn every_teaching_event_has_an_utterance_naming_its_place() {
+    let (scenario, session) = default_session();
+    assert_eq!(session.truth.utterances.len(), 50);
+    for (e, u) in session.truth.events.iter().zip(&session.truth.utterances) {
+        assert_eq!(u.step, Some(e.step));
+        assert_eq!(
+            (u.place.as_str(), u.name.as_str()),
+            (e.place.as_str(), e.name.as_str())
+        );
+        let [a, b] = u.spoken.name_span;
+        assert_eq!(
+            spcoslam::speech::to_romaji(&u.spoken.syllables[a..b]),
+            e.name
+        );
+        assert!(scenario.speech.phrases.contains(&u.phrase));
+        let heard = &session.observations[e.frame]
+            .teaching
+            .as_ref()
+            .unwrap()
+            .lattice;
+        assert!(heard.total_log_prob().abs() < 1e-9);
+    }
+    assert_eq!(session.queries.len(), scenario.world.places.len());
+    for (q, place) in session.truth.queries.iter().zip(&scenario.world.places) {
+        assert_eq!((q.step, q.place.as_str()), (None, place.id.as_str()));
+        assert_eq!(q.phrase, spcoslam::speech::TEST_PHRASE);
+        assert_eq!(
+            spcoslam::speech::to_romaji(&q.spoken.syllables),
+            format!("{}niiqte", place.name)
+        );
+    }
+    // The channel's measured 1-best error rate over this session is near its setting.
+    let (mut edits, mut len) = (0, 0);
+    for (e, u) in session.truth.events.iter().zip(&session.truth.utterances) {
+        let heard = &session.observations[e.frame]
+            .teaching
+            .as_ref()
+            .unwrap()
+            .lattice;
+        edits += spcoslam::speech::edit_distance(&heard.best_path(), &u.spoken.syllables);
+        len += u.spoken.syllables.len();
+    }
+    let ser = edits as f64 / len as f64;
+    assert!((ser - 0.25).abs() < 0.08, "session SER {ser}");
+}
+
+#[test]
+fn renamed_places_are_taught_and_queried_by_their_new_names() {
+    let tmp = tempfile::tempdir().unwrap();
+    let world = std::fs::canonicalize("worlds/office.toml").unwrap();
+    let text = format!(
+        "world = \"{}\"\nseed = 4\nsteps = 20\ntour = [\"kitchen\", \"lab\"]\n[[rename]]\nstep = 11\nplace = \"kitchen\"\nname = \"kafe\"\n",
+        world.display()
+    );
+    std::fs::write(tmp.path().join("rename.toml"), text).unwrap();
+    let scenario = Scenario::load(&tmp.path().join("rename.toml")).unwrap();
+    let session = simulate(&scenario, &quiet).unwrap();
+    for (e, u) in session.truth.events.iter().zip(&session.truth.utterances) {
+        let want = match (e.place.as_str(), e.step) {
+            ("kitchen", s) if s >= 11 => "kafe",
+            ("kitchen", _) => "daidokoro",
+            _ => "jiqkeNshitsu",
+        };
+        assert_eq!(
+            (e.name.as_str(), u.name.as_str()),
+            (want, want),
+            "step {}",
+            e.step
+        );
+    }
+    let kitchen = scenario.world.place_index("kitchen").unwrap();
+    assert_eq!(session.truth.queries[kitchen].name, "kafe");
 }

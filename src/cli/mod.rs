@@ -2,6 +2,7 @@
 //! `run` does the work. `spcoslam` with no subcommand runs the main job.
 
 mod simulate;
+mod speech;
 mod world;
 
 use clap::{Parser, Subcommand};
@@ -22,6 +23,9 @@ enum Command {
     /// Inspect world files.
     #[command(subcommand)]
     World(world::WorldCommand),
+    /// Inspect the speech channel.
+    #[command(subcommand)]
+    Speech(speech::SpeechCommand),
 }
 
 /// Parses arguments and runs; errors are printed with their causes.
@@ -31,6 +35,7 @@ pub fn main() -> ExitCode {
         None => simulate::run(&simulate::SimulateArgs::default()),
         Some(Command::Simulate(args)) => simulate::run(&args),
         Some(Command::World(cmd)) => world::run(&cmd),
+        Some(Command::Speech(cmd)) => speech::run(&cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,9 +1,14 @@
 //! Writing a session directory (atomically) and reading it back.
 
-use super::{GroundTruth, Observation, Session, SessionMeta, Sources, TruthEvent};
+use super::{
+    GroundTruth, Observation, Session, SessionMeta, Sources, Teaching, TruthEvent, UtteranceTruth,
+};
 use crate::grid::Grid;
 use crate::io::{carmen, map_server, read_text, tum, FileError, StagedDir};
+use crate::math::Pose2;
+use crate::speech::{read_fst, to_fst_text, Script};
 use serde::de::DeserializeOwned;
+use serde::Deserialize;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -21,9 +26,37 @@ pub fn write_session(session: &Session, dir: &Path, force: bool) -> Result<PathB
         "session.json",
         &pretty_json(&session.meta, dir, "session.json")?,
     )?;
+    // The two big files are formatted in parallel.
+    let (observations, carmen) = rayon::join(
+        || {
+            let records: Vec<ObservationRecord> = session
+                .observations
+                .iter()
+                .map(ObservationRecord::from)
+                .collect();
+            jsonl(&records, dir, "observations.jsonl")
+        },
+        || carmen_log(session),
+    );
+    out.write("observations.jsonl", &observations?)?;
+    out.write("session.clf", carmen.as_bytes())?;
+    for o in &session.observations {
+        if let Some(t) = &o.teaching {
+            let text = to_fst_text(&t.lattice, Script::Romaji);
+            out.write(&lattice_file(t.step, session.meta.steps), text.as_bytes())?;
+        }
+    }
+    for (k, q) in session.queries.iter().enumerate() {
+        let text = to_fst_text(q, Script::Romaji);
+        out.write(&query_file(k, session.queries.len()), text.as_bytes())?;
+    }
     out.write(
-        "observations.jsonl",
-        &jsonl(&session.observations, dir, "observations.jsonl")?,
+        "truth/utterances.jsonl",
+        &jsonl(&session.truth.utterances, dir, "truth/utterances.jsonl")?,
+    )?;
+    out.write(
+        "truth/queries.jsonl",
+        &jsonl(&session.truth.queries, dir, "truth/queries.jsonl")?,
     )?;
     out.write(
         "truth/teaching.jsonl",
@@ -38,10 +71,61 @@ pub fn write_session(session: &Session, dir: &Path, force: bool) -> Result<PathB
         "truth/map.yaml",
         map_server::yaml(&map, "map.pgm").as_bytes(),
     )?;
-    out.write("session.clf", carmen_log(session).as_bytes())?;
     out.write("world.toml", session.sources.world.as_bytes())?;
     out.write("scenario.toml", session.sources.scenario.as_bytes())?;
     out.commit()
+}
+
+/// Path (inside a session directory) of the lattice heard at teaching `step` of `steps`.
+pub fn lattice_file(step: usize, steps: usize) -> String {
+    format!(
+        "lattices/step-{step:0width$}.fst",
+        width = digits(steps).max(3)
+    )
+}
+
+/// Path (inside a session directory) of test utterance `index` of `count`.
+pub fn query_file(index: usize, count: usize) -> String {
+    format!(
+        "lattices/query-{index:0width$}.fst",
+        width = digits(count).max(2)
+    )
+}
+
+fn digits(n: usize) -> usize {
+    n.max(1).ilog10() as usize + 1
+}
+
+/// An observation as one JSON line: its lattice goes to its own file.
+#[derive(Serialize, Deserialize)]
+struct ObservationRecord {
+    frame: usize,
+    time: f64,
+    odometry: Pose2,
+    ranges: Vec<f32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    teaching: Option<TeachingRecord>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct TeachingRecord {
+    step: usize,
+    image: Vec<u32>,
+}
+
+impl From<&Observation> for ObservationRecord {
+    fn from(o: &Observation) -> Self {
+        Self {
+            frame: o.frame,
+            time: o.time,
+            odometry: o.odometry,
+            ranges: o.ranges.clone(),
+            teaching: o.teaching.as_ref().map(|t| TeachingRecord {
+                step: t.step,
+                image: t.image.clone(),
+            }),
+        }
+    }
 }
 
 fn serialization_error(dir: &Path, file: &str, e: serde_json::Error) -> FileError {
@@ -92,7 +176,31 @@ pub fn load_session(dir: &Path) -> Result<Session, FileError> {
     let meta_path = dir.join("session.json");
     let meta: SessionMeta = serde_json::from_str(&read_text(&meta_path)?)
         .map_err(|e| FileError::parse(&meta_path, e.line(), "session", e.to_string()))?;
-    let observations: Vec<Observation> = read_jsonl(&dir.join("observations.jsonl"))?;
+    let records: Vec<ObservationRecord> = read_jsonl(&dir.join("observations.jsonl"))?;
+    let observations = records
+        .into_iter()
+        .map(|r| {
+            let teaching = match r.teaching {
+                None => None,
+                Some(t) => Some(Teaching {
+                    step: t.step,
+                    image: t.image,
+                    lattice: read_fst(&dir.join(lattice_file(t.step, meta.steps)))?,
+                }),
+            };
+            Ok(Observation {
+                frame: r.frame,
+                time: r.time,
+                odometry: r.odometry,
+                ranges: r.ranges,
+                teaching,
+            })
+        })
+        .collect::<Result<Vec<_>, FileError>>()?;
+    let query_truth: Vec<UtteranceTruth> = read_jsonl(&dir.join("truth/queries.jsonl"))?;
+    let queries = (0..query_truth.len())
+        .map(|k| read_fst(&dir.join(query_file(k, query_truth.len()))))
+        .collect::<Result<Vec<_>, _>>()?;
     let events: Vec<TruthEvent> = read_jsonl(&dir.join("truth/teaching.jsonl"))?;
     let poses_path = dir.join("truth/poses.tum");
     let poses = tum::parse_trajectory(&poses_path, &read_text(&poses_path)?)?
@@ -117,7 +225,14 @@ pub fn load_session(dir: &Path) -> Result<Session, FileError> {
     Ok(Session {
         meta,
         observations,
-        truth: GroundTruth { poses, events, map },
+        queries,
+        truth: GroundTruth {
+            poses,
+            events,
+            map,
+            utterances: read_jsonl(&dir.join("truth/utterances.jsonl"))?,
+            queries: query_truth,
+        },
         sources,
     })
 }

@@ -6,17 +6,23 @@
 //! - `observations.jsonl` — one [`Observation`] per frame;
 //! - `truth/poses.tum` — the true pose of every frame (TUM: `t x y z qx qy qz qw`);
 //! - `truth/teaching.jsonl` — one [`TruthEvent`] per teaching step;
+//! - `lattices/step-NNN.fst` — the syllable lattice heard at teaching step NNN, and
+//!   `lattices/query-NN.fst` — the place-recognition test utterances (OpenFst text,
+//!   romaji, `cost = −ln p`);
+//! - `truth/utterances.jsonl`, `truth/queries.jsonl` — one [`UtteranceTruth`] per
+//!   teaching utterance and per test utterance;
 //! - `truth/map.pgm`, `truth/map.yaml` — the ground-truth occupancy raster (map_server);
 //! - `session.clf` — the observations as a CARMEN log (FLASER lines with odometry);
 //! - `world.toml`, `scenario.toml` — the input files as written, for provenance.
 
 mod files;
 
-pub use files::{load_session, write_session, SessionFileError};
+pub use files::{lattice_file, load_session, query_file, write_session, SessionFileError};
 
 use crate::grid::Grid;
 use crate::math::Pose2;
-use crate::sim::{LidarConfig, OdometryConfig, RobotConfig, VisionConfig};
+use crate::sim::{LidarConfig, OdometryConfig, RobotConfig, SpeechConfig, VisionConfig};
+use crate::speech::{Lattice, Spoken};
 use serde::{Deserialize, Serialize};
 
 /// Version of the session directory layout.
@@ -29,6 +35,8 @@ pub struct Session {
     pub meta: SessionMeta,
     /// The stream the learner sees, one entry per frame.
     pub observations: Vec<Observation>,
+    /// Place-recognition test utterances ("{name} ni iqte"), one per place, as heard.
+    pub queries: Vec<Lattice>,
     /// What really happened.
     pub truth: GroundTruth,
     /// The world and scenario files the session was made from, as written.
@@ -72,10 +80,12 @@ pub struct SessionMeta {
     pub odometry: OdometryConfig,
     /// The image features.
     pub vision: VisionConfig,
+    /// The speech channel.
+    pub speech: SpeechConfig,
 }
 
 /// What the learner receives at one frame. Never contains ground truth.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Observation {
     /// Frame index, from 0.
     pub frame: usize,
@@ -87,17 +97,18 @@ pub struct Observation {
     /// `lidar.max_range` means no return.
     pub ranges: Vec<f32>,
     /// Present when a person teaches at this frame.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub teaching: Option<Teaching>,
 }
 
 /// A teaching event as the learner perceives it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Teaching {
     /// Teaching step, from 1.
     pub step: usize,
     /// Image-feature histogram of the view at this place.
     pub image: Vec<u32>,
+    /// What the recognizer heard (stored in `lattices/`, not in the JSON line).
+    pub lattice: Lattice,
 }
 
 /// The truth a session is scored against.
@@ -109,6 +120,27 @@ pub struct GroundTruth {
     pub events: Vec<TruthEvent>,
     /// The true occupancy raster (true = occupied).
     pub map: Grid<bool>,
+    /// What was said at each teaching step.
+    pub utterances: Vec<UtteranceTruth>,
+    /// What was said in each test utterance, in the order of `Session::queries`.
+    pub queries: Vec<UtteranceTruth>,
+}
+
+/// What was said in one utterance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UtteranceTruth {
+    /// Teaching step, from 1; absent for test utterances.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step: Option<usize>,
+    /// Id of the place meant.
+    pub place: String,
+    /// The place's name as said.
+    pub name: String,
+    /// The carrier phrase template.
+    pub phrase: String,
+    /// Syllables, morphemes, phrase segmentation and the name's span.
+    #[serde(flatten)]
+    pub spoken: Spoken,
 }
 
 /// What was true at a teaching event.

@@ -6,6 +6,7 @@ use super::raster::Terrain;
 use super::world::{check_positive, World};
 use crate::config::{ConfigError, SourceFile};
 use crate::math::MotionNoise;
+use crate::speech::{parse_romaji, ChannelConfig, Phrase, DEFAULT_PHRASES};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -27,9 +28,7 @@ struct ScenarioFile {
     odometry: OdometryConfig,
     #[serde(default)]
     vision: VisionConfig,
-    /// Parsed only to reject unknown keys until the speech channel defines some.
     #[serde(default)]
-    #[allow(dead_code)]
     speech: SpeechFile,
     #[serde(default)]
     rename: Vec<RenameFile>,
@@ -55,10 +54,32 @@ impl Default for TourFile {
 /// The tour rule "random order, each place about equally often".
 pub const BALANCED: &str = "balanced";
 
-/// The `[speech]` table: reserved for the speech channel, which has no keys yet.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct SpeechFile {}
+struct SpeechFile {
+    error_rate: Option<f64>,
+    alternatives: Option<usize>,
+    recovery: Option<f64>,
+    phrases: Option<Vec<String>>,
+}
+
+/// The speech channel of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpeechConfig {
+    /// The acoustic channel.
+    pub channel: ChannelConfig,
+    /// Carrier phrase templates (`koko|wa|{name}|desu`).
+    pub phrases: Vec<String>,
+}
+
+impl Default for SpeechConfig {
+    fn default() -> Self {
+        Self {
+            channel: ChannelConfig::default(),
+            phrases: DEFAULT_PHRASES.iter().map(|p| p.to_string()).collect(),
+        }
+    }
+}
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -262,6 +283,10 @@ pub struct Scenario {
     pub odometry: OdometryConfig,
     /// Image features.
     pub vision: VisionConfig,
+    /// The speech channel.
+    pub speech: SpeechConfig,
+    /// The carrier phrases, parsed.
+    pub phrases: Vec<Phrase>,
     /// Name changes, sorted by step.
     pub renames: Vec<Rename>,
     /// The world rasterised for this robot: occupancy, free space, goal cells.
@@ -344,12 +369,7 @@ impl Scenario {
                     format!("step {} is outside 1..={}", r.step, file.steps),
                 ));
             }
-            if r.name.is_empty() || !r.name.chars().all(|c| c.is_ascii_alphabetic()) {
-                return Err(src.error(
-                    &format!("{field}.name"),
-                    format!("`{}` is not syllable romaji", r.name),
-                ));
-            }
+            check_name(src, &format!("{field}.name"), &r.name)?;
             let place = place_index(src, &world, &format!("{field}.place"), &r.place)?;
             renames.push(Rename {
                 step: r.step,
@@ -358,6 +378,7 @@ impl Scenario {
             });
         }
         renames.sort_by_key(|r| r.step);
+        let (speech, phrases) = validate_speech(src, &file.speech)?;
         let terrain = Terrain::new(&world, &world_source, &file.robot)?;
         let name = file.name.clone().unwrap_or_else(|| {
             source
@@ -377,6 +398,8 @@ impl Scenario {
             lidar: file.lidar,
             odometry: file.odometry,
             vision: file.vision,
+            speech,
+            phrases,
             renames,
             terrain,
         })
@@ -388,7 +411,8 @@ impl Scenario {
         self
     }
 
-    /// The name of place `place` at teaching step `step` (1-based), renames applied.
+    /// The name of place `place` at teaching step `step` (1-based), renames applied
+    /// (`step = steps` gives the names at the end of the session).
     pub fn name_at(&self, place: usize, step: usize) -> &str {
         self.renames
             .iter()
@@ -487,6 +511,57 @@ fn validate_vision(src: &SourceFile, v: &VisionConfig) -> Result<(), ConfigError
         v.prototype_concentration,
     )?;
     check_positive(src, "vision.view_concentration", v.view_concentration)
+}
+
+fn validate_speech(
+    src: &SourceFile,
+    s: &SpeechFile,
+) -> Result<(SpeechConfig, Vec<Phrase>), ConfigError> {
+    let defaults = SpeechConfig::default();
+    let channel = ChannelConfig {
+        error_rate: s.error_rate.unwrap_or(defaults.channel.error_rate),
+        alternatives: s.alternatives.unwrap_or(defaults.channel.alternatives),
+        recovery: s.recovery.unwrap_or(defaults.channel.recovery),
+    };
+    if !(0.0..1.0).contains(&channel.error_rate) {
+        return Err(src.error(
+            "speech.error_rate",
+            format!("must be in [0, 1), got {}", channel.error_rate),
+        ));
+    }
+    if !(0.0..=1.0).contains(&channel.recovery) {
+        return Err(src.error(
+            "speech.recovery",
+            format!("must be in [0, 1], got {}", channel.recovery),
+        ));
+    }
+    let templates = s.phrases.clone().unwrap_or(defaults.phrases);
+    if templates.is_empty() {
+        return Err(src.error("speech.phrases", "at least one phrase is needed"));
+    }
+    let phrases = templates
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            Phrase::parse(t).map_err(|e| src.error(&format!("speech.phrases[{i}]"), e.to_string()))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((
+        SpeechConfig {
+            channel,
+            phrases: templates,
+        },
+        phrases,
+    ))
+}
+
+/// Fails unless `name` is a non-empty sequence of syllables in romaji.
+pub(crate) fn check_name(src: &SourceFile, field: &str, name: &str) -> Result<(), ConfigError> {
+    match parse_romaji(name) {
+        Ok(s) if !s.is_empty() => Ok(()),
+        Ok(_) => Err(src.error(field, "must not be empty")),
+        Err(e) => Err(src.error(field, format!("not syllable romaji: {e}"))),
+    }
 }
 
 fn check_non_negative(src: &SourceFile, field: &str, v: f64) -> Result<(), ConfigError> {

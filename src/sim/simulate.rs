@@ -10,8 +10,10 @@ use super::vision::{prototype, view};
 use super::SimError;
 use crate::rng::{stream, Channel};
 use crate::session::{
-    GroundTruth, Observation, Session, SessionMeta, Sources, Teaching, TruthEvent, FORMAT_VERSION,
+    GroundTruth, Observation, Session, SessionMeta, Sources, Teaching, TruthEvent, UtteranceTruth,
+    FORMAT_VERSION,
 };
+use crate::speech::{hear, parse_romaji, Lattice, Phrase, TEST_PHRASE};
 use rand::seq::SliceRandom;
 use rand::RngExt;
 use rayon::prelude::*;
@@ -191,6 +193,7 @@ pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, 
         })
         .collect();
     let mut events = Vec::with_capacity(legs.len());
+    let mut utterances = Vec::with_capacity(legs.len());
     for (leg, &frame) in legs.iter().zip(&teaching_frames) {
         let place = &scenario.world.places[leg.place];
         let category = categories
@@ -203,19 +206,29 @@ pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, 
             scenario.seed,
             leg.step,
         )?;
+        let name = scenario.name_at(leg.place, leg.step);
+        let (lattice, truth) = utterance(scenario, leg.place, leg.step, Some(leg.step))?;
+        utterances.push(truth);
         observations[frame].teaching = Some(Teaching {
             step: leg.step,
             image,
+            lattice,
         });
         events.push(TruthEvent {
             step: leg.step,
             frame,
             place: place.id.clone(),
-            name: scenario.name_at(leg.place, leg.step).to_string(),
+            name: name.to_string(),
             category: place.category.clone(),
             pose: poses[frame],
         });
     }
+    // Stage 7: one place-recognition test utterance per place, with its final name.
+    let (queries, query_truth): (Vec<_>, Vec<_>) = (0..scenario.world.places.len())
+        .map(|k| utterance(scenario, k, scenario.steps, None))
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .unzip();
     let meta = SessionMeta {
         format_version: FORMAT_VERSION,
         generator: format!("spcoslam {}", env!("CARGO_PKG_VERSION")),
@@ -229,18 +242,55 @@ pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, 
         lidar: scenario.lidar,
         odometry: scenario.odometry,
         vision: scenario.vision,
+        speech: scenario.speech.clone(),
     };
     Ok(Session {
         meta,
         observations,
+        queries,
         truth: GroundTruth {
             poses,
             events,
             map: scenario.terrain.occupancy.clone(),
+            utterances,
+            queries: query_truth,
         },
         sources: Sources {
             world: scenario.world_source.text().to_string(),
             scenario: scenario.source.text().to_string(),
         },
     })
+}
+
+/// Stream index of the first test utterance; teaching steps use indices below it.
+const QUERY_STREAM_BASE: u64 = 1 << 32;
+
+/// What is said about place `place` with its name at `step`, and what is heard: at a
+/// teaching step (`teaching = Some(step)`) a carrier phrase drawn from the scenario's
+/// set; otherwise the test phrase "{name} ni iqte".
+pub fn utterance(
+    scenario: &Scenario,
+    place: usize,
+    step: usize,
+    teaching: Option<usize>,
+) -> Result<(Lattice, UtteranceTruth), SimError> {
+    let index = teaching.map_or(QUERY_STREAM_BASE + place as u64, |s| s as u64);
+    let mut rng = stream(scenario.seed, Channel::Speech, index);
+    let phrase = match teaching {
+        Some(_) => scenario.phrases[rng.random_range(0..scenario.phrases.len())].clone(),
+        None => Phrase::parse(TEST_PHRASE).map_err(|e| SimError::Vision(e.to_string()))?,
+    };
+    let name = scenario.name_at(place, step);
+    let syllables =
+        parse_romaji(name).map_err(|e| SimError::Config(scenario.error("world", e.to_string())))?;
+    let spoken = phrase.say(&syllables);
+    let lattice = hear(&spoken.syllables, &scenario.speech.channel, &mut rng)?;
+    let truth = UtteranceTruth {
+        step: teaching,
+        place: scenario.world.places[place].id.clone(),
+        name: name.to_string(),
+        phrase: phrase.template.clone(),
+        spoken,
+    };
+    Ok((lattice, truth))
 }

@@ -208,15 +208,7 @@ fn validate_places(
                 return Err(src.error(&format!("{field}.{key}"), "must not be empty"));
             }
         }
-        if !p.name.chars().all(|c| c.is_ascii_alphabetic()) {
-            return Err(src.error(
-                &format!("{field}.name"),
-                format!(
-                    "`{}` is not syllable romaji (letters only, e.g. \"kyuukeijo\")",
-                    p.name
-                ),
-            ));
-        }
+        super::scenario::check_name(src, &format!("{field}.name"), &p.name)?;
         check_finite(src, &format!("{field}.center"), &p.center)?;
         check_positive(src, &format!("{field}.size"), p.size[0].min(p.size[1]))?;
         let rect = Rect::from_center_size(p.center, p.size);

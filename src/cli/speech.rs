@@ -1,0 +1,117 @@
+//! `spcoslam speech ...`.
+
+use super::simulate::load_scenario;
+use anyhow::{bail, Result};
+use clap::{Args, Subcommand};
+use serde::Serialize;
+use spcoslam::sim::utterance;
+use spcoslam::speech::{edit_distance, to_romaji};
+use std::path::PathBuf;
+
+/// Subcommands of `spcoslam speech`.
+#[derive(Debug, Subcommand)]
+pub enum SpeechCommand {
+    /// Print sample utterances as said and as heard, with their error rates.
+    Sample(SampleArgs),
+}
+
+/// Arguments of `spcoslam speech sample`.
+#[derive(Debug, Args)]
+pub struct SampleArgs {
+    /// Scenario file [default: the embedded scenarios/office.toml].
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Number of utterances.
+    #[arg(short = 'n', default_value_t = 10)]
+    pub count: usize,
+    /// Syllable error rate of the channel [default: the scenario's].
+    #[arg(long)]
+    pub ser: Option<f64>,
+    /// Seed [default: the scenario's].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// One JSON object per utterance instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Serialize)]
+struct Sample {
+    place: String,
+    name: String,
+    said: String,
+    heard: String,
+    n_best: Vec<(String, f64)>,
+    syllables: usize,
+    errors: usize,
+    oracle_errors: usize,
+    arcs: usize,
+}
+
+/// Runs a `spcoslam speech` subcommand.
+pub fn run(cmd: &SpeechCommand) -> Result<()> {
+    let SpeechCommand::Sample(args) = cmd;
+    let mut scenario = load_scenario(args.scenario.as_deref())?;
+    if let Some(seed) = args.seed {
+        scenario = scenario.with_seed(seed);
+    }
+    if let Some(rate) = args.ser {
+        if !(0.0..1.0).contains(&rate) {
+            bail!("--ser must be in [0, 1), got {rate}");
+        }
+        scenario.speech.channel.error_rate = rate;
+    }
+    let places = scenario.world.places.len();
+    let mut samples = Vec::with_capacity(args.count);
+    for i in 0..args.count {
+        let step = i + 1;
+        let (lattice, truth) =
+            utterance(&scenario, i % places, step.min(scenario.steps), Some(step))?;
+        let heard = lattice.best_path();
+        let n_best = lattice
+            .n_best(3)
+            .into_iter()
+            .map(|(s, p)| (to_romaji(&s), p))
+            .collect();
+        samples.push(Sample {
+            place: truth.place,
+            name: truth.name,
+            said: truth.spoken.morphemes.join("|"),
+            heard: to_romaji(&heard),
+            n_best,
+            syllables: truth.spoken.syllables.len(),
+            errors: edit_distance(&heard, &truth.spoken.syllables),
+            oracle_errors: lattice.oracle_distance(&truth.spoken.syllables),
+            arcs: lattice.arcs().len(),
+        });
+    }
+    if args.json {
+        for s in &samples {
+            println!("{}", serde_json::to_string(s)?);
+        }
+        return Ok(());
+    }
+    for (i, s) in samples.iter().enumerate() {
+        println!("{:>4}  {:<14} said  {}", i + 1, s.place, s.said);
+        println!(
+            "      {:<14} heard {}   (SER {:.2}, oracle {:.2}, {} arcs)",
+            "",
+            s.heard,
+            s.errors as f64 / s.syllables as f64,
+            s.oracle_errors as f64 / s.syllables as f64,
+            s.arcs
+        );
+    }
+    let total: usize = samples.iter().map(|s| s.syllables).sum();
+    let rate =
+        |f: fn(&Sample) -> usize| samples.iter().map(f).sum::<usize>() as f64 / total.max(1) as f64;
+    println!(
+        "{} utterances, {} syllables: 1-best SER {:.3} (configured {:.3}), lattice oracle error rate {:.3}",
+        samples.len(),
+        total,
+        rate(|s| s.errors),
+        scenario.speech.channel.error_rate,
+        rate(|s| s.oracle_errors)
+    );
+    Ok(())
+}

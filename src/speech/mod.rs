@@ -1,0 +1,26 @@
+//! The speech channel: the Japanese syllabary, carrier phrases with place names,
+//! a noisy acoustic channel producing syllable lattices, and lattice I/O.
+//!
+//! The learner never hears words, only [`Lattice`]s; the truth of each utterance
+//! ([`Spoken`]) goes to the ground truth.
+
+mod builder;
+mod channel;
+mod edit;
+mod fst;
+mod lattice;
+mod phonetics;
+mod phrases;
+mod syllabary;
+
+pub use builder::LatticeBuilder;
+pub use channel::{confuse, hear, ChannelConfig};
+pub use edit::edit_distance;
+pub use fst::{parse_fst_text, read_fst, to_fst_text, Script};
+pub use lattice::{log_sum_exp, Arc, Lattice, LatticeError};
+pub use phonetics::{distance, is_fragile};
+pub use phrases::{Part, Phrase, PhraseError, Spoken, DEFAULT_PHRASES, NAME, TEST_PHRASE};
+pub use syllabary::{
+    parse_kana, parse_romaji, parse_syllables, to_kana, to_romaji, Syllable, SyllableError, COUNT,
+    TABLE,
+};
