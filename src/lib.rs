@@ -8,6 +8,7 @@
 #![deny(missing_docs)]
 
 pub mod config;
+pub mod eval;
 pub mod grid;
 pub mod io;
 pub mod math;
@@ -15,4 +16,5 @@ pub mod render;
 pub mod rng;
 pub mod session;
 pub mod sim;
+pub mod slam;
 pub mod speech;

@@ -24,6 +24,10 @@ pub enum Channel {
     Vision = 5,
     /// The speech channel (indexed by utterance).
     Speech = 6,
+    /// SLAM particles (indexed by update × particles + particle).
+    Slam = 7,
+    /// SLAM resampling (indexed by update).
+    Resample = 8,
 }
 
 /// Words (32-bit) reserved per index inside a channel: 2³² words, 16 GiB of output.

@@ -1,7 +1,9 @@
 //! Command-line interface: argument parsing (clap) validates only; each subcommand's
 //! `run` does the work. `spcoslam` with no subcommand runs the main job.
 
+mod eval;
 mod simulate;
+mod slam;
 mod speech;
 mod world;
 
@@ -23,6 +25,11 @@ enum Command {
     /// Inspect world files.
     #[command(subcommand)]
     World(world::WorldCommand),
+    /// Run the SLAM filter on a CARMEN log or a simulated session.
+    Slam(slam::SlamArgs),
+    /// Score estimates.
+    #[command(subcommand)]
+    Eval(eval::EvalCommand),
     /// Inspect the speech channel.
     #[command(subcommand)]
     Speech(speech::SpeechCommand),
@@ -36,6 +43,8 @@ pub fn main() -> ExitCode {
         Some(Command::Simulate(args)) => simulate::run(&args),
         Some(Command::World(cmd)) => world::run(&cmd),
         Some(Command::Speech(cmd)) => speech::run(&cmd),
+        Some(Command::Slam(args)) => slam::run(&args),
+        Some(Command::Eval(cmd)) => eval::run(&cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

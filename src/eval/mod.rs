@@ -1,0 +1,3 @@
+//! Scoring estimates against ground truth.
+
+pub mod relations;

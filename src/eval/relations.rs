@@ -1,0 +1,162 @@
+//! The relation metric of Kümmerle et al. 2009 ("On measuring the accuracy of SLAM
+//! algorithms", Autonomous Robots 27): for each ground-truth relation `(i, j, δ*)`, the
+//! estimate's relative motion `δ = x_i⁻¹ ⊕ x_j` is compared with `δ*` by
+//! `ε = δ*⁻¹ ⊕ δ`; reported are mean ± sd of `|trans(ε)|` (m) and `|rot(ε)|` (deg).
+
+use crate::io::{Fields, FileError};
+use crate::math::Pose2;
+use serde::Serialize;
+use std::path::Path;
+
+/// One relation: the motion from the pose at `t1` to the pose at `t2`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Relation {
+    /// Time stamp of the first pose.
+    pub t1: f64,
+    /// Time stamp of the second pose.
+    pub t2: f64,
+    /// The relative motion, in the first pose's frame.
+    pub motion: Pose2,
+}
+
+/// Parses a relations file: `t1 t2 x y z roll pitch yaw` per line.
+pub fn parse_relations(path: &Path, text: &str) -> Result<Vec<Relation>, FileError> {
+    let mut out = Vec::new();
+    for (k, line) in text.lines().enumerate() {
+        if line.trim().is_empty() || line.trim_start().starts_with('#') {
+            continue;
+        }
+        let mut f = Fields::new(path, k + 1, line);
+        let t1 = f.next("t1")?;
+        let t2 = f.next("t2")?;
+        let x = f.next("x")?;
+        let y = f.next("y")?;
+        let _z: f64 = f.next("z")?;
+        let _roll: f64 = f.next("roll")?;
+        let _pitch: f64 = f.next("pitch")?;
+        let yaw = f.next("yaw")?;
+        f.end()?;
+        out.push(Relation {
+            t1,
+            t2,
+            motion: Pose2::new(x, y, yaw),
+        });
+    }
+    Ok(out)
+}
+
+/// Mean and standard deviation of the relation errors.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RelationScore {
+    /// Relations scored.
+    pub relations: usize,
+    /// Relations whose time stamps were not in the trajectory.
+    pub unmatched: usize,
+    /// Mean translational error (m).
+    pub translation_mean: f64,
+    /// Its standard deviation (m).
+    pub translation_sd: f64,
+    /// Mean rotational error (deg).
+    pub rotation_mean: f64,
+    /// Its standard deviation (deg).
+    pub rotation_sd: f64,
+}
+
+/// Scores `trajectory` (time-stamped poses, any order) against `relations`, matching
+/// time stamps within `tolerance` seconds.
+pub fn score_relations(
+    trajectory: &[(f64, Pose2)],
+    relations: &[Relation],
+    tolerance: f64,
+) -> RelationScore {
+    let mut sorted: Vec<(f64, Pose2)> = trajectory.to_vec();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let find = |t: f64| {
+        let i = sorted.partition_point(|(s, _)| *s < t);
+        [i.checked_sub(1), Some(i)]
+            .into_iter()
+            .flatten()
+            .filter_map(|k| sorted.get(k))
+            .filter(|(s, _)| (s - t).abs() <= tolerance)
+            .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
+            .map(|(_, p)| *p)
+    };
+    let mut trans = Vec::new();
+    let mut rot = Vec::new();
+    let mut unmatched = 0;
+    for r in relations {
+        let (Some(a), Some(b)) = (find(r.t1), find(r.t2)) else {
+            unmatched += 1;
+            continue;
+        };
+        let e = r.motion.between(&a.between(&b));
+        trans.push(e.translation_norm());
+        rot.push(e.theta.abs().to_degrees());
+    }
+    let (tm, ts) = mean_sd(&trans);
+    let (rm, rs) = mean_sd(&rot);
+    RelationScore {
+        relations: trans.len(),
+        unmatched,
+        translation_mean: tm,
+        translation_sd: ts,
+        rotation_mean: rm,
+        rotation_sd: rs,
+    }
+}
+
+/// Mean and (population) standard deviation; NaN for no values.
+pub fn mean_sd(v: &[f64]) -> (f64, f64) {
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    (
+        m,
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_a_hand_computed_example() {
+        // Estimate: start at the origin, then 1 m ahead but turned 0.1 rad, then 2 m ahead.
+        let traj = vec![
+            (0.0, Pose2::new(0.0, 0.0, 0.0)),
+            (1.0, Pose2::new(1.0, 0.0, 0.1)),
+            (2.0, Pose2::new(2.0, 0.0, 0.0)),
+        ];
+        // Truth: 1 m straight ahead without turning, twice.
+        let rels = vec![
+            Relation {
+                t1: 0.0,
+                t2: 1.0,
+                motion: Pose2::new(1.0, 0.0, 0.0),
+            },
+            Relation {
+                t1: 1.0,
+                t2: 2.0,
+                motion: Pose2::new(1.0, 0.0, 0.0),
+            },
+            Relation {
+                t1: 5.0,
+                t2: 6.0,
+                motion: Pose2::new(1.0, 0.0, 0.0),
+            },
+        ];
+        let s = score_relations(&traj, &rels, 1e-6);
+        assert_eq!((s.relations, s.unmatched), (2, 1));
+        // Relation 1: δ = (1, 0, 0.1), ε = (0, 0, 0.1): 0 m, 5.7296 deg.
+        // Relation 2: δ = x1⁻¹ ⊕ x2 = (cos 0.1, −sin 0.1, −0.1); ε = δ* ⁻¹ ⊕ δ =
+        //   (cos 0.1 − 1, −sin 0.1, −0.1): |t| = sqrt((1 − cos 0.1)² + sin² 0.1).
+        let t2 = ((1.0 - 0.1f64.cos()).powi(2) + 0.1f64.sin().powi(2)).sqrt();
+        assert!((s.translation_mean - t2 / 2.0).abs() < 1e-12);
+        assert!((s.translation_sd - t2 / 2.0).abs() < 1e-12);
+        assert!((s.rotation_mean - 0.1f64.to_degrees()).abs() < 1e-9);
+        assert!(s.rotation_sd.abs() < 1e-9);
+    }
+}

@@ -1,0 +1,371 @@
+//! The Rao-Blackwellized particle filter: the SLAM part of SpCoSLAM's Algorithm 1.
+
+use super::map::OccupancyMap;
+use super::matcher::{fit_proposal, Likelihood, PoseGaussian};
+use super::motion::{motion_log_prior, sample_motion_model};
+use super::params::{ParamError, SlamParams};
+use super::resample::{effective_sample_size, normalized_weights, systematic_resample};
+use super::scan::{BeamTable, PreparedScan};
+use crate::io::carmen::LaserGeometry;
+use crate::math::Pose2;
+use crate::rng::{stream, Channel};
+use rand::{Rng, RngExt};
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+
+/// One hypothesis: a pose, a map, a log-weight and its place in the trajectory tree.
+#[derive(Debug, Clone)]
+pub struct Particle {
+    /// Pose at the last update.
+    pub pose: Pose2,
+    /// Unnormalised log-weight (normalised so that the maximum is 0 after each update).
+    pub log_weight: f64,
+    /// The particle's own map.
+    pub map: OccupancyMap,
+    /// Its latest node in the trajectory tree.
+    pub node: usize,
+}
+
+/// A node of the trajectory tree: the pose a particle had at one update.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathNode {
+    /// Pose.
+    pub pose: Pose2,
+    /// Update index.
+    pub update: usize,
+    /// The node of the same lineage at the previous update.
+    pub parent: Option<usize>,
+}
+
+/// Counters of a run.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct FilterStats {
+    /// Filter updates done.
+    pub updates: usize,
+    /// Particle updates where matching failed and the motion sample was kept.
+    pub fallbacks: usize,
+    /// Resamplings done.
+    pub resamplings: usize,
+    /// N_eff after each update, before resampling.
+    pub effective_sample_sizes: Vec<f64>,
+}
+
+/// Why the filter cannot be built or fed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SlamError {
+    /// A parameter is out of range.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// A scan has another number of beams than the laser.
+    #[error("scan has {got} beams, the laser {want}")]
+    BeamCount {
+        /// In the scan.
+        got: usize,
+        /// Of the laser.
+        want: usize,
+    },
+    /// A factor vector has the wrong length.
+    #[error("{got} weight factors for {want} particles")]
+    FactorCount {
+        /// Given.
+        got: usize,
+        /// Particles.
+        want: usize,
+    },
+}
+
+/// The grid-based FastSLAM 2.0 filter.
+#[derive(Debug, Clone)]
+pub struct ParticleFilter {
+    params: SlamParams,
+    table: BeamTable,
+    laser: Pose2,
+    seed: u64,
+    particles: Vec<Particle>,
+    tree: Vec<PathNode>,
+    /// Odometry reading at each update.
+    update_odometry: Vec<Pose2>,
+    stats: FilterStats,
+}
+
+impl ParticleFilter {
+    /// A filter for a laser of `beams` rays with `geometry`, mounted at `laser` in the
+    /// robot frame; every random draw comes from streams of `seed`.
+    pub fn new(
+        params: SlamParams,
+        geometry: LaserGeometry,
+        beams: usize,
+        laser: Pose2,
+        seed: u64,
+    ) -> Result<Self, SlamError> {
+        params.validate()?;
+        Ok(Self {
+            table: BeamTable::new(geometry, beams),
+            params,
+            laser,
+            seed,
+            particles: Vec::new(),
+            tree: Vec::new(),
+            update_odometry: Vec::new(),
+            stats: FilterStats::default(),
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SlamParams {
+        &self.params
+    }
+
+    /// The particles (empty before the first scan).
+    pub fn particles(&self) -> &[Particle] {
+        &self.particles
+    }
+
+    /// The laser's per-beam table.
+    pub fn beam_table(&self) -> &BeamTable {
+        &self.table
+    }
+
+    /// The laser's pose in the robot frame.
+    pub fn laser(&self) -> &Pose2 {
+        &self.laser
+    }
+
+    /// Counters so far.
+    pub fn stats(&self) -> &FilterStats {
+        &self.stats
+    }
+
+    /// Odometry reading at the last update, if any.
+    pub fn last_update_odometry(&self) -> Option<Pose2> {
+        self.update_odometry.last().copied()
+    }
+
+    /// Whether the odometry has moved past the update thresholds since the last update.
+    pub fn needs_update(&self, odometry: &Pose2) -> bool {
+        match self.last_update_odometry() {
+            None => true,
+            Some(last) => {
+                let u = last.between(odometry);
+                u.translation_norm() >= self.params.linear_update
+                    || u.theta.abs() >= self.params.angular_update
+            }
+        }
+    }
+
+    /// The particle of highest weight.
+    pub fn best_index(&self) -> usize {
+        self.particles
+            .iter()
+            .enumerate()
+            .max_by(|a, b| {
+                a.1.log_weight
+                    .total_cmp(&b.1.log_weight)
+                    .then(b.0.cmp(&a.0))
+            })
+            .map_or(0, |(i, _)| i)
+    }
+
+    /// The pose of particle `i` at the time of `odometry`: its pose at the last update
+    /// moved by the odometry since.
+    pub fn pose_at(&self, i: usize, odometry: &Pose2) -> Pose2 {
+        let last = self.last_update_odometry().unwrap_or(*odometry);
+        self.particles[i].pose.compose(&last.between(odometry))
+    }
+
+    /// One filter update (Algorithm 1, lines 5–10 and 16, for every particle in parallel):
+    /// `sample_motion_model`, `scan_matching`, the improved proposal and `measurement_model`
+    /// (ω_z), and `updated_occupancy_grid`. Weights are left unresampled, so other factors
+    /// can be multiplied in ([`ParticleFilter::add_log_weights`]) before
+    /// [`ParticleFilter::resample_if_needed`].
+    pub fn update(&mut self, odometry: Pose2, ranges: &[f32]) -> Result<(), SlamError> {
+        if ranges.len() != self.table.beams() {
+            return Err(SlamError::BeamCount {
+                got: ranges.len(),
+                want: self.table.beams(),
+            });
+        }
+        let p = self.params;
+        let scan = PreparedScan::new(
+            ranges,
+            &self.table,
+            &self.laser,
+            p.usable_range,
+            p.beam_stride,
+        );
+        let update = self.update_odometry.len();
+        match self.last_update_odometry() {
+            None => {
+                let mut map = OccupancyMap::new(p.resolution);
+                integrate_scan(&mut map, &odometry, &scan);
+                self.particles = (0..p.particles)
+                    .map(|_| Particle {
+                        pose: odometry,
+                        log_weight: 0.0,
+                        map: map.clone(),
+                        node: 0,
+                    })
+                    .collect();
+            }
+            Some(last) => {
+                let u = last.between(&odometry);
+                let seed = self.seed;
+                let fallbacks: usize = self
+                    .particles
+                    .par_iter_mut()
+                    .enumerate()
+                    .map(|(i, particle)| {
+                        let mut rng =
+                            stream(seed, Channel::Slam, (update * p.particles + i) as u64);
+                        update_particle(particle, &u, &scan, &p, &mut rng)
+                    })
+                    .filter(|&fell_back| fell_back)
+                    .count();
+                self.stats.fallbacks += fallbacks;
+            }
+        }
+        for particle in &mut self.particles {
+            let parent = (update > 0).then_some(particle.node);
+            self.tree.push(PathNode {
+                pose: particle.pose,
+                update,
+                parent,
+            });
+            particle.node = self.tree.len() - 1;
+        }
+        self.update_odometry.push(odometry);
+        let max = self
+            .particles
+            .iter()
+            .map(|q| q.log_weight)
+            .fold(f64::NEG_INFINITY, f64::max);
+        for q in &mut self.particles {
+            q.log_weight -= max;
+        }
+        self.stats.updates += 1;
+        Ok(())
+    }
+
+    /// Multiplies other factors into the weights: `log w_i += factors[i]`.
+    pub fn add_log_weights(&mut self, factors: &[f64]) -> Result<(), SlamError> {
+        if factors.len() != self.particles.len() {
+            return Err(SlamError::FactorCount {
+                got: factors.len(),
+                want: self.particles.len(),
+            });
+        }
+        for (q, f) in self.particles.iter_mut().zip(factors) {
+            q.log_weight += f;
+        }
+        Ok(())
+    }
+
+    /// Normalised weights of the particles.
+    pub fn weights(&self) -> Vec<f64> {
+        normalized_weights(
+            &self
+                .particles
+                .iter()
+                .map(|q| q.log_weight)
+                .collect::<Vec<_>>(),
+        )
+    }
+
+    /// Systematic resampling when `N_eff < resample_threshold · R` (Algorithm 1, lines
+    /// 22–25); returns the ancestor index of each new particle, or `None` if no
+    /// resampling was needed. Resampled particles restart with equal weights.
+    pub fn resample_if_needed(&mut self) -> Option<Vec<usize>> {
+        let w = self.weights();
+        let n_eff = effective_sample_size(&w);
+        self.stats.effective_sample_sizes.push(n_eff);
+        if n_eff >= self.params.resample_threshold * self.particles.len() as f64 {
+            return None;
+        }
+        let mut rng = stream(self.seed, Channel::Resample, self.stats.updates as u64);
+        let ancestors = systematic_resample(&w, rng.random::<f64>());
+        self.particles = ancestors
+            .iter()
+            .map(|&a| Particle {
+                log_weight: 0.0,
+                ..self.particles[a].clone()
+            })
+            .collect();
+        self.stats.resamplings += 1;
+        Some(ancestors)
+    }
+
+    /// The whole path of particle `i`: `(update index, pose, odometry at that update)`.
+    pub fn path(&self, i: usize) -> Vec<(usize, Pose2, Pose2)> {
+        let mut out = Vec::new();
+        let mut node = self.particles.get(i).map(|q| q.node);
+        while let Some(n) = node {
+            let p = self.tree[n];
+            out.push((p.update, p.pose, self.update_odometry[p.update]));
+            node = p.parent;
+        }
+        out.reverse();
+        out
+    }
+}
+
+/// The particle part of one update; returns whether matching failed.
+fn update_particle<R: Rng + ?Sized>(
+    particle: &mut Particle,
+    u: &Pose2,
+    scan: &PreparedScan,
+    p: &SlamParams,
+    rng: &mut R,
+) -> bool {
+    let previous = particle.pose;
+    let predicted = sample_motion_model(&previous, u, &p.motion, rng);
+    let likelihood = Likelihood::new(&particle.map, scan, p);
+    let best = likelihood.scan_matching(predicted, p);
+    let fell_back = best.matched < p.min_matched;
+    if fell_back {
+        particle.pose = predicted;
+        particle.log_weight += likelihood.evaluate(&predicted).0;
+    } else {
+        let prior = |x: &Pose2| motion_log_prior(&previous, u, x, &p.motion, p.min_motion_sigma);
+        let (gaussian, log_eta) = fit_proposal(&likelihood, &best.pose, prior, p);
+        particle.pose = sample_pose(&gaussian, rng);
+        particle.log_weight += log_eta;
+    }
+    integrate_scan(&mut particle.map, &particle.pose.clone(), scan);
+    fell_back
+}
+
+/// `updated_occupancy_grid`: every usable beam of `scan` traced from the laser at `pose`.
+pub fn integrate_scan(map: &mut OccupancyMap, pose: &Pose2, scan: &PreparedScan) {
+    let origin = pose.transform_point(scan.origin);
+    for &q in &scan.points {
+        map.integrate_beam(origin, pose.transform_point(q), true);
+    }
+}
+
+/// A draw from the pose Gaussian (Cholesky factor of its covariance; directions of zero
+/// variance stay at the mean).
+fn sample_pose<R: Rng + ?Sized>(g: &PoseGaussian, rng: &mut R) -> Pose2 {
+    let c = &g.covariance;
+    let mut l = [[0.0f64; 3]; 3];
+    for i in 0..3 {
+        for j in 0..=i {
+            let sum: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
+            if i == j {
+                let d = c[i][i] - sum;
+                l[i][j] = if d > 1e-18 { d.sqrt() } else { 0.0 };
+            } else if l[j][j] > 0.0 {
+                l[i][j] = (c[i][j] - sum) / l[j][j];
+            }
+        }
+    }
+    let z: [f64; 3] = [
+        StandardNormal.sample(rng),
+        StandardNormal.sample(rng),
+        StandardNormal.sample(rng),
+    ];
+    let mut d = [0.0; 3];
+    for i in 0..3 {
+        d[i] = (0..=i).map(|k| l[i][k] * z[k]).sum();
+    }
+    Pose2::new(g.mean.x + d[0], g.mean.y + d[1], g.mean.theta + d[2])
+}

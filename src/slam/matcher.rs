@@ -1,0 +1,203 @@
+//! `scan_matching` and `measurement_model` against a particle's own map.
+//!
+//! Beam likelihood (a likelihood field, Thrun, Burgard & Fox, *Probabilistic Robotics*
+//! §6.4, with gmapping's mean-hit-point surface): for an end point `e`, `d` is the
+//! distance to the nearest mean hit point of a surface cell in the 3 × 3 cells around
+//! `e`, and `p(e) = (1 − z_rand) · N(d; 0, σ_hit) + z_rand / r_usable` (`d = ∞`, only
+//! the uniform term, when no surface is near). `log p(z | x)` sums over the likelihood
+//! beams.
+//!
+//! The optimum is found by gmapping's hill climbing (±x, ±y, ±θ moves, steps halved when
+//! nothing improves). Around it, the FastSLAM 2.0 improved proposal (Grisetti, Stachniss
+//! & Burgard 2007, eqs. 9–12) evaluates `p(z | x_j) · p(x_j | x_{t−1}, u)` on a 3×3×3 grid,
+//! fits a Gaussian to it and samples the new pose; the particle's weight is multiplied by
+//! the normaliser `η = Σ_j p(z | x_j) p(x_j | x_{t−1}, u)`.
+
+use super::map::OccupancyMap;
+use super::params::SlamParams;
+use super::scan::PreparedScan;
+use crate::math::{normalize_angle, Pose2};
+use crate::speech::log_sum_exp;
+
+/// The log-likelihood model of one scan against one map.
+pub struct Likelihood<'a> {
+    map: &'a OccupancyMap,
+    scan: &'a PreparedScan,
+    inv_two_sigma2: f64,
+    log_hit_norm: f64,
+    log_random: f64,
+    occupied: f64,
+}
+
+/// The outcome of matching one scan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Match {
+    /// The optimum pose.
+    pub pose: Pose2,
+    /// `log p(z | pose)`.
+    pub log_likelihood: f64,
+    /// Fraction of likelihood beams with a surface near their end point.
+    pub matched: f64,
+}
+
+impl<'a> Likelihood<'a> {
+    /// The model of `scan` against `map` with `params`' beam model.
+    pub fn new(map: &'a OccupancyMap, scan: &'a PreparedScan, params: &SlamParams) -> Self {
+        let s = params.hit_sigma;
+        let z = params.random_weight;
+        Self {
+            map,
+            scan,
+            inv_two_sigma2: 1.0 / (2.0 * s * s),
+            log_hit_norm: ((1.0 - z) / ((2.0 * std::f64::consts::PI).sqrt() * s)).ln(),
+            log_random: (z / params.usable_range).ln(),
+            occupied: params.occupied_threshold,
+        }
+    }
+
+    /// Squared distance from `e` to the nearest surface mean hit point in the 3 × 3 cells
+    /// around it, if any.
+    #[inline]
+    fn nearest_surface(&self, e: [f64; 2]) -> Option<f64> {
+        let c = self.map.cell_of(e);
+        let mut best = f64::INFINITY;
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                if let Some(cell) = self.map.cell([c[0] + dx, c[1] + dy]) {
+                    if cell.hits > 0
+                        && f64::from(cell.hits) > self.occupied * f64::from(cell.visits)
+                    {
+                        let m = cell.mean_hit();
+                        let d2 = (m[0] - e[0]).powi(2) + (m[1] - e[1]).powi(2);
+                        best = best.min(d2);
+                    }
+                }
+            }
+        }
+        best.is_finite().then_some(best)
+    }
+
+    /// `log p(z | x)` and the fraction of beams that found a surface.
+    pub fn evaluate(&self, x: &Pose2) -> (f64, f64) {
+        let (s, c) = x.theta.sin_cos();
+        let mut total = 0.0;
+        let mut matched = 0usize;
+        for &k in &self.scan.likelihood_beams {
+            let p = self.scan.points[k];
+            let e = [x.x + c * p[0] - s * p[1], x.y + s * p[0] + c * p[1]];
+            total += match self.nearest_surface(e) {
+                Some(d2) => {
+                    matched += 1;
+                    log_sum_exp(
+                        self.log_hit_norm - d2 * self.inv_two_sigma2,
+                        self.log_random,
+                    )
+                }
+                None => self.log_random,
+            };
+        }
+        let n = self.scan.likelihood_beams.len().max(1);
+        (total, matched as f64 / n as f64)
+    }
+
+    /// `scan_matching`: hill climbing from `start` to a local optimum of `log p(z | x)`.
+    pub fn scan_matching(&self, start: Pose2, params: &SlamParams) -> Match {
+        let (mut best, mut matched) = self.evaluate(&start);
+        let mut pose = start;
+        let [mut step_xy, mut step_theta] = params.search_step;
+        let mut refinements = 0;
+        while refinements < params.refinements {
+            let moves = [
+                Pose2::new(pose.x + step_xy, pose.y, pose.theta),
+                Pose2::new(pose.x - step_xy, pose.y, pose.theta),
+                Pose2::new(pose.x, pose.y + step_xy, pose.theta),
+                Pose2::new(pose.x, pose.y - step_xy, pose.theta),
+                Pose2::new(pose.x, pose.y, pose.theta + step_theta),
+                Pose2::new(pose.x, pose.y, pose.theta - step_theta),
+            ];
+            let mut improved = false;
+            for m in moves {
+                let (l, f) = self.evaluate(&m);
+                if l > best {
+                    best = l;
+                    matched = f;
+                    pose = m;
+                    improved = true;
+                }
+            }
+            if !improved {
+                step_xy /= 2.0;
+                step_theta /= 2.0;
+                refinements += 1;
+            }
+        }
+        Match {
+            pose,
+            log_likelihood: best,
+            matched,
+        }
+    }
+}
+
+/// A Gaussian over poses: mean and 3 × 3 covariance of (x, y, θ).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseGaussian {
+    /// Mean.
+    pub mean: Pose2,
+    /// Covariance, row-major over (x, y, θ).
+    pub covariance: [[f64; 3]; 3],
+}
+
+/// The improved proposal around `optimum`: evaluates `log p(z | x_j) + log_prior(x_j)` on
+/// the 3×3×3 grid, returns the fitted Gaussian and `log η`.
+pub fn fit_proposal(
+    likelihood: &Likelihood,
+    optimum: &Pose2,
+    log_prior: impl Fn(&Pose2) -> f64,
+    params: &SlamParams,
+) -> (PoseGaussian, f64) {
+    let [dxy, dth] = params.proposal_step;
+    let mut samples: Vec<([f64; 3], f64)> = Vec::with_capacity(27);
+    for i in -1..=1 {
+        for j in -1..=1 {
+            for k in -1..=1 {
+                let offset = [f64::from(i) * dxy, f64::from(j) * dxy, f64::from(k) * dth];
+                let x = Pose2::new(
+                    optimum.x + offset[0],
+                    optimum.y + offset[1],
+                    optimum.theta + offset[2],
+                );
+                let (l, _) = likelihood.evaluate(&x);
+                samples.push((offset, l + log_prior(&x)));
+            }
+        }
+    }
+    let log_eta = samples
+        .iter()
+        .fold(f64::NEG_INFINITY, |m, (_, l)| log_sum_exp(m, *l));
+    let mut mean = [0.0; 3];
+    for (o, l) in &samples {
+        let w = (l - log_eta).exp();
+        for a in 0..3 {
+            mean[a] += w * o[a];
+        }
+    }
+    let mut cov = [[0.0; 3]; 3];
+    for (o, l) in &samples {
+        let w = (l - log_eta).exp();
+        for a in 0..3 {
+            for b in 0..3 {
+                cov[a][b] += w * (o[a] - mean[a]) * (o[b] - mean[b]);
+            }
+        }
+    }
+    let gaussian = PoseGaussian {
+        mean: Pose2::new(
+            optimum.x + mean[0],
+            optimum.y + mean[1],
+            normalize_angle(optimum.theta + mean[2]),
+        ),
+        covariance: cov,
+    };
+    (gaussian, log_eta)
+}

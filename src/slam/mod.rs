@@ -1,0 +1,31 @@
+//! Grid-based FastSLAM 2.0 (Montemerlo et al. 2003; Grisetti, Stachniss & Burgard 2007),
+//! the SLAM half of SpCoSLAM: a Rao-Blackwellized particle filter with one occupancy map
+//! per particle, maps shared between particles in copy-on-write patches, particles
+//! updated in parallel, each from its own random stream.
+//!
+//! One update ([`ParticleFilter::update`]), per particle:
+//! 1. `sample_motion_model` — the previous pose moved by noisy odometry;
+//! 2. `scan_matching` — hill climbing on the scan likelihood against the particle's map;
+//! 3. the improved proposal — a Gaussian fitted to likelihood × motion prior around the
+//!    optimum, sampled; `measurement_model`: ω_z = the proposal's normaliser;
+//! 4. `updated_occupancy_grid` — the scan traced into the particle's map.
+//!
+//! Then other weight factors may be added, and [`ParticleFilter::resample_if_needed`].
+
+mod filter;
+mod map;
+mod matcher;
+mod motion;
+mod params;
+mod resample;
+mod run;
+mod scan;
+
+pub use filter::{integrate_scan, FilterStats, Particle, ParticleFilter, PathNode, SlamError};
+pub use map::{Cell, OccupancyMap};
+pub use matcher::{fit_proposal, Likelihood, Match, PoseGaussian};
+pub use motion::{motion_log_prior, sample_motion_model};
+pub use params::{ParamError, SlamParams};
+pub use resample::{effective_sample_size, normalized_weights, systematic_resample};
+pub use run::{map_server_grid, run_scans, RunOutput, ScanInput};
+pub use scan::{BeamTable, PreparedScan};

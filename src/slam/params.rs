@@ -1,0 +1,149 @@
+//! Parameters of the SLAM filter, with gmapping's defaults where it has one.
+
+use crate::math::MotionNoise;
+use serde::{Deserialize, Serialize};
+
+/// Everything the filter can be tuned with.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SlamParams {
+    /// Number of particles R.
+    pub particles: usize,
+    /// Map cell side (m).
+    pub resolution: f64,
+    /// Travel (m) since the last update that triggers an update.
+    pub linear_update: f64,
+    /// Turn (rad) since the last update that triggers an update.
+    pub angular_update: f64,
+    /// Resample when N_eff < `resample_threshold` · R.
+    pub resample_threshold: f64,
+    /// Odometry noise of `sample_motion_model` (gmapping's srr, srt, str, stt).
+    pub motion: MotionNoise,
+    /// Least motion standard deviations (m, rad) used in the proposal's motion prior,
+    /// for updates forced after almost no motion.
+    pub min_motion_sigma: [f64; 2],
+    /// Beams beyond this range (m) are not used.
+    pub usable_range: f64,
+    /// Use every `beam_stride`-th beam in the likelihood (beams far apart are closer to
+    /// independent, which the product of beam likelihoods assumes).
+    pub beam_stride: usize,
+    /// Standard deviation of a beam end point around the surface (m).
+    pub hit_sigma: f64,
+    /// Weight of the uniform "random reading" component of a beam's likelihood.
+    pub random_weight: f64,
+    /// A cell is a surface if hits / visits exceeds this.
+    pub occupied_threshold: f64,
+    /// Initial hill-climbing steps (m, rad), halved when no move improves.
+    pub search_step: [f64; 2],
+    /// Number of step halvings before the search stops.
+    pub refinements: usize,
+    /// Matching fails (and the motion sample is kept) when fewer than this fraction of
+    /// the beams match a surface at the optimum.
+    pub min_matched: f64,
+    /// Spacing (m, rad) of the 3×3×3 grid around the optimum on which the proposal
+    /// Gaussian is fitted.
+    pub proposal_step: [f64; 2],
+}
+
+impl Default for SlamParams {
+    fn default() -> Self {
+        Self {
+            particles: 30,
+            resolution: 0.05,
+            linear_update: 1.0,
+            angular_update: 0.5,
+            resample_threshold: 0.5,
+            motion: MotionNoise::default(),
+            min_motion_sigma: [0.01, 0.005],
+            usable_range: 30.0,
+            beam_stride: 2,
+            hit_sigma: 0.05,
+            random_weight: 0.1,
+            occupied_threshold: 0.25,
+            search_step: [0.05, 0.05],
+            refinements: 5,
+            min_matched: 0.1,
+            proposal_step: [0.02, 0.01],
+        }
+    }
+}
+
+/// A parameter that cannot work.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("slam parameter `{name}` = {value}: {reason}")]
+pub struct ParamError {
+    /// The parameter.
+    pub name: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// Why it is refused.
+    pub reason: &'static str,
+}
+
+impl SlamParams {
+    /// Checks every parameter.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let positive = [
+            ("resolution", self.resolution),
+            ("usable_range", self.usable_range),
+            ("hit_sigma", self.hit_sigma),
+            ("min_motion_sigma[0]", self.min_motion_sigma[0]),
+            ("min_motion_sigma[1]", self.min_motion_sigma[1]),
+            ("search_step[0]", self.search_step[0]),
+            ("search_step[1]", self.search_step[1]),
+            ("proposal_step[0]", self.proposal_step[0]),
+            ("proposal_step[1]", self.proposal_step[1]),
+        ];
+        for (name, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ParamError {
+                    name,
+                    value,
+                    reason: "must be positive",
+                });
+            }
+        }
+        if self.particles == 0 {
+            return Err(ParamError {
+                name: "particles",
+                value: 0.0,
+                reason: "at least one particle is needed",
+            });
+        }
+        if self.beam_stride == 0 {
+            return Err(ParamError {
+                name: "beam_stride",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        let fractions = [
+            ("resample_threshold", self.resample_threshold),
+            ("random_weight", self.random_weight),
+            ("occupied_threshold", self.occupied_threshold),
+            ("min_matched", self.min_matched),
+        ];
+        for (name, value) in fractions {
+            if !(0.0..=1.0).contains(&value) {
+                return Err(ParamError {
+                    name,
+                    value,
+                    reason: "must be in [0, 1]",
+                });
+            }
+        }
+        for (name, value) in [
+            ("linear_update", self.linear_update),
+            ("angular_update", self.angular_update),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(ParamError {
+                    name,
+                    value,
+                    reason: "must be zero or positive",
+                });
+            }
+        }
+        Ok(())
+    }
+}

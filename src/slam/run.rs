@@ -1,0 +1,155 @@
+//! Running the filter over a stream of scans (a CARMEN log or a simulated session).
+
+use super::filter::{FilterStats, ParticleFilter, SlamError};
+use super::map::OccupancyMap;
+use super::matcher::Likelihood;
+use super::scan::PreparedScan;
+use crate::grid::{Grid, GridGeometry};
+use crate::io::map_server::{FREE, OCCUPIED, UNKNOWN};
+use crate::math::Pose2;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// One scan of the input stream.
+#[derive(Debug, Clone, Copy)]
+pub struct ScanInput<'a> {
+    /// Time stamp (s).
+    pub timestamp: f64,
+    /// Odometry reading.
+    pub odometry: Pose2,
+    /// Ranges.
+    pub ranges: &'a [f32],
+    /// Update now whatever the travel (a teaching event).
+    pub force: bool,
+}
+
+/// What a run produces.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// The final best particle's path, one pose per input scan.
+    pub scan_poses: Vec<(f64, Pose2)>,
+    /// The same path at update scans only.
+    pub update_poses: Vec<(f64, Pose2)>,
+    /// The online estimate: at each update, the then-best particle's pose.
+    pub online: Vec<(f64, Pose2)>,
+    /// Wall time of each filter update, resampling included (s).
+    pub update_seconds: Vec<f64>,
+    /// The final best particle's map.
+    pub map: OccupancyMap,
+    /// Filter counters.
+    pub stats: FilterStats,
+}
+
+/// Runs `filter` over `scans`; `progress(done, total)` is called after each scan.
+pub fn run_scans<'a>(
+    mut filter: ParticleFilter,
+    scans: &[ScanInput<'a>],
+    progress: &dyn Fn(usize, usize),
+) -> Result<RunOutput, SlamError> {
+    let mut last_update = Vec::with_capacity(scans.len());
+    let mut is_update = Vec::with_capacity(scans.len());
+    let mut update_stamps = Vec::new();
+    let mut online = Vec::new();
+    let mut update_seconds = Vec::new();
+    for (k, s) in scans.iter().enumerate() {
+        let update = s.force || filter.needs_update(&s.odometry);
+        is_update.push(update);
+        if update {
+            let started = Instant::now();
+            filter.update(s.odometry, s.ranges)?;
+            filter.resample_if_needed();
+            update_seconds.push(started.elapsed().as_secs_f64());
+            update_stamps.push(s.timestamp);
+            let best = filter.best_index();
+            online.push((s.timestamp, filter.particles()[best].pose));
+        }
+        last_update.push(update_stamps.len().saturating_sub(1));
+        if k % 64 == 0 || k + 1 == scans.len() {
+            progress(k + 1, scans.len());
+        }
+    }
+    let best = filter.best_index();
+    let path = filter.path(best);
+    let map = filter
+        .particles()
+        .get(best)
+        .map(|p| p.map.clone())
+        .unwrap_or_else(|| OccupancyMap::new(filter.params().resolution));
+    // Scans between updates: the odometry since the last update, then localized in the
+    // final map (a smoothing step: the filter itself only sees update scans).
+    let params = *filter.params();
+    let scan_poses = scans
+        .par_iter()
+        .zip(&last_update)
+        .zip(&is_update)
+        .map(|((s, &u), &update)| {
+            let (_, pose, odom) = path[u];
+            let dead_reckoned = pose.compose(&odom.between(&s.odometry));
+            if update {
+                return (s.timestamp, dead_reckoned);
+            }
+            let prepared = PreparedScan::new(
+                s.ranges,
+                filter.beam_table(),
+                filter.laser(),
+                params.usable_range,
+                params.beam_stride,
+            );
+            let m = Likelihood::new(&map, &prepared, &params).scan_matching(dead_reckoned, &params);
+            (
+                s.timestamp,
+                if m.matched >= params.min_matched {
+                    m.pose
+                } else {
+                    dead_reckoned
+                },
+            )
+        })
+        .collect();
+    let update_poses = path
+        .iter()
+        .zip(&update_stamps)
+        .map(|((_, pose, _), &t)| (t, *pose))
+        .collect();
+    Ok(RunOutput {
+        scan_poses,
+        update_poses,
+        online,
+        update_seconds,
+        map,
+        stats: filter.stats().clone(),
+    })
+}
+
+/// The map as map_server values: occupied where `hits / visits > threshold`, free where
+/// visited otherwise, unknown elsewhere.
+pub fn map_server_grid(map: &OccupancyMap, threshold: f64) -> Grid<u8> {
+    let Some((lo, hi)) = map.bounds() else {
+        let geometry = GridGeometry {
+            origin: [0.0, 0.0],
+            resolution: map.resolution(),
+            width: 1,
+            height: 1,
+        };
+        return Grid::filled(geometry, UNKNOWN);
+    };
+    let r = map.resolution();
+    let geometry = GridGeometry {
+        origin: [lo[0] as f64 * r, lo[1] as f64 * r],
+        resolution: r,
+        width: (hi[0] - lo[0] + 1) as usize,
+        height: (hi[1] - lo[1] + 1) as usize,
+    };
+    let mut grid = Grid::filled(geometry, UNKNOWN);
+    for j in 0..geometry.height {
+        for i in 0..geometry.width {
+            if let Some(occ) = map
+                .cell([lo[0] + i as i64, lo[1] + j as i64])
+                .and_then(|c| c.occupancy())
+            {
+                grid.cells[geometry.index(i, j)] = if occ > threshold { OCCUPIED } else { FREE };
+            }
+        }
+    }
+    grid
+}

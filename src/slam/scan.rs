@@ -1,0 +1,78 @@
+//! A laser scan prepared once per update: the end point of every usable beam in the
+//! robot's frame, from per-beam precomputed sin/cos.
+
+use crate::io::carmen::LaserGeometry;
+use crate::math::Pose2;
+
+/// Per-beam cos/sin of a laser's ray angles (relative to the laser), computed once.
+#[derive(Debug, Clone)]
+pub struct BeamTable {
+    geometry: LaserGeometry,
+    cos_sin: Vec<[f64; 2]>,
+}
+
+impl BeamTable {
+    /// The table for `beams` rays of `geometry`.
+    pub fn new(geometry: LaserGeometry, beams: usize) -> Self {
+        let cos_sin = (0..beams)
+            .map(|k| {
+                let a = geometry.start_angle + k as f64 * geometry.increment;
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        Self { geometry, cos_sin }
+    }
+
+    /// Number of rays.
+    pub fn beams(&self) -> usize {
+        self.cos_sin.len()
+    }
+
+    /// The laser's geometry.
+    pub fn geometry(&self) -> &LaserGeometry {
+        &self.geometry
+    }
+}
+
+/// The usable returns of one scan, as points in the robot frame.
+#[derive(Debug, Clone, Default)]
+pub struct PreparedScan {
+    /// End points of every usable return (for the map update).
+    pub points: Vec<[f64; 2]>,
+    /// Indices into `points` of the beams used in the likelihood.
+    pub likelihood_beams: Vec<usize>,
+    /// The laser's position in the robot frame.
+    pub origin: [f64; 2],
+}
+
+impl PreparedScan {
+    /// Keeps returns that are finite, positive, below the laser's maximum range and
+    /// within `usable_range`; NaN, ∞, zero and max-range readings mean "no return".
+    /// `laser` is the laser's pose in the robot frame.
+    pub fn new(
+        ranges: &[f32],
+        table: &BeamTable,
+        laser: &Pose2,
+        usable_range: f64,
+        stride: usize,
+    ) -> Self {
+        let max = table.geometry.max_range;
+        let mut points = Vec::with_capacity(ranges.len());
+        let mut likelihood_beams = Vec::with_capacity(ranges.len() / stride.max(1) + 1);
+        for (k, (&r, cs)) in ranges.iter().zip(&table.cos_sin).enumerate() {
+            let r = f64::from(r);
+            if !(r.is_finite() && r > 0.0 && r < max && r <= usable_range) {
+                continue;
+            }
+            if k % stride.max(1) == 0 {
+                likelihood_beams.push(points.len());
+            }
+            points.push(laser.transform_point([r * cs[0], r * cs[1]]));
+        }
+        Self {
+            points,
+            likelihood_beams,
+            origin: [laser.x, laser.y],
+        }
+    }
+}
