@@ -385,3 +385,29 @@ fn the_command_line_reports_errors_without_panicking() {
     let png = std::fs::read(cwd.join("w.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
 }
+
+#[test]
+fn malformed_laser_logs_are_reported_by_line_or_skipped_when_lenient() {
+    let dir = tempfile::tempdir().unwrap();
+    let cwd = dir.path();
+    let good = "FLASER 4 1.0 1.1 1.2 1.3 0 0 0 0 0 0 1.0 h 1.0\nFLASER 4 1.0 1.1 1.2 1.3 0.1 0 0 0.1 0 0 2.0 h 2.0\n";
+    let bad = format!("{good}FLASER 4 1.0 1.1 x 1.3 0.2 0 0 0.2 0 0 3.0 h 3.0\nFLASER 4 1.0\n");
+    std::fs::write(cwd.join("bad.clf"), bad).unwrap();
+    let (ok, err) = spcoslam("slam --log bad.clf --out out --quiet", cwd);
+    assert!(
+        !ok && err.contains("bad.clf:3: range[2]: `x` is not"),
+        "{err}"
+    );
+    let (ok, err) = spcoslam(
+        "slam --log bad.clf --out out --quiet --lenient --particles 2",
+        cwd,
+    );
+    assert!(ok, "{err}");
+    assert!(err.contains("skipped 2 malformed lines"), "{err}");
+    assert!(cwd.join("out/scans.tum").exists());
+    let (ok, err) = spcoslam(
+        "slam --log bad.clf --out out2 --quiet --lenient --particles 0",
+        cwd,
+    );
+    assert!(!ok && err.contains("particles"), "{err}");
+}

@@ -1,9 +1,15 @@
 //! `spcoslam eval ...`: scoring estimates.
 
-use anyhow::Result;
+use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
+use serde::Serialize;
+use spcoslam::eval::ate::ate_rmse;
+use spcoslam::eval::map_quality::{map_quality, MapQuality};
 use spcoslam::eval::relations::{parse_relations, score_relations};
-use spcoslam::io::{read_text, tum};
+use spcoslam::io::{map_server, read_text, tum};
+use spcoslam::math::Pose2;
+use spcoslam::session::load_session;
+use std::collections::HashMap;
 use std::path::PathBuf;
 
 /// Subcommands of `spcoslam eval`.
@@ -11,6 +17,75 @@ use std::path::PathBuf;
 pub enum EvalCommand {
     /// The relation metric of Kümmerle et al. 2009 on a time-stamped trajectory.
     Relations(RelationsArgs),
+    /// ATE and map quality of a `spcoslam slam` run on a simulated session.
+    Slam(SlamEvalArgs),
+}
+
+/// Arguments of `spcoslam eval slam`.
+#[derive(Debug, Args)]
+pub struct SlamEvalArgs {
+    /// The session directory.
+    #[arg(long)]
+    pub session: PathBuf,
+    /// The `spcoslam slam --session` output directory.
+    #[arg(long)]
+    pub run: PathBuf,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The scores of a SLAM run on a session.
+#[derive(Debug, Serialize)]
+struct SlamScores {
+    ate_final_m: f64,
+    ate_online_m: f64,
+    ate_odometry_m: f64,
+    map: MapQuality,
+}
+
+fn score_slam(args: &SlamEvalArgs) -> Result<SlamScores> {
+    let session = load_session(&args.session)?;
+    let truth_at: HashMap<u64, Pose2> = session
+        .observations
+        .iter()
+        .zip(&session.truth.poses)
+        .map(|(o, p)| (o.time.to_bits(), *p))
+        .collect();
+    let paired = |file: &str| -> Result<(Vec<Pose2>, Vec<Pose2>)> {
+        let path = args.run.join(file);
+        let poses = tum::parse_trajectory(&path, &read_text(&path)?)?;
+        let mut est = Vec::new();
+        let mut truth = Vec::new();
+        for (t, p) in poses {
+            match truth_at.get(&t.to_bits()) {
+                Some(q) => {
+                    est.push(p);
+                    truth.push(*q);
+                }
+                None => bail!(
+                    "{}: time stamp {t} is not a frame of {}",
+                    path.display(),
+                    args.session.display()
+                ),
+            }
+        }
+        Ok((est, truth))
+    };
+    let (final_est, final_truth) = paired("scans.tum")?;
+    let (online_est, online_truth) = paired("online.tum")?;
+    let odometry: Vec<Pose2> = session.observations.iter().map(|o| o.odometry).collect();
+    let map_path = args.run.join("map.pgm");
+    let pgm =
+        std::fs::read(&map_path).with_context(|| format!("reading {}", map_path.display()))?;
+    let estimate = map_server::parse(&map_path, &pgm, &read_text(&args.run.join("map.yaml"))?)?;
+    let truth = map_server::from_occupancy(&session.truth.map);
+    Ok(SlamScores {
+        ate_final_m: ate_rmse(&final_est, &final_truth),
+        ate_online_m: ate_rmse(&online_est, &online_truth),
+        ate_odometry_m: ate_rmse(&odometry, &session.truth.poses),
+        map: map_quality(&estimate, &truth),
+    })
 }
 
 /// Arguments of `spcoslam eval relations`.
@@ -32,7 +107,21 @@ pub struct RelationsArgs {
 
 /// Runs a `spcoslam eval` subcommand.
 pub fn run(cmd: &EvalCommand) -> Result<()> {
-    let EvalCommand::Relations(args) = cmd;
+    let args = match cmd {
+        EvalCommand::Relations(args) => args,
+        EvalCommand::Slam(args) => {
+            let s = score_slam(args)?;
+            if args.json {
+                println!("{}", serde_json::to_string_pretty(&s)?);
+            } else {
+                println!(
+                    "ATE RMSE: final best path {:.4} m, online estimate {:.4} m, odometry {:.4} m\nmap: occupied IoU {:.3} (precision {:.3}, recall {:.3}, one-cell tolerance), free-space coverage {:.3}",
+                    s.ate_final_m, s.ate_online_m, s.ate_odometry_m, s.map.iou, s.map.precision, s.map.recall, s.map.coverage
+                );
+            }
+            return Ok(());
+        }
+    };
     let trajectory = tum::parse_trajectory(&args.trajectory, &read_text(&args.trajectory)?)?;
     let relations = parse_relations(&args.relations, &read_text(&args.relations)?)?;
     let s = score_relations(&trajectory, &relations, args.tolerance);

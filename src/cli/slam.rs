@@ -45,6 +45,10 @@ pub struct SlamArgs {
     /// Maximum range of FLASER scans (m): readings at or above it are "no return".
     #[arg(long, default_value_t = 80.0)]
     pub max_range: f64,
+    /// A TOML file of filter parameters (any field of `SlamParams`; others keep their
+    /// defaults). --particles and --resolution override it.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
     /// Skip malformed log lines (and count them) instead of stopping.
     #[arg(long)]
     pub lenient: bool,
@@ -162,10 +166,14 @@ pub fn run(args: &SlamArgs) -> Result<()> {
         (None, None) => bail!("give --log FILE or --session DIR"),
     };
     let out = StagedDir::new(&args.out, args.force)?;
+    let base: SlamParams = match &args.params {
+        Some(path) => spcoslam::config::SourceFile::read(path)?.parse()?,
+        None => SlamParams::default(),
+    };
     let params = SlamParams {
         particles: args.particles,
         resolution: args.resolution,
-        ..SlamParams::default()
+        ..base
     };
     let filter = ParticleFilter::new(params, input.geometry, input.beams, input.laser, args.seed)?;
     let scans: Vec<ScanInput> = input

@@ -1,3 +1,5 @@
 //! Scoring estimates against ground truth.
 
+pub mod ate;
+pub mod map_quality;
 pub mod relations;

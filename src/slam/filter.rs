@@ -1,7 +1,7 @@
 //! The Rao-Blackwellized particle filter: the SLAM part of SpCoSLAM's Algorithm 1.
 
 use super::map::OccupancyMap;
-use super::matcher::{fit_proposal, Likelihood, PoseGaussian};
+use super::matcher::{fit_proposal, BeamModel, Likelihood, PoseGaussian};
 use super::motion::{motion_log_prior, sample_motion_model};
 use super::params::{ParamError, SlamParams};
 use super::resample::{effective_sample_size, normalized_weights, systematic_resample};
@@ -78,6 +78,7 @@ pub enum SlamError {
 #[derive(Debug, Clone)]
 pub struct ParticleFilter {
     params: SlamParams,
+    model: BeamModel,
     table: BeamTable,
     laser: Pose2,
     seed: u64,
@@ -100,6 +101,7 @@ impl ParticleFilter {
     ) -> Result<Self, SlamError> {
         params.validate()?;
         Ok(Self {
+            model: BeamModel::new(&params),
             table: BeamTable::new(geometry, beams),
             params,
             laser,
@@ -119,6 +121,11 @@ impl ParticleFilter {
     /// The particles (empty before the first scan).
     pub fn particles(&self) -> &[Particle] {
         &self.particles
+    }
+
+    /// The tabulated beam model.
+    pub fn beam_model(&self) -> &BeamModel {
+        &self.model
     }
 
     /// The laser's per-beam table.
@@ -196,7 +203,7 @@ impl ParticleFilter {
         let update = self.update_odometry.len();
         match self.last_update_odometry() {
             None => {
-                let mut map = OccupancyMap::new(p.resolution);
+                let mut map = OccupancyMap::new(p.resolution, p.occupied_threshold);
                 integrate_scan(&mut map, &odometry, &scan);
                 self.particles = (0..p.particles)
                     .map(|_| Particle {
@@ -210,6 +217,7 @@ impl ParticleFilter {
             Some(last) => {
                 let u = last.between(&odometry);
                 let seed = self.seed;
+                let model = &self.model;
                 let fallbacks: usize = self
                     .particles
                     .par_iter_mut()
@@ -217,7 +225,7 @@ impl ParticleFilter {
                     .map(|(i, particle)| {
                         let mut rng =
                             stream(seed, Channel::Slam, (update * p.particles + i) as u64);
-                        update_particle(particle, &u, &scan, &p, &mut rng)
+                        update_particle(particle, &u, &scan, &p, model, &mut rng)
                     })
                     .filter(|&fell_back| fell_back)
                     .count();
@@ -314,11 +322,12 @@ fn update_particle<R: Rng + ?Sized>(
     u: &Pose2,
     scan: &PreparedScan,
     p: &SlamParams,
+    model: &BeamModel,
     rng: &mut R,
 ) -> bool {
     let previous = particle.pose;
     let predicted = sample_motion_model(&previous, u, &p.motion, rng);
-    let likelihood = Likelihood::new(&particle.map, scan, p);
+    let likelihood = Likelihood::new(&particle.map, scan, model);
     let best = likelihood.scan_matching(predicted, p);
     let fell_back = best.matched < p.min_matched;
     if fell_back {
@@ -337,8 +346,10 @@ fn update_particle<R: Rng + ?Sized>(
 /// `updated_occupancy_grid`: every usable beam of `scan` traced from the laser at `pose`.
 pub fn integrate_scan(map: &mut OccupancyMap, pose: &Pose2, scan: &PreparedScan) {
     let origin = pose.transform_point(scan.origin);
-    for &q in &scan.points {
-        map.integrate_beam(origin, pose.transform_point(q), true);
+    let mut cells = Vec::new();
+    for (&q, direction) in scan.points.iter().zip(&scan.directions) {
+        let world = direction.map(|d| d + pose.theta);
+        map.integrate_beam_with(origin, pose.transform_point(q), true, world, &mut cells);
     }
 }
 

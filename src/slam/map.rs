@@ -14,15 +14,26 @@ pub const PATCH_BITS: u32 = 5;
 const PATCH: usize = 1 << PATCH_BITS;
 const MASK: i64 = PATCH as i64 - 1;
 
-/// One cell.
+/// One cell (36 bytes; the fields the likelihood reads come first).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Cell {
+    /// Mean of the end points of the beams that ended here (m), updated incrementally.
+    pub mean: [f32; 2],
+    /// The unit doubled-angle direction of the surface, or zero if the directions seen
+    /// disagree (a corner) or none was seen.
+    pub direction: [f32; 2],
+    /// Whether the cell is a surface (`hits / visits` above the map's threshold),
+    /// refreshed on every write.
+    pub surface: bool,
+    /// Number of directions summed.
+    pub directions: u16,
     /// Beams that ended in this cell.
     pub hits: u32,
     /// Beams that crossed or ended in this cell.
     pub visits: u32,
-    /// Sum of the end points of the beams that ended here (m).
-    pub sum: [f32; 2],
+    /// Sum of the surface directions seen here, as unit vectors of twice the angle
+    /// (`cos 2φ, sin 2φ`), so that φ and φ + π add up.
+    pub direction_sum: [f32; 2],
 }
 
 impl Cell {
@@ -33,8 +44,62 @@ impl Cell {
 
     /// The mean end point of the beams that hit this cell.
     pub fn mean_hit(&self) -> [f64; 2] {
-        let n = f64::from(self.hits.max(1));
-        [f64::from(self.sum[0]) / n, f64::from(self.sum[1]) / n]
+        [f64::from(self.mean[0]), f64::from(self.mean[1])]
+    }
+
+    /// Counts a beam ending at `p` in this cell, on a surface of direction `φ` if known.
+    #[inline]
+    fn add_hit(&mut self, p: [f64; 2], direction: Option<f64>) {
+        self.hits += 1;
+        let n = self.hits as f32;
+        self.mean[0] += (p[0] as f32 - self.mean[0]) / n;
+        self.mean[1] += (p[1] as f32 - self.mean[1]) / n;
+        if let Some(phi) = direction {
+            let (s, c) = (2.0 * phi).sin_cos();
+            self.direction_sum[0] += c as f32;
+            self.direction_sum[1] += s as f32;
+            self.directions = self.directions.saturating_add(1);
+            let norm = self.direction_sum[0].hypot(self.direction_sum[1]);
+            // Directions that agree give a long sum; a corner's cancel out.
+            self.direction = if norm >= DIRECTION_AGREEMENT * f32::from(self.directions) {
+                [self.direction_sum[0] / norm, self.direction_sum[1] / norm]
+            } else {
+                [0.0, 0.0]
+            };
+        }
+    }
+
+    /// Whether this cell is a surface: hit, and `hits / visits > threshold`.
+    #[inline]
+    pub fn is_surface(&self, threshold: f32) -> bool {
+        self.hits > 0 && self.hits as f32 > threshold * self.visits as f32
+    }
+
+    /// Squared distance from `e` to the surface: to the line through the mean hit point
+    /// along the surface direction if known, else to the mean hit point.
+    #[inline]
+    fn distance2(&self, e: [f32; 2]) -> f32 {
+        let v = [e[0] - self.mean[0], e[1] - self.mean[1]];
+        let r2 = v[0] * v[0] + v[1] * v[1];
+        let [c, s] = self.direction;
+        // With t = (cos φ, sin φ): (t·v)² = (|v|² + cos 2φ (vx² − vy²) + 2 sin 2φ vx vy) / 2.
+        let along2 = 0.5 * (r2 + c * (v[0] * v[0] - v[1] * v[1]) + 2.0 * s * v[0] * v[1]);
+        (r2 - along2).max(0.0)
+    }
+}
+
+/// Directions summed in a cell must agree this much (length of the mean unit vector of
+/// doubled angles) for the cell to have a surface direction.
+const DIRECTION_AGREEMENT: f32 = 0.7;
+
+/// `⌊v⌋` without a libm call (the baseline x86-64 target has no SSE4.1 `roundsd`).
+#[inline]
+fn floor(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v {
+        t - 1
+    } else {
+        t
     }
 }
 
@@ -43,10 +108,27 @@ struct Patch {
     cells: [Cell; PATCH * PATCH],
 }
 
+impl Patch {
+    fn new() -> Self {
+        Self {
+            cells: [Cell::default(); PATCH * PATCH],
+        }
+    }
+
+    /// Recomputes the surface flag of cell `k`.
+    #[inline]
+    fn refresh(&mut self, k: usize, threshold: f32) {
+        let c = &mut self.cells[k];
+        c.surface = c.is_surface(threshold);
+    }
+}
+
 /// A growable occupancy map made of shared patches.
 #[derive(Debug, Clone)]
 pub struct OccupancyMap {
     resolution: f64,
+    inv_resolution: f64,
+    threshold: f32,
     /// Patch coordinates of `patches[0]`.
     origin: [i64; 2],
     /// Patches along x and y.
@@ -55,10 +137,13 @@ pub struct OccupancyMap {
 }
 
 impl OccupancyMap {
-    /// An empty map with square cells of side `resolution` (m).
-    pub fn new(resolution: f64) -> Self {
+    /// An empty map with square cells of side `resolution` (m), where a cell is a
+    /// surface when `hits / visits > threshold`.
+    pub fn new(resolution: f64, threshold: f64) -> Self {
         Self {
             resolution,
+            inv_resolution: 1.0 / resolution,
+            threshold: threshold as f32,
             origin: [0, 0],
             size: [0, 0],
             patches: Vec::new(),
@@ -74,8 +159,8 @@ impl OccupancyMap {
     #[inline]
     pub fn cell_of(&self, p: [f64; 2]) -> [i64; 2] {
         [
-            (p[0] / self.resolution).floor() as i64,
-            (p[1] / self.resolution).floor() as i64,
+            floor(p[0] * self.inv_resolution),
+            floor(p[1] * self.inv_resolution),
         ]
     }
 
@@ -105,6 +190,43 @@ impl OccupancyMap {
     pub fn cell(&self, c: [i64; 2]) -> Option<&Cell> {
         let patch = self.patches[self.patch_index(c)?].as_ref()?;
         Some(&patch.cells[Self::offset(c)])
+    }
+
+    /// Squared distance from `e` to the nearest surface among the 3 × 3 cells around the
+    /// cell of `e` (gmapping's windowed likelihood field, evaluated where needed, with
+    /// point-to-line distances), if a surface is there.
+    #[inline]
+    pub fn nearest_surface(&self, e: [f64; 2]) -> Option<f64> {
+        let c = self.cell_of(e);
+        let ef = [e[0] as f32, e[1] as f32];
+        let mut best = f32::INFINITY;
+        let mut consider = |cell: &Cell| {
+            if cell.surface {
+                best = best.min(cell.distance2(ef));
+            }
+        };
+        let (lx, ly) = (c[0] & MASK, c[1] & MASK);
+        if lx > 0 && lx < MASK && ly > 0 && ly < MASK {
+            // The window lies inside one patch: one look-up.
+            let patch = self.patch_index(c).and_then(|k| self.patches[k].as_ref())?;
+            let centre = Self::offset(c);
+            for row in [centre - PATCH, centre, centre + PATCH] {
+                for cell in &patch.cells[row - 1..=row + 1] {
+                    consider(cell);
+                }
+            }
+        } else {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let n = [c[0] + dx, c[1] + dy];
+                    if let Some(patch) = self.patch_index(n).and_then(|k| self.patches[k].as_ref())
+                    {
+                        consider(&patch.cells[Self::offset(n)]);
+                    }
+                }
+            }
+        }
+        best.is_finite().then_some(f64::from(best))
     }
 
     /// Grows the patch array to cover patch coordinates `lo..=hi`.
@@ -168,28 +290,41 @@ impl OccupancyMap {
         );
     }
 
-    /// The cell at `c` for writing: grows the map and copies a shared patch if needed.
-    #[inline]
-    pub fn cell_mut(&mut self, c: [i64; 2]) -> &mut Cell {
-        let k = match self.patch_index(c) {
-            Some(k) => k,
-            None => {
-                self.reserve(c, c);
-                self.patch_index(c).unwrap_or(0)
-            }
-        };
-        let patch = self.patches[k].get_or_insert_with(|| {
-            Arc::new(Patch {
-                cells: [Cell::default(); PATCH * PATCH],
-            })
-        });
-        &mut Arc::make_mut(patch).cells[Self::offset(c)]
+    /// Changes the cell at `c` with `f`: grows the map and copies a shared patch if
+    /// needed.
+    pub fn modify(&mut self, c: [i64; 2], f: impl FnOnce(&mut Cell)) {
+        self.reserve(c, c);
+        let k = self.patch_index(c).unwrap_or(0);
+        let patch = Arc::make_mut(self.patches[k].get_or_insert_with(|| Arc::new(Patch::new())));
+        let o = Self::offset(c);
+        f(&mut patch.cells[o]);
+        patch.refresh(o, self.threshold);
     }
 
     /// Updates the map with one beam from `from` to `to` (world coordinates): every cell
-    /// the segment crosses is visited, and if `hit`, the end cell counts a hit at `to`.
+    /// the segment crosses is visited, and if `hit`, the end cell counts a hit at `to` on
+    /// a surface of world direction `direction` (rad, modulo π) if known.
     /// Cells are traced with Bresenham's line between the two end cells.
-    pub fn integrate_beam(&mut self, from: [f64; 2], to: [f64; 2], hit: bool) {
+    pub fn integrate_beam(
+        &mut self,
+        from: [f64; 2],
+        to: [f64; 2],
+        hit: bool,
+        direction: Option<f64>,
+    ) {
+        self.integrate_beam_with(from, to, hit, direction, &mut Vec::new());
+    }
+
+    /// [`OccupancyMap::integrate_beam`] with a scratch buffer for the traced cells, so
+    /// that a scan's beams reuse one allocation.
+    pub fn integrate_beam_with(
+        &mut self,
+        from: [f64; 2],
+        to: [f64; 2],
+        hit: bool,
+        direction: Option<f64>,
+        cells: &mut Vec<[i64; 2]>,
+    ) {
         let (a, b) = (self.cell_of(from), self.cell_of(to));
         self.reserve(
             [a[0].min(b[0]), a[1].min(b[1])],
@@ -199,8 +334,12 @@ impl OccupancyMap {
         let (sx, sy) = ((b[0] - a[0]).signum(), (b[1] - a[1]).signum());
         let mut err = dx + dy;
         let mut c = a;
-        while c != b {
-            self.cell_mut(c).visits += 1;
+        cells.clear();
+        loop {
+            cells.push(c);
+            if c == b {
+                break;
+            }
             let e2 = 2 * err;
             if e2 >= dy {
                 err += dy;
@@ -211,14 +350,26 @@ impl OccupancyMap {
                 c[1] += sy;
             }
         }
-        let end = self.cell_mut(b);
-        if hit {
-            end.hits += 1;
-            end.sum[0] += to[0] as f32;
-            end.sum[1] += to[1] as f32;
-            end.visits += 1;
-        } else {
-            end.visits += 1;
+        // Consecutive cells mostly share a patch: unshare it once per run, not per cell.
+        let mut start = 0;
+        while start < cells.len() {
+            let k = self.patch_index(cells[start]).unwrap_or(0);
+            let mut end = start + 1;
+            while end < cells.len() && self.patch_index(cells[end]) == Some(k) {
+                end += 1;
+            }
+            let threshold = self.threshold;
+            let patch =
+                Arc::make_mut(self.patches[k].get_or_insert_with(|| Arc::new(Patch::new())));
+            for &c in &cells[start..end] {
+                let o = Self::offset(c);
+                patch.cells[o].visits += 1;
+                if end == cells.len() && hit && c == b {
+                    patch.cells[o].add_hit(to, direction);
+                }
+                patch.refresh(o, threshold);
+            }
+            start = end;
         }
     }
 
@@ -265,8 +416,8 @@ mod tests {
 
     #[test]
     fn a_beam_marks_free_cells_and_one_hit() {
-        let mut m = OccupancyMap::new(0.1);
-        m.integrate_beam([0.05, 0.05], [1.05, 0.05], true);
+        let mut m = OccupancyMap::new(0.1, 0.25);
+        m.integrate_beam([0.05, 0.05], [1.05, 0.05], true, None);
         for i in 0..10 {
             let c = m.cell([i, 0]).unwrap();
             assert_eq!((c.hits, c.visits), (0, 1), "cell {i}");
@@ -279,11 +430,11 @@ mod tests {
 
     #[test]
     fn grows_in_every_direction_and_keeps_cells() {
-        let mut m = OccupancyMap::new(0.05);
-        m.cell_mut([0, 0]).hits = 7;
-        m.cell_mut([-500, 3]).hits = 1;
-        m.cell_mut([40, -900]).hits = 2;
-        m.cell_mut([1000, 1000]).hits = 3;
+        let mut m = OccupancyMap::new(0.05, 0.25);
+        m.modify([0, 0], |c| c.hits = 7);
+        m.modify([-500, 3], |c| c.hits = 1);
+        m.modify([40, -900], |c| c.hits = 2);
+        m.modify([1000, 1000], |c| c.hits = 3);
         assert_eq!(m.cell([0, 0]).unwrap().hits, 7);
         assert_eq!(m.cell([-500, 3]).unwrap().hits, 1);
         assert_eq!(m.cell([40, -900]).unwrap().hits, 2);
@@ -292,13 +443,13 @@ mod tests {
 
     #[test]
     fn clones_share_patches_until_written() {
-        let mut a = OccupancyMap::new(0.05);
+        let mut a = OccupancyMap::new(0.05, 0.25);
         for i in 0..200 {
-            a.cell_mut([i, i]).visits = 1;
+            a.modify([i, i], |c| c.visits = 1);
         }
         let mut b = a.clone();
         assert_eq!(a.shared_patches(&b), a.patch_count());
-        b.cell_mut([0, 0]).hits = 1;
+        b.modify([0, 0], |c| c.hits = 1);
         assert_eq!(a.shared_patches(&b), a.patch_count() - 1);
         assert_eq!(a.cell([0, 0]).unwrap().hits, 0);
     }

@@ -4,8 +4,9 @@
 //! §6.4, with gmapping's mean-hit-point surface): for an end point `e`, `d` is the
 //! distance to the nearest mean hit point of a surface cell in the 3 × 3 cells around
 //! `e`, and `p(e) = (1 − z_rand) · N(d; 0, σ_hit) + z_rand / r_usable` (`d = ∞`, only
-//! the uniform term, when no surface is near). `log p(z | x)` sums over the likelihood
-//! beams.
+//! the uniform term, when no surface is near). Distances are point-to-line where a cell
+//! knows its surface's direction (see [`OccupancyMap::nearest_surface`]).
+//! `log p(z | x)` sums over the likelihood beams.
 //!
 //! The optimum is found by gmapping's hill climbing (±x, ±y, ±θ moves, steps halved when
 //! nothing improves). Around it, the FastSLAM 2.0 improved proposal (Grisetti, Stachniss
@@ -19,14 +20,56 @@ use super::scan::PreparedScan;
 use crate::math::{normalize_angle, Pose2};
 use crate::speech::log_sum_exp;
 
+/// Entries of the tabulated beam log-likelihood.
+const TABLE_SIZE: usize = 2048;
+
+/// The beam model `log p(e) = log((1 − z_rand) N(d; 0, σ_hit) + z_rand / r_usable)` as a
+/// function of `d²`, tabulated once per filter with linear interpolation over the
+/// distances a 3 × 3 cell search can return (`d² ≤ 8 · resolution²`).
+#[derive(Debug, Clone)]
+pub struct BeamModel {
+    table: Vec<f64>,
+    inv_step: f64,
+    log_random: f64,
+}
+
+impl BeamModel {
+    /// The model of `params`.
+    pub fn new(params: &SlamParams) -> Self {
+        let s = params.hit_sigma;
+        let z = params.random_weight;
+        let log_hit_norm = ((1.0 - z) / ((2.0 * std::f64::consts::PI).sqrt() * s)).ln();
+        let log_random = (z / params.usable_range).ln();
+        let d2_max = 8.0 * params.resolution * params.resolution;
+        let step = d2_max / (TABLE_SIZE - 1) as f64;
+        let table = (0..TABLE_SIZE)
+            .map(|k| log_sum_exp(log_hit_norm - k as f64 * step / (2.0 * s * s), log_random))
+            .collect();
+        Self {
+            table,
+            inv_step: 1.0 / step,
+            log_random,
+        }
+    }
+
+    /// `log p(e)` for squared distance `d2` to the surface.
+    #[inline]
+    pub fn log_hit(&self, d2: f64) -> f64 {
+        let x = d2 * self.inv_step;
+        let k = x as usize;
+        if k + 1 >= TABLE_SIZE {
+            return self.table[TABLE_SIZE - 1];
+        }
+        let f = x - k as f64;
+        self.table[k] + f * (self.table[k + 1] - self.table[k])
+    }
+}
+
 /// The log-likelihood model of one scan against one map.
 pub struct Likelihood<'a> {
     map: &'a OccupancyMap,
     scan: &'a PreparedScan,
-    inv_two_sigma2: f64,
-    log_hit_norm: f64,
-    log_random: f64,
-    occupied: f64,
+    model: &'a BeamModel,
 }
 
 /// The outcome of matching one scan.
@@ -41,40 +84,9 @@ pub struct Match {
 }
 
 impl<'a> Likelihood<'a> {
-    /// The model of `scan` against `map` with `params`' beam model.
-    pub fn new(map: &'a OccupancyMap, scan: &'a PreparedScan, params: &SlamParams) -> Self {
-        let s = params.hit_sigma;
-        let z = params.random_weight;
-        Self {
-            map,
-            scan,
-            inv_two_sigma2: 1.0 / (2.0 * s * s),
-            log_hit_norm: ((1.0 - z) / ((2.0 * std::f64::consts::PI).sqrt() * s)).ln(),
-            log_random: (z / params.usable_range).ln(),
-            occupied: params.occupied_threshold,
-        }
-    }
-
-    /// Squared distance from `e` to the nearest surface mean hit point in the 3 × 3 cells
-    /// around it, if any.
-    #[inline]
-    fn nearest_surface(&self, e: [f64; 2]) -> Option<f64> {
-        let c = self.map.cell_of(e);
-        let mut best = f64::INFINITY;
-        for dy in -1..=1 {
-            for dx in -1..=1 {
-                if let Some(cell) = self.map.cell([c[0] + dx, c[1] + dy]) {
-                    if cell.hits > 0
-                        && f64::from(cell.hits) > self.occupied * f64::from(cell.visits)
-                    {
-                        let m = cell.mean_hit();
-                        let d2 = (m[0] - e[0]).powi(2) + (m[1] - e[1]).powi(2);
-                        best = best.min(d2);
-                    }
-                }
-            }
-        }
-        best.is_finite().then_some(best)
+    /// The model of `scan` against `map`.
+    pub fn new(map: &'a OccupancyMap, scan: &'a PreparedScan, model: &'a BeamModel) -> Self {
+        Self { map, scan, model }
     }
 
     /// `log p(z | x)` and the fraction of beams that found a surface.
@@ -85,15 +97,12 @@ impl<'a> Likelihood<'a> {
         for &k in &self.scan.likelihood_beams {
             let p = self.scan.points[k];
             let e = [x.x + c * p[0] - s * p[1], x.y + s * p[0] + c * p[1]];
-            total += match self.nearest_surface(e) {
+            total += match self.map.nearest_surface(e) {
                 Some(d2) => {
                     matched += 1;
-                    log_sum_exp(
-                        self.log_hit_norm - d2 * self.inv_two_sigma2,
-                        self.log_random,
-                    )
+                    self.model.log_hit(d2)
                 }
-                None => self.log_random,
+                None => self.model.log_random,
             };
         }
         let n = self.scan.likelihood_beams.len().max(1);

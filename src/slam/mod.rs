@@ -23,7 +23,7 @@ mod scan;
 
 pub use filter::{integrate_scan, FilterStats, Particle, ParticleFilter, PathNode, SlamError};
 pub use map::{Cell, OccupancyMap};
-pub use matcher::{fit_proposal, Likelihood, Match, PoseGaussian};
+pub use matcher::{fit_proposal, BeamModel, Likelihood, Match, PoseGaussian};
 pub use motion::{motion_log_prior, sample_motion_model};
 pub use params::{ParamError, SlamParams};
 pub use resample::{effective_sample_size, normalized_weights, systematic_resample};

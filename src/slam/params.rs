@@ -56,7 +56,7 @@ impl Default for SlamParams {
             motion: MotionNoise::default(),
             min_motion_sigma: [0.01, 0.005],
             usable_range: 30.0,
-            beam_stride: 2,
+            beam_stride: 3,
             hit_sigma: 0.05,
             random_weight: 0.1,
             occupied_threshold: 0.25,

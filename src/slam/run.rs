@@ -74,7 +74,12 @@ pub fn run_scans<'a>(
         .particles()
         .get(best)
         .map(|p| p.map.clone())
-        .unwrap_or_else(|| OccupancyMap::new(filter.params().resolution));
+        .unwrap_or_else(|| {
+            OccupancyMap::new(
+                filter.params().resolution,
+                filter.params().occupied_threshold,
+            )
+        });
     // Scans between updates: the odometry since the last update, then localized in the
     // final map (a smoothing step: the filter itself only sees update scans).
     let params = *filter.params();
@@ -95,7 +100,8 @@ pub fn run_scans<'a>(
                 params.usable_range,
                 params.beam_stride,
             );
-            let m = Likelihood::new(&map, &prepared, &params).scan_matching(dead_reckoned, &params);
+            let m = Likelihood::new(&map, &prepared, filter.beam_model())
+                .scan_matching(dead_reckoned, &params);
             (
                 s.timestamp,
                 if m.matched >= params.min_matched {

@@ -39,6 +39,9 @@ impl BeamTable {
 pub struct PreparedScan {
     /// End points of every usable return (for the map update).
     pub points: Vec<[f64; 2]>,
+    /// Direction (rad, robot frame, modulo π) of the surface at each point, from its
+    /// neighbours in the scan, where they lie on one surface.
+    pub directions: Vec<Option<f64>>,
     /// Indices into `points` of the beams used in the likelihood.
     pub likelihood_beams: Vec<usize>,
     /// The laser's position in the robot frame.
@@ -69,10 +72,39 @@ impl PreparedScan {
             }
             points.push(laser.transform_point([r * cs[0], r * cs[1]]));
         }
+        let directions = surface_directions(&points, table.geometry.increment.abs());
         Self {
             points,
             likelihood_beams,
+            directions,
             origin: [laser.x, laser.y],
         }
     }
+}
+
+/// The direction of the surface at each point: that of the chord between its two
+/// neighbours, when both are close enough to lie on the same surface (closer than four
+/// times the beam spacing at that range, at least 0.1 m) and the three are collinear
+/// within a quarter of the chord.
+fn surface_directions(points: &[[f64; 2]], increment: f64) -> Vec<Option<f64>> {
+    (0..points.len())
+        .map(|k| {
+            let (a, p, b) = (
+                points.get(k.checked_sub(1)?)?,
+                points[k],
+                points.get(k + 1)?,
+            );
+            let range = p[0].hypot(p[1]);
+            let limit = (4.0 * range * increment).max(0.1);
+            let near = |q: &[f64; 2]| (q[0] - p[0]).hypot(q[1] - p[1]) < limit;
+            if !(near(a) && near(b)) {
+                return None;
+            }
+            let chord = [b[0] - a[0], b[1] - a[1]];
+            let length = chord[0].hypot(chord[1]);
+            let off =
+                ((p[0] - a[0]) * chord[1] - (p[1] - a[1]) * chord[0]).abs() / length.max(1e-12);
+            (length > 0.0 && off < 0.25 * length).then(|| chord[1].atan2(chord[0]))
+        })
+        .collect()
 }
