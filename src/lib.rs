@@ -11,6 +11,7 @@ pub mod config;
 pub mod eval;
 pub mod grid;
 pub mod io;
+pub mod lexicon;
 pub mod math;
 pub mod render;
 pub mod rng;

@@ -28,6 +28,8 @@ pub enum Channel {
     Slam = 7,
     /// SLAM resampling (indexed by update).
     Resample = 8,
+    /// Word segmentation (indexed by sweep).
+    Lexicon = 9,
 }
 
 /// Words (32-bit) reserved per index inside a channel: 2³² words, 16 GiB of output.

@@ -2,6 +2,7 @@
 //! `run` does the work. `spcoslam` with no subcommand runs the main job.
 
 mod eval;
+mod segment;
 mod simulate;
 mod slam;
 mod speech;
@@ -27,6 +28,8 @@ enum Command {
     World(world::WorldCommand),
     /// Run the SLAM filter on a CARMEN log or a simulated session.
     Slam(slam::SlamArgs),
+    /// Unsupervised word segmentation of a text corpus.
+    Segment(segment::SegmentArgs),
     /// Score estimates.
     #[command(subcommand)]
     Eval(eval::EvalCommand),
@@ -45,6 +48,7 @@ pub fn main() -> ExitCode {
         Some(Command::Speech(cmd)) => speech::run(&cmd),
         Some(Command::Slam(args)) => slam::run(&args),
         Some(Command::Eval(cmd)) => eval::run(&cmd),
+        Some(Command::Segment(args)) => segment::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,98 @@
+//! `spcoslam segment`: unsupervised word segmentation of a text corpus.
+
+use anyhow::Result;
+use clap::Args;
+use spcoslam::io::write_atomic;
+use spcoslam::lexicon::corpus::Corpus;
+use spcoslam::lexicon::{segment_text, SegmentOptions};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `spcoslam segment`.
+#[derive(Debug, Args)]
+pub struct SegmentArgs {
+    /// Corpus: one utterance per line, words separated by spaces (the truth).
+    #[arg(long)]
+    pub text: PathBuf,
+    /// Sweeps of the Gibbs sampler.
+    #[arg(long, default_value_t = 100)]
+    pub iterations: usize,
+    /// Longest word, in characters.
+    #[arg(long, default_value_t = 10)]
+    pub max_len: usize,
+    /// Order of the character (spelling) model: 2 or 3.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(2..=3))]
+    pub char_order: u8,
+    /// Seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Sweeps of annealing at the start, the inverse temperature rising from 0.5 to 1
+    /// (0: none; on br-phono annealing from 0.5 lowered token F).
+    #[arg(long, default_value_t = 0)]
+    pub anneal: usize,
+    /// Write the final segmentation here, one utterance per line.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print scores every this many sweeps.
+    #[arg(long, default_value_t = 10)]
+    pub every: usize,
+}
+
+/// Runs `spcoslam segment`.
+pub fn run(args: &SegmentArgs) -> Result<()> {
+    let started = Instant::now();
+    let corpus = Corpus::read(&args.text)?;
+    if !corpus.skipped.is_empty() {
+        eprintln!(
+            "skipped {} empty lines (first: line {})",
+            corpus.skipped.len(),
+            corpus.skipped[0]
+        );
+    }
+    let options = SegmentOptions {
+        iterations: args.iterations,
+        max_len: args.max_len,
+        char_order: usize::from(args.char_order),
+        seed: args.seed,
+        anneal: args.anneal,
+        ..SegmentOptions::default()
+    };
+    let every = args.every.max(1);
+    let mut report = |r: &spcoslam::lexicon::SweepReport| {
+        if r.iteration % every == 0 || r.iteration == 1 || r.iteration == options.iterations {
+            let s = &r.scores;
+            eprintln!(
+                "sweep {:>4} ({:.2} s, beta {:.2}): token P/R/F {:.3}/{:.3}/{:.3}  boundary F {:.3}  lexicon F {:.3}  (λ {:.2}, word d/θ {:.2}/{:.1} {:.2}/{:.1})",
+                r.iteration, r.seconds, r.beta, s.token.precision, s.token.recall, s.token.f, s.boundary.f, s.lexicon.f,
+                r.lambda, r.word_hyperparameters[0].0, r.word_hyperparameters[0].1, r.word_hyperparameters[1].0, r.word_hyperparameters[1].1
+            );
+        }
+    };
+    let lengths = segment_text(&corpus, &options, &mut report);
+    if let Some(out) = &args.out {
+        let mut text = String::new();
+        for (chars, l) in corpus.utterances.iter().zip(&lengths) {
+            let mut s = 0;
+            let words: Vec<String> = l
+                .iter()
+                .map(|&k| {
+                    s += k;
+                    chars[s - k..s]
+                        .iter()
+                        .map(|&c| corpus.alphabet[c as usize])
+                        .collect()
+                })
+                .collect();
+            text.push_str(&words.join(" "));
+            text.push('\n');
+        }
+        write_atomic(out, text.as_bytes())?;
+    }
+    eprintln!(
+        "{} utterances, {} sweeps in {:.1} s",
+        corpus.utterances.len(),
+        options.iterations,
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

@@ -1,0 +1,17 @@
+//! Lexical acquisition: unsupervised word segmentation with the nested Pitman-Yor
+//! language model (a hierarchical Pitman-Yor word model over a character model), by
+//! blocked Gibbs sampling with exact forward filtering and backward sampling.
+
+pub mod corpus;
+mod hpylm;
+mod npylm;
+mod restaurant;
+pub mod score;
+mod segment;
+mod text;
+
+pub use hpylm::Hpylm;
+pub use npylm::{Npylm, BOS, EOS, EOS_BASE, UNKNOWN};
+pub use restaurant::Restaurant;
+pub use segment::{add_utterance, remove_utterance, sample_segmentation, words};
+pub use text::{segment_text, SegmentOptions, SweepReport};

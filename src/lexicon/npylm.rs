@@ -1,0 +1,285 @@
+//! The nested Pitman-Yor language model (Mochihashi, Yamada & Ueda 2009): a word bigram
+//! HPYLM whose base measure is a character trigram HPYLM over the word's spelling
+//! (between begin- and end-of-word markers), corrected to a Poisson word-length
+//! distribution: `G0(w) = P_char(w) · Po(|w| − 1; λ) / P_char(|w|)`, where `P_char(k)`,
+//! the probability that the character model spells a word of k characters, is computed
+//! exactly by dynamic programming over its contexts. The end-of-utterance word has base
+//! probability [`EOS_BASE`]; other words share the rest.
+
+use super::hpylm::Hpylm;
+use rand::Rng;
+use rand_distr::{Distribution, Gamma};
+use std::collections::HashMap;
+
+/// Word id of the utterance start (a context only).
+pub const BOS: u32 = 0;
+/// Word id of the utterance end.
+pub const EOS: u32 = 1;
+/// Word id for a spelling not in the lexicon (no restaurant ever holds it).
+pub const UNKNOWN: u32 = u32::MAX;
+/// Base-measure mass of the end-of-utterance word.
+pub const EOS_BASE: f64 = 0.5;
+
+/// The model.
+#[derive(Debug, Clone)]
+pub struct Npylm {
+    chars: u32,
+    max_len: usize,
+    /// Character trigram model over `0..chars`, end-of-word `chars + 1`; context symbol
+    /// begin-of-word `chars`.
+    pub char_model: Hpylm,
+    /// Word bigram model.
+    pub word_model: Hpylm,
+    ids: HashMap<Vec<u32>, u32>,
+    spellings: Vec<Vec<u32>>,
+    lambda: f64,
+    /// `P_char(k)` for `k = 0 ..= max_len` (index 0 unused).
+    length_mass: Vec<f64>,
+    /// Words drawn from the base, and their summed lengths minus one (for λ).
+    base_draws: (u64, u64),
+}
+
+impl Npylm {
+    /// A model over `chars` character symbols, words of at most `max_len` characters, a
+    /// character model of order `char_order` (2 or 3: the exact length distribution is
+    /// computed over two-symbol contexts).
+    pub fn new(chars: u32, max_len: usize, char_order: usize) -> Self {
+        let mut m = Self {
+            chars,
+            max_len,
+            char_model: Hpylm::new(char_order.clamp(2, 3)),
+            word_model: Hpylm::new(2),
+            ids: HashMap::new(),
+            spellings: vec![Vec::new(), Vec::new()],
+            lambda: 3.0,
+            length_mass: Vec::new(),
+            base_draws: (0, 0),
+        };
+        m.refresh_length_mass();
+        m
+    }
+
+    /// Maximum word length.
+    pub fn max_len(&self) -> usize {
+        self.max_len
+    }
+
+    fn bow(&self) -> u32 {
+        self.chars
+    }
+
+    fn eow(&self) -> u32 {
+        self.chars + 1
+    }
+
+    fn char_base(&self) -> f64 {
+        1.0 / f64::from(self.chars + 1)
+    }
+
+    /// The id of a spelling, if it is a known word.
+    pub fn id(&self, spelling: &[u32]) -> Option<u32> {
+        self.ids.get(spelling).copied()
+    }
+
+    /// The id of a spelling, interning it.
+    pub fn intern(&mut self, spelling: &[u32]) -> u32 {
+        if let Some(&id) = self.ids.get(spelling) {
+            return id;
+        }
+        let id = self.spellings.len() as u32;
+        self.ids.insert(spelling.to_vec(), id);
+        self.spellings.push(spelling.to_vec());
+        id
+    }
+
+    /// The spelling of word `id`.
+    pub fn spelling(&self, id: u32) -> &[u32] {
+        &self.spellings[id as usize]
+    }
+
+    /// `P_char(spelling)`: the character model's probability of exactly this spelling.
+    pub fn spelling_prob(&self, spelling: &[u32]) -> f64 {
+        let mut history = vec![self.bow()];
+        let mut p = 1.0;
+        for &c in spelling {
+            p *= self.char_model.prob(&history, c, self.char_base());
+            history.push(c);
+        }
+        p * self.char_model.prob(&history, self.eow(), self.char_base())
+    }
+
+    /// The Poisson length correction `Po(k − 1; λ) / P_char(k)`.
+    pub fn length_correction(&self, k: usize) -> f64 {
+        let mass = self.length_mass.get(k).copied().unwrap_or(0.0);
+        if k == 0 || mass <= 0.0 {
+            return 0.0;
+        }
+        let j = (k - 1) as f64;
+        let log_po = j * self.lambda.ln() - self.lambda - ln_factorial(k - 1);
+        log_po.exp() / mass
+    }
+
+    /// `G0'(w)`: the word model's base probability of a spelling (EOS excluded).
+    pub fn base(&self, spelling: &[u32]) -> f64 {
+        (1.0 - EOS_BASE) * self.spelling_prob(spelling) * self.length_correction(spelling.len())
+    }
+
+    /// Base probability of word `id` (EOS included).
+    pub fn base_of(&self, id: u32) -> f64 {
+        if id == EOS {
+            EOS_BASE
+        } else {
+            self.base(&self.spellings[id as usize].clone())
+        }
+    }
+
+    /// `P(w | previous)`.
+    pub fn prob(&self, previous: u32, w: u32, base: f64) -> f64 {
+        self.word_model.prob(&[previous], w, base)
+    }
+
+    /// Adds word `w` after `previous`; a new base draw adds its spelling to the character model.
+    pub fn add<R: Rng + ?Sized>(&mut self, previous: u32, w: u32, rng: &mut R) {
+        let base = self.base_of(w);
+        if self.word_model.add(&[previous], w, base, rng) && w != EOS {
+            let spelling = self.spellings[w as usize].clone();
+            self.base_draws.0 += 1;
+            self.base_draws.1 += spelling.len() as u64 - 1;
+            let mut history = vec![self.bow()];
+            for &c in &spelling {
+                self.char_model.add(&history, c, self.char_base(), rng);
+                history.push(c);
+            }
+            let eow = self.eow();
+            self.char_model.add(&history, eow, self.char_base(), rng);
+        }
+    }
+
+    /// Removes word `w` after `previous`, and its spelling if its base draw goes.
+    pub fn remove<R: Rng + ?Sized>(&mut self, previous: u32, w: u32, rng: &mut R) {
+        if self.word_model.remove(&[previous], w, rng) == Some(true) && w != EOS {
+            let spelling = self.spellings[w as usize].clone();
+            self.base_draws.0 -= 1;
+            self.base_draws.1 -= spelling.len() as u64 - 1;
+            let mut history = vec![self.bow()];
+            for &c in &spelling {
+                self.char_model.remove(&history, c, rng);
+                history.push(c);
+            }
+            let eow = self.eow();
+            self.char_model.remove(&history, eow, rng);
+        }
+    }
+
+    /// Resamples the HPYLM hyperparameters and λ (Gamma(1, 1) prior, conjugate to the
+    /// Poisson lengths of the base draws), then recomputes `P_char(k)`.
+    pub fn resample_hyperparameters<R: Rng + ?Sized>(&mut self, rng: &mut R) {
+        self.word_model.resample_hyperparameters(rng);
+        self.char_model.resample_hyperparameters(rng);
+        let (n, sum) = self.base_draws;
+        if let Ok(g) = Gamma::new(1.0 + sum as f64, 1.0 / (1.0 + n as f64)) {
+            self.lambda = g.sample(rng).max(1e-3);
+        }
+        self.refresh_length_mass();
+    }
+
+    /// Recomputes `P_char(k)`, `k ≤ max_len`, by forward dynamic programming over the
+    /// character model's two-symbol contexts.
+    pub fn refresh_length_mass(&mut self) {
+        let c = self.chars as usize;
+        let (bow, eow, base) = (self.bow(), self.eow(), self.char_base());
+        let mut mass = vec![0.0; self.max_len + 1];
+        // State (a, b): the last two symbols, a ∈ chars ∪ {BOW}, b ∈ chars; index a·c + b.
+        let mut state = vec![0.0; (c + 1) * c];
+        for b in 0..c {
+            state[c * c + b] = self.char_model.prob(&[bow], b as u32, base);
+        }
+        let transition = |a: usize, b: usize| -> Vec<f64> {
+            let a = a as u32;
+            let history = [if a as usize == c { bow } else { a }, b as u32];
+            (0..=c as u32)
+                .map(|x| {
+                    self.char_model
+                        .prob(&history, if x as usize == c { eow } else { x }, base)
+                })
+                .collect()
+        };
+        let table: Vec<Vec<f64>> = (0..=c)
+            .flat_map(|a| (0..c).map(move |b| (a, b)))
+            .map(|(a, b)| transition(a, b))
+            .collect();
+        for slot in mass.iter_mut().skip(1) {
+            let mut next = vec![0.0; (c + 1) * c];
+            let mut end = 0.0;
+            for a in 0..=c {
+                for b in 0..c {
+                    let v = state[a * c + b];
+                    if v == 0.0 {
+                        continue;
+                    }
+                    let row = &table[a * c + b];
+                    end += v * row[c];
+                    for x in 0..c {
+                        next[b * c + x] += v * row[x];
+                    }
+                }
+            }
+            *slot = end;
+            state = next;
+        }
+        self.length_mass = mass;
+    }
+
+    /// The current λ.
+    pub fn lambda(&self) -> f64 {
+        self.lambda
+    }
+}
+
+fn ln_factorial(n: usize) -> f64 {
+    (1..=n).map(|k| (k as f64).ln()).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::{stream, Channel};
+
+    #[test]
+    fn length_mass_matches_enumeration_on_a_tiny_alphabet() {
+        let mut m = Npylm::new(2, 3, 3);
+        let mut rng = stream(5, Channel::Lexicon, 0);
+        for w in [[0u32, 1].as_slice(), &[1], &[0, 0, 1], &[1, 1]] {
+            let id = m.intern(w);
+            m.add(BOS, id, &mut rng);
+        }
+        m.refresh_length_mass();
+        for k in 1..=3usize {
+            let mut total = 0.0;
+            for code in 0..(1u32 << k) {
+                let spelling: Vec<u32> = (0..k).map(|i| (code >> i) & 1).collect();
+                total += m.spelling_prob(&spelling);
+            }
+            assert!((total - m.length_mass[k]).abs() < 1e-12, "k = {k}");
+        }
+    }
+
+    #[test]
+    fn the_base_measure_over_lengths_is_the_poisson() {
+        let m = Npylm::new(3, 6, 3);
+        for k in 1..=6usize {
+            let mut total = 0.0;
+            let count = 3u32.pow(k as u32);
+            for code in 0..count {
+                let spelling: Vec<u32> = (0..k).map(|i| code / 3u32.pow(i as u32) % 3).collect();
+                total += m.base(&spelling);
+            }
+            let j = (k - 1) as f64;
+            let po = (j * m.lambda.ln() - m.lambda - ln_factorial(k - 1)).exp();
+            assert!(
+                (total - (1.0 - EOS_BASE) * po).abs() < 1e-12,
+                "k = {k}: {total}"
+            );
+        }
+    }
+}

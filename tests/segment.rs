@@ -1,0 +1,121 @@
+//! Issue 5 (text part): segmentation scores on the Brent corpus, determinism, bad input.
+
+use spcoslam::lexicon::corpus::Corpus;
+use spcoslam::lexicon::score::score;
+use spcoslam::lexicon::{segment_text, SegmentOptions};
+use std::path::Path;
+
+fn brent() -> Option<Corpus> {
+    let path = Path::new("../shared/data/brent/br-phono.txt");
+    if !path.exists() {
+        eprintln!("skipped: {} not found", path.display());
+        return None;
+    }
+    Some(Corpus::read(path).unwrap())
+}
+
+#[test]
+fn scorer_reproduces_the_published_sanity_figures_on_brent() {
+    let Some(c) = brent() else { return };
+    assert_eq!(c.utterances.len(), 9790);
+    assert_eq!(c.truth.iter().map(Vec::len).sum::<usize>(), 33399);
+    let whole: Vec<_> = c
+        .utterances
+        .iter()
+        .zip(&c.truth)
+        .map(|(u, t)| (u.clone(), vec![u.len()], t.clone()))
+        .collect();
+    let chars: Vec<_> = c
+        .utterances
+        .iter()
+        .zip(&c.truth)
+        .map(|(u, t)| (u.clone(), vec![1; u.len()], t.clone()))
+        .collect();
+    let exact: Vec<_> = c
+        .utterances
+        .iter()
+        .zip(&c.truth)
+        .map(|(u, t)| (u.clone(), t.clone(), t.clone()))
+        .collect();
+    // Published: each utterance as one word 9.51, each phoneme a word 2.62 (token F, %).
+    assert!(
+        (100.0 * score(&whole).token.f - 9.51).abs() < 0.005,
+        "{}",
+        score(&whole).token.f
+    );
+    assert!(
+        (100.0 * score(&chars).token.f - 2.62).abs() < 0.005,
+        "{}",
+        score(&chars).token.f
+    );
+    let perfect = score(&exact);
+    assert_eq!(
+        (perfect.token.f, perfect.boundary.f, perfect.lexicon.f),
+        (1.0, 1.0, 1.0)
+    );
+}
+
+fn small() -> Corpus {
+    let mut text = String::new();
+    for k in 0..120 {
+        let lines = [
+            "yu want tu si D6 bUk",
+            "lUk D*z 6 b7",
+            "&nd 6 dOgi",
+            "yu want It",
+            "lUk &t DIs",
+        ];
+        text.push_str(lines[k % lines.len()]);
+        text.push('\n');
+    }
+    Corpus::parse(Path::new("small.txt"), &text).unwrap()
+}
+
+#[test]
+fn sweeps_improve_token_f_on_brent() {
+    let Some(c) = brent() else { return };
+    let options = SegmentOptions {
+        iterations: 10,
+        seed: 2,
+        ..SegmentOptions::default()
+    };
+    let mut f = Vec::new();
+    segment_text(&c, &options, &mut |r| f.push(r.scores.token.f));
+    // Far above the trivial segmentations (9.5 % and 2.6 %), and better after learning.
+    assert!(f[0] > 0.4, "first sweep {}", f[0]);
+    assert!(f[9] > f[0] + 0.02, "token F by sweep: {f:?}");
+}
+
+#[test]
+fn same_seed_same_segmentation() {
+    let c = small();
+    let options = SegmentOptions {
+        iterations: 15,
+        seed: 4,
+        ..SegmentOptions::default()
+    };
+    let a = segment_text(&c, &options, &mut |_| {});
+    let b = segment_text(&c, &options, &mut |_| {});
+    assert_eq!(a, b);
+    let other = segment_text(&c, &SegmentOptions { seed: 5, ..options }, &mut |_| {});
+    assert_ne!(a, other);
+    for (l, u) in a.iter().zip(&c.utterances) {
+        assert_eq!(l.iter().sum::<usize>(), u.len());
+        assert!(l.iter().all(|&k| k >= 1 && k <= options.max_len));
+    }
+}
+
+#[test]
+fn empty_lines_are_counted_and_an_empty_corpus_refused() {
+    let c = Corpus::parse(Path::new("c.txt"), "a b\n\n   \nc d e\n").unwrap();
+    assert_eq!(c.utterances.len(), 2);
+    assert_eq!(c.skipped, vec![2, 3]);
+    assert_eq!(c.truth, vec![vec![1, 1], vec![1, 1, 1]]);
+    let e = Corpus::parse(Path::new("c.txt"), "\n \n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("c.txt:1") && e.contains("no non-empty line"),
+        "{e}"
+    );
+}
