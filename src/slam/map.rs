@@ -92,6 +92,17 @@ impl Cell {
 /// doubled angles) for the cell to have a surface direction.
 const DIRECTION_AGREEMENT: f32 = 0.7;
 
+/// `⌊v⌋` of a single-precision value, as [`floor`].
+#[inline]
+fn floor_f32(v: f32) -> i64 {
+    let t = v as i64;
+    if (t as f32) > v {
+        t - 1
+    } else {
+        t
+    }
+}
+
 /// `⌊v⌋` without a libm call (the baseline x86-64 target has no SSE4.1 `roundsd`).
 #[inline]
 fn floor(v: f64) -> i64 {
@@ -196,9 +207,9 @@ impl OccupancyMap {
     /// cell of `e` (gmapping's windowed likelihood field, evaluated where needed, with
     /// point-to-line distances), if a surface is there.
     #[inline]
-    pub fn nearest_surface(&self, e: [f64; 2]) -> Option<f64> {
-        let c = self.cell_of(e);
-        let ef = [e[0] as f32, e[1] as f32];
+    pub fn nearest_surface(&self, ef: [f32; 2]) -> Option<f64> {
+        let inv = self.inv_resolution as f32;
+        let c = [floor_f32(ef[0] * inv), floor_f32(ef[1] * inv)];
         let mut best = f32::INFINITY;
         let mut consider = |cell: &Cell| {
             if cell.surface {

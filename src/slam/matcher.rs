@@ -92,11 +92,11 @@ impl<'a> Likelihood<'a> {
     /// `log p(z | x)` and the fraction of beams that found a surface.
     pub fn evaluate(&self, x: &Pose2) -> (f64, f64) {
         let (s, c) = x.theta.sin_cos();
+        let (s, c, tx, ty) = (s as f32, c as f32, x.x as f32, x.y as f32);
         let mut total = 0.0;
         let mut matched = 0usize;
-        for &k in &self.scan.likelihood_beams {
-            let p = self.scan.points[k];
-            let e = [x.x + c * p[0] - s * p[1], x.y + s * p[0] + c * p[1]];
+        for p in &self.scan.likelihood_points {
+            let e = [tx + c * p[0] - s * p[1], ty + s * p[0] + c * p[1]];
             total += match self.map.nearest_surface(e) {
                 Some(d2) => {
                     matched += 1;
@@ -105,7 +105,7 @@ impl<'a> Likelihood<'a> {
                 None => self.model.log_random,
             };
         }
-        let n = self.scan.likelihood_beams.len().max(1);
+        let n = self.scan.likelihood_points.len().max(1);
         (total, matched as f64 / n as f64)
     }
 

@@ -42,8 +42,9 @@ pub struct PreparedScan {
     /// Direction (rad, robot frame, modulo π) of the surface at each point, from its
     /// neighbours in the scan, where they lie on one surface.
     pub directions: Vec<Option<f64>>,
-    /// Indices into `points` of the beams used in the likelihood.
-    pub likelihood_beams: Vec<usize>,
+    /// The points of the beams used in the likelihood (every `stride`-th), in single
+    /// precision and contiguous for the matcher's inner loop.
+    pub likelihood_points: Vec<[f32; 2]>,
     /// The laser's position in the robot frame.
     pub origin: [f64; 2],
 }
@@ -61,21 +62,22 @@ impl PreparedScan {
     ) -> Self {
         let max = table.geometry.max_range;
         let mut points = Vec::with_capacity(ranges.len());
-        let mut likelihood_beams = Vec::with_capacity(ranges.len() / stride.max(1) + 1);
+        let mut likelihood_points = Vec::with_capacity(ranges.len() / stride.max(1) + 1);
         for (k, (&r, cs)) in ranges.iter().zip(&table.cos_sin).enumerate() {
             let r = f64::from(r);
             if !(r.is_finite() && r > 0.0 && r < max && r <= usable_range) {
                 continue;
             }
+            let p = laser.transform_point([r * cs[0], r * cs[1]]);
             if k % stride.max(1) == 0 {
-                likelihood_beams.push(points.len());
+                likelihood_points.push([p[0] as f32, p[1] as f32]);
             }
-            points.push(laser.transform_point([r * cs[0], r * cs[1]]));
+            points.push(p);
         }
         let directions = surface_directions(&points, table.geometry.increment.abs());
         Self {
             points,
-            likelihood_beams,
+            likelihood_points,
             directions,
             origin: [laser.x, laser.y],
         }
