@@ -24,7 +24,6 @@ mod vision;
 mod world;
 
 pub use drive::{command_towards, follow, integrate, Command, ARRIVAL_TOLERANCE};
-pub use embedded::FILES as EMBEDDED_FILES;
 pub use geometry::{Obstacle, Rect};
 pub use lidar::{exact_scan, noisy_scan};
 pub use odometry::{integrate_odometry, noisy_motion};
@@ -78,6 +77,9 @@ pub enum SimError {
     /// Image features could not be drawn.
     #[error("image features: {0}")]
     Vision(String),
+    /// A carrier phrase is malformed.
+    #[error("speech: {0}")]
+    Phrase(#[from] crate::speech::PhraseError),
     /// An utterance could not be heard.
     #[error("speech: {0}")]
     Speech(#[from] crate::speech::LatticeError),

@@ -278,7 +278,7 @@ pub fn utterance(
     let mut rng = stream(scenario.seed, Channel::Speech, index);
     let phrase = match teaching {
         Some(_) => scenario.phrases[rng.random_range(0..scenario.phrases.len())].clone(),
-        None => Phrase::parse(TEST_PHRASE).map_err(|e| SimError::Vision(e.to_string()))?,
+        None => Phrase::parse(TEST_PHRASE)?,
     };
     let name = scenario.name_at(place, step);
     let syllables =

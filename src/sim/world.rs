@@ -95,8 +95,6 @@ pub struct World {
     pub start: Pose2,
     /// Walls (first, in file order) and boxes, as solid oriented boxes.
     pub obstacles: Vec<Obstacle>,
-    /// Number of leading entries of `obstacles` that are walls.
-    pub wall_count: usize,
     /// Teaching places, in file order.
     pub places: Vec<Place>,
 }
@@ -149,7 +147,6 @@ impl World {
             name: file.name,
             bounds,
             start,
-            wall_count: file.walls.len(),
             obstacles,
             places,
         };
