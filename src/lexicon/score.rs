@@ -46,6 +46,13 @@ pub struct SegmentationScores {
 
 /// Scores predicted against true segmentations: per utterance, its symbols and the
 /// word lengths of each segmentation.
+///
+/// ```
+/// use spcoslam::lexicon::score::score;
+/// let utterance: Vec<char> = "adog".chars().collect();
+/// let s = score(&[(utterance, vec![1, 3], vec![1, 3])]);
+/// assert_eq!(s.token.f, 1.0);
+/// ```
 pub fn score<T: Eq + std::hash::Hash + Clone>(
     utterances: &[(Vec<T>, Vec<usize>, Vec<usize>)],
 ) -> SegmentationScores {

@@ -35,6 +35,14 @@ impl Pose2 {
     }
 
     /// `self ⊕ delta`: applies the motion `delta`, expressed in this pose's frame.
+    ///
+    /// ```
+    /// use spcoslam::math::Pose2;
+    /// let facing_up = Pose2::new(1.0, 0.0, std::f64::consts::FRAC_PI_2);
+    /// let moved = facing_up.compose(&Pose2::new(2.0, 0.0, 0.0));
+    /// assert!((moved.x - 1.0).abs() < 1e-12 && (moved.y - 2.0).abs() < 1e-12);
+    /// assert!((facing_up.between(&moved).x - 2.0).abs() < 1e-12);
+    /// ```
     pub fn compose(&self, delta: &Pose2) -> Pose2 {
         let (s, c) = self.theta.sin_cos();
         Pose2::new(

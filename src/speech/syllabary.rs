@@ -209,6 +209,14 @@ pub struct SyllableError {
 
 /// Splits romaji into syllables. Every syllable but `N` and `q` ends in a vowel and no
 /// onset is itself a syllable, so the longest match at each position is the only split.
+///
+/// ```
+/// use spcoslam::speech::{parse_romaji, to_kana};
+/// let name = parse_romaji("kyuukeijo").unwrap();
+/// assert_eq!(name.len(), 5);
+/// assert_eq!(to_kana(&name), "きゅうけいじょ");
+/// assert!(parse_romaji("kyuxeijo").is_err());
+/// ```
 pub fn parse_romaji(text: &str) -> Result<Vec<Syllable>, SyllableError> {
     parse_with(text, Syllable::from_romaji, 3)
 }
