@@ -7,6 +7,7 @@
 //! truth) → learner → estimates → evaluation → report. See `ARCHITECTURE.md`.
 #![deny(missing_docs)]
 
+pub mod concepts;
 pub mod config;
 pub mod eval;
 pub mod grid;
