@@ -1,12 +1,15 @@
 //! Spatial concepts (SpCoSLAM §III): the CRP prior of concept and position indices, the
 //! word and image-feature multinomials, and Gaussian position distributions with a
-//! Normal-inverse-Wishart prior. The joint sampling of eq. 24 and the engine follow.
+//! Normal-inverse-Wishart prior; one particle's concept state with the joint sampling of
+//! `(i_t, C_t)` (eq. 24) and the weight factors ω_f, ω_s (eq. 12).
 
 pub mod crp;
 pub mod multinomial;
 pub mod niw;
+mod state;
 pub mod student_t;
 
 pub use crp::{ln_prior, Choice, ConceptCounts};
 pub use niw::{NiwPosterior, NiwPrior, PositionStats};
+pub use state::{Concept, ConceptParams, ConceptState, Event, StepWeights};
 pub use student_t::{StudentT2, StudentTError};
