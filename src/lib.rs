@@ -9,6 +9,7 @@
 
 pub mod concepts;
 pub mod config;
+pub mod det;
 pub mod eval;
 pub mod grid;
 pub mod io;

@@ -26,10 +26,13 @@ pub struct SegmentArgs {
     /// Seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Sweeps of annealing at the start, the inverse temperature rising from 0.5 to 1
-    /// (0: none; on br-phono annealing from 0.5 lowered token F).
+    /// Sweeps of annealing at the start, the inverse temperature going linearly from
+    /// --anneal-from to 1 (0: none; on br-phono annealing from 0.5 lowered token F).
     #[arg(long, default_value_t = 0)]
     pub anneal: usize,
+    /// Inverse temperature of the first annealing sweep.
+    #[arg(long, default_value_t = 0.5)]
+    pub anneal_from: f64,
     /// Write the final segmentation here, one utterance per line.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -55,7 +58,7 @@ pub fn run(args: &SegmentArgs) -> Result<()> {
         char_order: usize::from(args.char_order),
         seed: args.seed,
         anneal: args.anneal,
-        ..SegmentOptions::default()
+        anneal_from: args.anneal_from,
     };
     let every = args.every.max(1);
     let mut report = |r: &spcoslam::lexicon::SweepReport| {

@@ -5,10 +5,10 @@ use super::crp::{ln_prior, Choice, ConceptCounts};
 use super::multinomial::{ln_plug_in, ln_uniform};
 use super::niw::{NiwPrior, PositionStats};
 use super::student_t::StudentTError;
+use crate::det::DetHashMap;
 use crate::speech::log_sum_exp;
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
 
 /// Hyperparameters; defaults are the paper's (α = 20, γ = 10, β = 0.2, χ = 0.2 and the
 /// NIW prior m0 = 0, κ0 = 0.001, V0 = diag(2, 2), ν0 = 3).
@@ -45,11 +45,11 @@ pub struct Concept {
     /// Teaching events assigned.
     pub n: u32,
     /// Word counts (by word id).
-    pub words: HashMap<u32, u32>,
+    pub words: DetHashMap<u32, u32>,
     /// Image-feature counts per dimension.
     pub image: Vec<u32>,
     /// Events per position distribution used by this concept (`n^(l,k)`).
-    pub positions: HashMap<usize, u32>,
+    pub positions: DetHashMap<usize, u32>,
 }
 
 /// One teaching event as the concepts see it.
@@ -82,7 +82,7 @@ pub struct ConceptState {
     /// `(l, k)` of every teaching event so far.
     pub assignments: Vec<(usize, usize)>,
     /// Word counts over all concepts (for the denominator of ω_s).
-    pub all_words: HashMap<u32, u32>,
+    pub all_words: DetHashMap<u32, u32>,
 }
 
 impl ConceptCounts for ConceptState {
@@ -98,7 +98,7 @@ impl ConceptCounts for ConceptState {
 }
 
 /// Eq. 16 with `G` word types: `Σ_b ln((n_g + β) / (N + G β))`.
-fn ln_words(counts: &HashMap<u32, u32>, words: &[u32], vocabulary: usize, beta: f64) -> f64 {
+fn ln_words(counts: &DetHashMap<u32, u32>, words: &[u32], vocabulary: usize, beta: f64) -> f64 {
     let total: f64 = counts.values().map(|&n| f64::from(n)).sum::<f64>() + vocabulary as f64 * beta;
     words
         .iter()

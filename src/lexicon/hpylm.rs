@@ -5,9 +5,9 @@
 //! TRA2/06, appendix C).
 
 use super::restaurant::Restaurant;
+use crate::det::DetHashMap;
 use rand::{Rng, RngExt};
 use rand_distr::{Beta, Distribution, Gamma};
-use std::collections::HashMap;
 
 /// Hyperpriors: `d ~ Beta(a, b)`, `θ ~ Gamma(shape, rate)`.
 const DISCOUNT_PRIOR: (f64, f64) = (1.0, 1.0);
@@ -19,7 +19,7 @@ pub struct Hpylm {
     order: usize,
     discount: Vec<f64>,
     strength: Vec<f64>,
-    restaurants: HashMap<Vec<u32>, Restaurant>,
+    restaurants: DetHashMap<Vec<u32>, Restaurant>,
 }
 
 impl Hpylm {
@@ -30,7 +30,7 @@ impl Hpylm {
             order,
             discount: vec![0.5; order],
             strength: vec![1.0; order],
-            restaurants: HashMap::new(),
+            restaurants: DetHashMap::default(),
         }
     }
 

@@ -5,6 +5,7 @@
 pub mod corpus;
 mod hpylm;
 mod npylm;
+mod online;
 mod restaurant;
 pub mod score;
 mod segment;
@@ -12,6 +13,7 @@ mod text;
 
 pub use hpylm::Hpylm;
 pub use npylm::{Npylm, BOS, EOS, EOS_BASE, UNKNOWN};
+pub use online::OnlineSegmenter;
 pub use restaurant::Restaurant;
 pub use segment::{add_utterance, remove_utterance, sample_segmentation, words};
 pub use text::{segment_text, SegmentOptions, SweepReport};

@@ -7,9 +7,9 @@
 //! probability [`EOS_BASE`]; other words share the rest.
 
 use super::hpylm::Hpylm;
+use crate::det::DetHashMap;
 use rand::Rng;
 use rand_distr::{Distribution, Gamma};
-use std::collections::HashMap;
 
 /// Word id of the utterance start (a context only).
 pub const BOS: u32 = 0;
@@ -30,7 +30,7 @@ pub struct Npylm {
     pub char_model: Hpylm,
     /// Word bigram model.
     pub word_model: Hpylm,
-    ids: HashMap<Vec<u32>, u32>,
+    ids: DetHashMap<Vec<u32>, u32>,
     spellings: Vec<Vec<u32>>,
     lambda: f64,
     /// `P_char(k)` for `k = 0 ..= max_len` (index 0 unused).
@@ -49,7 +49,7 @@ impl Npylm {
             max_len,
             char_model: Hpylm::new(char_order.clamp(2, 3)),
             word_model: Hpylm::new(2),
-            ids: HashMap::new(),
+            ids: DetHashMap::default(),
             spellings: vec![Vec::new(), Vec::new()],
             lambda: 3.0,
             length_mass: Vec::new(),

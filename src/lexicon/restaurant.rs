@@ -2,8 +2,8 @@
 //! serving one dish (a symbol), with exact table counts (the Chinese restaurant franchise
 //! of Teh 2006).
 
+use crate::det::DetHashMap;
 use rand::{Rng, RngExt};
-use std::collections::HashMap;
 
 /// The tables of one dish.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -18,7 +18,7 @@ struct Dish {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Restaurant {
     /// Per dish, its tables.
-    tables: HashMap<u32, Dish>,
+    tables: DetHashMap<u32, Dish>,
     /// Customers in all.
     customers: u32,
     /// Tables in all.
