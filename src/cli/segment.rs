@@ -15,7 +15,7 @@ pub struct SegmentArgs {
     #[arg(long)]
     pub text: PathBuf,
     /// Sweeps of the Gibbs sampler.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 150)]
     pub iterations: usize,
     /// Longest word, in characters.
     #[arg(long, default_value_t = 10)]
@@ -26,12 +26,13 @@ pub struct SegmentArgs {
     /// Seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Sweeps of annealing at the start, the inverse temperature going linearly from
-    /// --anneal-from to 1 (0: none; on br-phono annealing from 0.5 lowered token F).
-    #[arg(long, default_value_t = 0)]
+    /// Sweeps at the start whose inverse temperature goes linearly from --anneal-from
+    /// to 1 (0: none).
+    #[arg(long, default_value_t = 15)]
     pub anneal: usize,
-    /// Inverse temperature of the first annealing sweep.
-    #[arg(long, default_value_t = 0.5)]
+    /// Inverse temperature of the first sweep (above 1: sharpened; on br-phono 4 gave
+    /// the best token F, a hot start at 0.5 the worst).
+    #[arg(long, default_value_t = 4.0)]
     pub anneal_from: f64,
     /// Write the final segmentation here, one utterance per line.
     #[arg(long)]

@@ -21,9 +21,11 @@ pub struct SegmentOptions {
     pub char_order: usize,
     /// Seed of the sampler's streams.
     pub seed: u64,
-    /// Sweeps over which the inverse temperature rises linearly from `anneal_from` to 1.
+    /// Sweeps over which the inverse temperature goes linearly from `anneal_from` to 1.
     pub anneal: usize,
-    /// Inverse temperature of the first sweep.
+    /// Inverse temperature of the first sweep. Above 1 the first sweeps are sharpened
+    /// towards the most probable segmentations: on br-phono a start at 4 gave the best
+    /// token F, one at 0.5 (a hot start) the worst.
     pub anneal_from: f64,
 }
 
