@@ -92,15 +92,10 @@ impl Cell {
 /// doubled angles) for the cell to have a surface direction.
 const DIRECTION_AGREEMENT: f32 = 0.7;
 
-/// `⌊v⌋` of a single-precision value, as [`floor`].
+/// `⌊v⌋` of a single-precision value (widening to f64 is exact).
 #[inline]
 fn floor_f32(v: f32) -> i64 {
-    let t = v as i64;
-    if (t as f32) > v {
-        t - 1
-    } else {
-        t
-    }
+    floor(f64::from(v))
 }
 
 /// `⌊v⌋` without a libm call (the baseline x86-64 target has no SSE4.1 `roundsd`).
