@@ -1,5 +1,6 @@
 //! Scoring estimates against ground truth.
 
 pub mod ate;
+pub mod clustering;
 pub mod map_quality;
 pub mod relations;
