@@ -5,23 +5,25 @@
 
 use std::collections::HashMap;
 
-fn counts(
-    truth: &[usize],
-    estimate: &[usize],
-) -> (
-    HashMap<(usize, usize), f64>,
-    HashMap<usize, f64>,
-    HashMap<usize, f64>,
-) {
-    let mut joint = HashMap::new();
-    let mut a = HashMap::new();
-    let mut b = HashMap::new();
+/// The contingency table of two labelings and its margins.
+struct Contingency {
+    joint: HashMap<(usize, usize), f64>,
+    truth: HashMap<usize, f64>,
+    estimate: HashMap<usize, f64>,
+}
+
+fn counts(truth: &[usize], estimate: &[usize]) -> Contingency {
+    let mut c = Contingency {
+        joint: HashMap::new(),
+        truth: HashMap::new(),
+        estimate: HashMap::new(),
+    };
     for (&t, &e) in truth.iter().zip(estimate) {
-        *joint.entry((t, e)).or_insert(0.0) += 1.0;
-        *a.entry(t).or_insert(0.0) += 1.0;
-        *b.entry(e).or_insert(0.0) += 1.0;
+        *c.joint.entry((t, e)).or_insert(0.0) += 1.0;
+        *c.truth.entry(t).or_insert(0.0) += 1.0;
+        *c.estimate.entry(e).or_insert(0.0) += 1.0;
     }
-    (joint, a, b)
+    c
 }
 
 fn entropy(c: &HashMap<usize, f64>, n: f64) -> f64 {
@@ -32,7 +34,11 @@ fn entropy(c: &HashMap<usize, f64>, n: f64) -> f64 {
 /// only one of them has (scikit-learn's conventions).
 pub fn nmi(truth: &[usize], estimate: &[usize]) -> f64 {
     let n = truth.len().min(estimate.len()) as f64;
-    let (joint, a, b) = counts(truth, estimate);
+    let Contingency {
+        joint,
+        truth: a,
+        estimate: b,
+    } = counts(truth, estimate);
     let (ha, hb) = (entropy(&a, n), entropy(&b, n));
     if a.len() == 1 && b.len() == 1 {
         return 1.0;
@@ -50,7 +56,11 @@ pub fn nmi(truth: &[usize], estimate: &[usize]) -> f64 {
 /// The adjusted Rand index (Hubert & Arabie 1985); 1 for identical labelings.
 pub fn ari(truth: &[usize], estimate: &[usize]) -> f64 {
     let n = truth.len().min(estimate.len()) as f64;
-    let (joint, a, b) = counts(truth, estimate);
+    let Contingency {
+        joint,
+        truth: a,
+        estimate: b,
+    } = counts(truth, estimate);
     let pairs = |x: f64| x * (x - 1.0) / 2.0;
     let index: f64 = joint.values().map(|&x| pairs(x)).sum();
     let sa: f64 = a.values().map(|&x| pairs(x)).sum();
