@@ -3,7 +3,7 @@
 //! SpCoSLAM authors' older scikit-learn used the geometric mean), the adjusted Rand
 //! index, and the estimation accuracy rate of the number of clusters.
 
-use std::collections::HashMap;
+use crate::det::DetHashMap as HashMap;
 
 /// The contingency table of two labelings and its margins.
 struct Contingency {
@@ -14,9 +14,9 @@ struct Contingency {
 
 fn counts(truth: &[usize], estimate: &[usize]) -> Contingency {
     let mut c = Contingency {
-        joint: HashMap::new(),
-        truth: HashMap::new(),
-        estimate: HashMap::new(),
+        joint: HashMap::default(),
+        truth: HashMap::default(),
+        estimate: HashMap::default(),
     };
     for (&t, &e) in truth.iter().zip(estimate) {
         *c.joint.entry((t, e)).or_insert(0.0) += 1.0;
