@@ -115,6 +115,8 @@ impl<'a> Likelihood<'a> {
         let mut pose = start;
         let [mut step_xy, mut step_theta] = params.search_step;
         let mut refinements = 0;
+        // The move back to where the last improving move came from is known to be worse.
+        let mut known_worse: Option<usize> = None;
         while refinements < params.refinements {
             let moves = [
                 Pose2::new(pose.x + step_xy, pose.y, pose.theta),
@@ -124,17 +126,22 @@ impl<'a> Likelihood<'a> {
                 Pose2::new(pose.x, pose.y, pose.theta + step_theta),
                 Pose2::new(pose.x, pose.y, pose.theta - step_theta),
             ];
-            let mut improved = false;
-            for m in moves {
+            let mut chosen = None;
+            for (i, m) in moves.into_iter().enumerate() {
+                if known_worse == Some(i) {
+                    continue;
+                }
                 let (l, f) = self.evaluate(&m);
                 if l > best {
                     best = l;
                     matched = f;
                     pose = m;
-                    improved = true;
+                    chosen = Some(i);
                 }
             }
-            if !improved {
+            // Moves come in opposite pairs (0, 1), (2, 3), (4, 5).
+            known_worse = chosen.map(|i| i ^ 1);
+            if chosen.is_none() {
                 step_xy /= 2.0;
                 step_theta /= 2.0;
                 refinements += 1;
