@@ -70,8 +70,9 @@ pub fn parse(path: &std::path::Path, pgm: &[u8], yaml: &str) -> Result<Grid<u8>,
     let height: usize = header[2]
         .parse()
         .map_err(|_| bad("height", "not a number"))?;
-    let pixels = pgm
-        .get(pos..pos + width * height)
+    let end = width.checked_mul(height).and_then(|n| n.checked_add(pos));
+    let pixels = end
+        .and_then(|end| pgm.get(pos..end))
         .ok_or_else(|| bad("pixels", "fewer pixels than width × height"))?;
     let mut resolution = None;
     let mut origin = None;
