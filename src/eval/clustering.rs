@@ -7,6 +7,7 @@ use crate::det::DetHashMap as HashMap;
 
 /// The contingency table of two labelings and its margins.
 struct Contingency {
+    n: f64,
     joint: HashMap<(usize, usize), f64>,
     truth: HashMap<usize, f64>,
     estimate: HashMap<usize, f64>,
@@ -14,6 +15,7 @@ struct Contingency {
 
 fn counts(truth: &[usize], estimate: &[usize]) -> Contingency {
     let mut c = Contingency {
+        n: truth.len().min(estimate.len()) as f64,
         joint: HashMap::default(),
         truth: HashMap::default(),
         estimate: HashMap::default(),
@@ -33,8 +35,8 @@ fn entropy(c: &HashMap<usize, f64>, n: f64) -> f64 {
 /// `NMI = I(T; E) / ((H(T) + H(E)) / 2)`; 1 when both labelings have one cluster, 0 when
 /// only one of them has (scikit-learn's conventions).
 pub fn nmi(truth: &[usize], estimate: &[usize]) -> f64 {
-    let n = truth.len().min(estimate.len()) as f64;
     let Contingency {
+        n,
         joint,
         truth: a,
         estimate: b,
@@ -55,8 +57,8 @@ pub fn nmi(truth: &[usize], estimate: &[usize]) -> f64 {
 
 /// The adjusted Rand index (Hubert & Arabie 1985); 1 for identical labelings.
 pub fn ari(truth: &[usize], estimate: &[usize]) -> f64 {
-    let n = truth.len().min(estimate.len()) as f64;
     let Contingency {
+        n,
         joint,
         truth: a,
         estimate: b,
