@@ -6,6 +6,8 @@ use spcoslam::sim::{simulate, Scenario};
 use std::path::Path;
 use std::sync::OnceLock;
 
+mod common;
+
 fn quiet(_: &str, _: usize, _: usize) {}
 
 fn default_session() -> &'static (Scenario, Session) {
@@ -253,14 +255,9 @@ fn every_teaching_event_has_an_utterance_naming_its_place() {
 
 #[test]
 fn renamed_places_are_taught_and_queried_by_their_new_names() {
-    let tmp = tempfile::tempdir().unwrap();
-    let world = std::fs::canonicalize("worlds/office.toml").unwrap();
-    let text = format!(
-        "world = \"{}\"\nseed = 4\nsteps = 20\ntour = [\"kitchen\", \"lab\"]\n[[rename]]\nstep = 11\nplace = \"kitchen\"\nname = \"kafe\"\n",
-        world.display()
+    let scenario = common::office_scenario(
+        "seed = 4\nsteps = 20\ntour = [\"kitchen\", \"lab\"]\n[[rename]]\nstep = 11\nplace = \"kitchen\"\nname = \"kafe\"\n",
     );
-    std::fs::write(tmp.path().join("rename.toml"), text).unwrap();
-    let scenario = Scenario::load(&tmp.path().join("rename.toml")).unwrap();
     let session = simulate(&scenario, &quiet).unwrap();
     for (e, u) in session.truth.events.iter().zip(&session.truth.utterances) {
         let want = match (e.place.as_str(), e.step) {

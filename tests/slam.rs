@@ -7,7 +7,9 @@ use spcoslam::io::carmen::LaserGeometry;
 use spcoslam::io::map_server::{FREE, OCCUPIED, UNKNOWN};
 use spcoslam::math::Pose2;
 use spcoslam::session::Session;
-use spcoslam::sim::{exact_scan, simulate, LidarConfig, Scenario, Scene, World};
+use spcoslam::sim::{exact_scan, simulate, LidarConfig, Scene, World};
+
+mod common;
 use spcoslam::slam::{
     integrate_scan, map_server_grid, run_scans, BeamModel, BeamTable, Likelihood, OccupancyMap,
     ParticleFilter, PreparedScan, ScanInput, SlamParams,
@@ -133,14 +135,7 @@ fn no_return_readings_are_ignored() {
 }
 
 fn session(steps: usize, seed: u64) -> Session {
-    let tmp = tempfile::tempdir().unwrap();
-    let world = std::fs::canonicalize("worlds/office.toml").unwrap();
-    let text = format!(
-        "world = \"{}\"\nseed = {seed}\nsteps = {steps}\n",
-        world.display()
-    );
-    std::fs::write(tmp.path().join("s.toml"), text).unwrap();
-    let scenario = Scenario::load(&tmp.path().join("s.toml")).unwrap();
+    let scenario = common::office_scenario(&format!("seed = {seed}\nsteps = {steps}\n"));
     simulate(&scenario, &|_, _, _| {}).unwrap()
 }
 
