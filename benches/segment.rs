@@ -4,7 +4,10 @@
 //! `cargo bench --bench segment`
 
 use spcoslam::lexicon::corpus::Corpus;
-use spcoslam::lexicon::{segment_text, SegmentOptions};
+use spcoslam::lexicon::{segment_text, OnlineOptions, OnlineSegmenter, SegmentOptions};
+use spcoslam::sim::{simulate, Scenario};
+use spcoslam::speech::Lattice;
+use std::sync::Arc;
 
 fn main() {
     divan::main();
@@ -24,39 +27,44 @@ fn five_sweeps_over_br_phono(bencher: divan::Bencher) {
     bencher.bench_local(|| segment_text(&corpus, &options, &mut |_| {}));
 }
 
-/// One online step at t = 50 with LAG = 10 and 2 sweeps over the window, on the first 50
-/// br-phono utterances (a text stand-in for a session's utterances); and the cost of
-/// cloning the segmenter then (what resampling a particle copies).
+/// The default session's 50 teaching lattices.
+fn session_lattices() -> Vec<Arc<Lattice>> {
+    let scenario = Scenario::embedded_default().expect("the embedded scenario loads");
+    let session = simulate(&scenario, &|_, _, _| {}).expect("the default session simulates");
+    session
+        .observations
+        .iter()
+        .filter_map(|o| o.teaching.as_ref())
+        .map(|t| Arc::new(t.lattice.clone()))
+        .collect()
+}
+
+/// A segmenter that has observed the first 49 lattices, and the 50th.
+fn segmenter_at_step_49() -> (OnlineSegmenter, Arc<Lattice>) {
+    let lattices = session_lattices();
+    let mut s = OnlineSegmenter::new(OnlineOptions::syllables(), 1);
+    for l in &lattices[..49] {
+        s.observe(l.clone());
+    }
+    (s, lattices[49].clone())
+}
+
+/// One online step at t = 50 with LAG = 10 and 2 sweeps over the window, on the default
+/// session's lattices (one particle).
 #[divan::bench(sample_count = 20, sample_size = 1)]
 fn online_step_at_t50_lag10(bencher: divan::Bencher) {
-    let Ok(corpus) = Corpus::read(std::path::Path::new("../shared/data/brent/br-phono.txt")) else {
-        eprintln!("br-phono.txt not found beside the checkout; nothing to measure");
-        return;
-    };
-    let mut s =
-        spcoslam::lexicon::OnlineSegmenter::new(corpus.alphabet.len() as u32, 10, 3, 10, 2, 1);
-    for u in &corpus.utterances[..49] {
-        s.observe(u);
-    }
-    let next = corpus.utterances[49].clone();
+    let (s, next) = segmenter_at_step_49();
     bencher
         .with_inputs(|| s.clone())
         .bench_local_values(|mut seg| {
-            seg.observe(&next);
+            seg.observe(next.clone());
             seg
         });
 }
 
-/// Cloning the online segmenter after 50 utterances.
+/// Cloning the online segmenter after 49 lattices (what resampling a particle copies).
 #[divan::bench(sample_count = 20)]
-fn clone_online_segmenter_at_t50(bencher: divan::Bencher) {
-    let Ok(corpus) = Corpus::read(std::path::Path::new("../shared/data/brent/br-phono.txt")) else {
-        return;
-    };
-    let mut s =
-        spcoslam::lexicon::OnlineSegmenter::new(corpus.alphabet.len() as u32, 10, 3, 10, 2, 1);
-    for u in &corpus.utterances[..50] {
-        s.observe(u);
-    }
+fn clone_online_segmenter_at_t49(bencher: divan::Bencher) {
+    let (s, _) = segmenter_at_step_49();
     bencher.bench_local(|| divan::black_box(s.clone()));
 }

@@ -5,6 +5,8 @@ use spcoslam::lexicon::score::score;
 use spcoslam::lexicon::{segment_text, SegmentOptions};
 use std::path::Path;
 
+mod common;
+
 fn brent() -> Option<Corpus> {
     let path = Path::new("../shared/data/brent/br-phono.txt");
     if !path.exists() {
@@ -118,4 +120,113 @@ fn empty_lines_are_counted_and_an_empty_corpus_refused() {
         e.contains("c.txt:1") && e.contains("no non-empty line"),
         "{e}"
     );
+}
+
+mod session {
+    use spcoslam::eval::segmentation::word_scores;
+    use spcoslam::lexicon::{best_lattice, OnlineOptions, OnlineSegmenter, Scales};
+    use spcoslam::sim::simulate;
+    use std::process::Command;
+    use std::sync::Arc;
+
+    use super::common;
+
+    #[test]
+    fn an_error_free_session_is_spelled_back_exactly_and_scored_consistently() {
+        let scenario = common::office_scenario(
+            "seed = 5\nsteps = 15\n[speech]\nerror_rate = 0.0\nalternatives = 0\n",
+        );
+        let session = simulate(&scenario, &|_, _, _| {}).unwrap();
+        let lattices: Vec<_> = session
+            .observations
+            .iter()
+            .filter_map(|o| o.teaching.as_ref())
+            .map(|t| Arc::new(t.lattice.clone()))
+            .collect();
+        let truths = &session.truth.utterances;
+        let run = || {
+            let mut s = OnlineSegmenter::new(OnlineOptions::syllables(), 3);
+            for l in &lattices {
+                let recognized = best_lattice(s.model(), l, Scales::default()).words.concat();
+                assert_eq!(
+                    recognized,
+                    l.best_path()
+                        .iter()
+                        .map(|s| u32::from(s.0))
+                        .collect::<Vec<_>>()
+                );
+                s.observe(l.clone());
+            }
+            s
+        };
+        let (a, b) = (run(), run());
+        assert_eq!(a.segmentations(), b.segmentations());
+        let predicted: Vec<_> = (0..lattices.len()).map(|t| a.words(t)).collect();
+        for (words, truth) in predicted.iter().zip(truths) {
+            let truth: Vec<u32> = truth
+                .spoken
+                .syllables
+                .iter()
+                .map(|s| u32::from(s.0))
+                .collect();
+            assert_eq!(words.concat(), truth);
+        }
+        let model = a.model();
+        let s = word_scores(15, &predicted, truths, &|w| model.known(w).is_some());
+        assert_eq!(s.words, predicted.iter().map(Vec::len).sum::<usize>());
+        assert_eq!(
+            s.morphemes,
+            truths
+                .iter()
+                .map(|t| t.spoken.morphemes.len())
+                .sum::<usize>()
+        );
+        assert!(s.names_found <= s.names_taught && s.names_taught <= 9);
+        // Every predicted word spells a discovered type.
+        assert!(predicted.iter().flatten().all(|w| model.known(w).is_some()));
+    }
+
+    #[test]
+    fn segment_session_writes_one_row_per_step() {
+        let dir = tempfile::tempdir().unwrap();
+        let scenario = dir.path().join("s.toml");
+        let world = std::fs::canonicalize("worlds/office.toml").unwrap();
+        std::fs::write(
+            &scenario,
+            format!("world = \"{}\"\nseed = 4\nsteps = 8\n", world.display()),
+        )
+        .unwrap();
+        let bin = env!("CARGO_BIN_EXE_spcoslam");
+        let session = dir.path().join("session");
+        let ok = Command::new(bin)
+            .args(["simulate", "--quiet", "--scenario"])
+            .arg(&scenario)
+            .arg("--out")
+            .arg(&session)
+            .status()
+            .unwrap();
+        assert!(ok.success());
+        let csv = dir.path().join("words.csv");
+        let out = Command::new(bin)
+            .args(["segment", "--session"])
+            .arg(&session)
+            .arg("--out")
+            .arg(&csv)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let rows: Vec<&str> = text.lines().collect();
+        assert_eq!(rows.len(), 9);
+        assert!(rows[0].starts_with("step,words,morphemes"));
+        for (k, row) in rows[1..].iter().enumerate() {
+            let fields: Vec<&str> = row.split(',').collect();
+            assert_eq!(fields[0], (k + 1).to_string());
+            assert!(fields.iter().all(|f| f.parse::<f64>().is_ok()), "{row}");
+        }
+    }
 }

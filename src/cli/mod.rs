@@ -3,6 +3,7 @@
 
 mod eval;
 mod segment;
+mod segment_session;
 mod simulate;
 mod slam;
 mod speech;
@@ -28,7 +29,7 @@ enum Command {
     World(world::WorldCommand),
     /// Run the SLAM filter on a CARMEN log or a simulated session.
     Slam(slam::SlamArgs),
-    /// Unsupervised word segmentation of a text corpus.
+    /// Unsupervised word segmentation of a text corpus or of a session's lattices.
     Segment(segment::SegmentArgs),
     /// Score estimates.
     #[command(subcommand)]

@@ -1,20 +1,41 @@
-//! `spcoslam segment`: unsupervised word segmentation of a text corpus.
+//! `spcoslam segment`: unsupervised word segmentation of a text corpus, or online
+//! segmentation of a simulated session's lattices scored against its truth.
 
 use anyhow::Result;
 use clap::Args;
 use spcoslam::io::write_atomic;
 use spcoslam::lexicon::corpus::Corpus;
 use spcoslam::lexicon::{segment_text, SegmentOptions};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Arguments of `spcoslam segment`.
 #[derive(Debug, Args)]
+#[command(group = clap::ArgGroup::new("input").required(true).args(["text", "session"]))]
 pub struct SegmentArgs {
     /// Corpus: one utterance per line, words separated by spaces (the truth).
     #[arg(long)]
-    pub text: PathBuf,
-    /// Sweeps of the Gibbs sampler.
+    pub text: Option<PathBuf>,
+    /// A session directory (`spcoslam simulate`): its lattices are segmented online.
+    #[arg(long)]
+    pub session: Option<PathBuf>,
+    /// Session mode: utterances rejuvenated at each step (fixed lag).
+    #[arg(long, default_value_t = 10)]
+    pub lag: usize,
+    /// Session mode: sweeps over the window per step.
+    #[arg(long, default_value_t = 2)]
+    pub sweeps: usize,
+    /// Session mode: exponent of the lattices' acoustic probabilities.
+    #[arg(long, default_value_t = 1.0)]
+    pub acoustic_scale: f64,
+    /// Session mode: segment only each lattice's acoustic 1-best path, i.e. recognition
+    /// without the learned language model.
+    #[arg(long)]
+    pub no_lm_update: bool,
+    /// Session mode: print the segmentations of this many last utterances.
+    #[arg(long, default_value_t = 10)]
+    pub show: usize,
+    /// Sweeps of the Gibbs sampler (text mode).
     #[arg(long, default_value_t = 150)]
     pub iterations: usize,
     /// Longest word, in characters.
@@ -34,7 +55,8 @@ pub struct SegmentArgs {
     /// the best token F, a hot start at 0.5 the worst).
     #[arg(long, default_value_t = 4.0)]
     pub anneal_from: f64,
-    /// Write the final segmentation here, one utterance per line.
+    /// Text mode: write the final segmentation here, one utterance per line. Session
+    /// mode: write the per-step scores here (CSV).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print scores every this many sweeps.
@@ -44,8 +66,16 @@ pub struct SegmentArgs {
 
 /// Runs `spcoslam segment`.
 pub fn run(args: &SegmentArgs) -> Result<()> {
+    match (&args.text, &args.session) {
+        (Some(text), _) => run_text(args, text),
+        (None, Some(session)) => super::segment_session::run(args, session),
+        (None, None) => anyhow::bail!("give --text FILE or --session DIR"),
+    }
+}
+
+fn run_text(args: &SegmentArgs, text: &Path) -> Result<()> {
     let started = Instant::now();
-    let corpus = Corpus::read(&args.text)?;
+    let corpus = Corpus::read(text)?;
     if !corpus.skipped.is_empty() {
         eprintln!(
             "skipped {} empty lines (first: line {})",

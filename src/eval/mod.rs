@@ -4,3 +4,4 @@ pub mod ate;
 pub mod clustering;
 pub mod map_quality;
 pub mod relations;
+pub mod segmentation;

@@ -72,6 +72,14 @@ impl Hpylm {
         self.restaurants.get(ctx)
     }
 
+    /// Every restaurant of contexts of `depth` symbols, with its context.
+    pub fn restaurants_at(&self, depth: usize) -> impl Iterator<Item = (&[u32], &Restaurant)> {
+        self.restaurants
+            .iter()
+            .filter(move |(k, _)| k.len() == depth)
+            .map(|(k, r)| (k.as_slice(), r))
+    }
+
     /// `P(w | ctx)` at the single level of `ctx`, given its parent's probability.
     #[inline]
     pub fn predictive_at(&self, r: Option<&Restaurant>, depth: usize, w: u32, parent: f64) -> f64 {

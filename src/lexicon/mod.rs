@@ -3,17 +3,21 @@
 //! blocked Gibbs sampling with exact forward filtering and backward sampling.
 
 pub mod corpus;
+mod decode;
 mod hpylm;
 mod npylm;
 mod online;
 mod restaurant;
 pub mod score;
 mod segment;
+mod spans;
 mod text;
 
+pub use decode::{best_lattice, sample_lattice, Decoded};
 pub use hpylm::Hpylm;
 pub use npylm::{Npylm, BOS, EOS, EOS_BASE, UNKNOWN};
-pub use online::OnlineSegmenter;
+pub use online::{OnlineOptions, OnlineSegmenter};
 pub use restaurant::Restaurant;
 pub use segment::{add_utterance, remove_utterance, sample_segmentation, words};
+pub use spans::{Scales, Semiring};
 pub use text::{segment_text, SegmentOptions, SweepReport};

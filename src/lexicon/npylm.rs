@@ -37,6 +37,9 @@ pub struct Npylm {
     length_mass: Vec<f64>,
     /// Words drawn from the base, and their summed lengths minus one (for λ).
     base_draws: (u64, u64),
+    /// Every prefix of a known word (one with customers), with how many known words
+    /// have it: lattice decoding walks the lattice only along these.
+    prefixes: DetHashMap<Vec<u32>, u32>,
 }
 
 impl Npylm {
@@ -54,6 +57,7 @@ impl Npylm {
             lambda: 3.0,
             length_mass: Vec::new(),
             base_draws: (0, 0),
+            prefixes: DetHashMap::default(),
         };
         m.refresh_length_mass();
         m
@@ -76,9 +80,55 @@ impl Npylm {
         1.0 / f64::from(self.chars + 1)
     }
 
-    /// The id of a spelling, if it is a known word.
+    /// The id of a spelling, if it was ever interned.
     pub fn id(&self, spelling: &[u32]) -> Option<u32> {
         self.ids.get(spelling).copied()
+    }
+
+    /// Number of character symbols.
+    pub fn chars(&self) -> u32 {
+        self.chars
+    }
+
+    /// The id of a spelling if it is a known word: one the word model holds customers of.
+    /// Any other spelling has the same probability as a never-seen one.
+    pub fn known(&self, spelling: &[u32]) -> Option<u32> {
+        self.prefixes.get(spelling)?;
+        self.id(spelling).filter(|&id| self.unigram_tables(id) > 0)
+    }
+
+    /// Whether some known word begins with `prefix`.
+    pub fn is_known_prefix(&self, prefix: &[u32]) -> bool {
+        prefix.is_empty() || self.prefixes.contains_key(prefix)
+    }
+
+    /// Known words, with their spellings (in id order).
+    pub fn known_words(&self) -> impl Iterator<Item = (u32, &[u32])> + '_ {
+        (2..self.spellings.len() as u32)
+            .filter(|&id| self.unigram_tables(id) > 0)
+            .map(|id| (id, self.spelling(id)))
+    }
+
+    fn unigram_tables(&self, id: u32) -> u32 {
+        self.word_model.restaurant(&[]).map_or(0, |r| r.dish(id).1)
+    }
+
+    /// `ln P_char(c | history)`, `history` starting with the begin-of-word symbol
+    /// ([`Npylm::begin_of_word`]); `c = chars` is the end of the word.
+    pub fn char_log_prob(&self, history: &[u32], c: u32) -> f64 {
+        let c = if c == self.chars { self.eow() } else { c };
+        self.char_model.prob(history, c, self.char_base()).ln()
+    }
+
+    /// The begin-of-word context symbol.
+    pub fn begin_of_word(&self) -> u32 {
+        self.bow()
+    }
+
+    /// `ln((1 − EOS_BASE) · Po(k − 1; λ) / P_char(k))`: what turns `ln P_char(w)` of a
+    /// k-character spelling into `ln G0'(w)`.
+    pub fn log_length_factor(&self, k: usize) -> f64 {
+        ((1.0 - EOS_BASE) * self.length_correction(k)).ln()
     }
 
     /// The id of a spelling, interning it.
@@ -152,6 +202,23 @@ impl Npylm {
             }
             let eow = self.eow();
             self.char_model.add(&history, eow, self.char_base(), rng);
+            if self.unigram_tables(w) == 1 {
+                self.change_prefixes(&spelling, true);
+            }
+        }
+    }
+
+    /// Counts the prefixes of a word that became known (`gained`) or unknown.
+    fn change_prefixes(&mut self, spelling: &[u32], gained: bool) {
+        for k in 1..=spelling.len() {
+            if gained {
+                *self.prefixes.entry(spelling[..k].to_vec()).or_insert(0) += 1;
+            } else if let Some(n) = self.prefixes.get_mut(&spelling[..k]) {
+                *n -= 1;
+                if *n == 0 {
+                    self.prefixes.remove(&spelling[..k]);
+                }
+            }
         }
     }
 
@@ -168,6 +235,9 @@ impl Npylm {
             }
             let eow = self.eow();
             self.char_model.remove(&history, eow, rng);
+            if self.unigram_tables(w) == 0 {
+                self.change_prefixes(&spelling, false);
+            }
         }
     }
 
@@ -184,48 +254,88 @@ impl Npylm {
     }
 
     /// Recomputes `P_char(k)`, `k ≤ max_len`, by forward dynamic programming over the
-    /// character model's two-symbol contexts.
+    /// character model's two-symbol contexts. A context without a trigram restaurant
+    /// predicts as its one-symbol suffix does, so all such states with the same last
+    /// symbol are summed into one: the cost is (trigram contexts + symbols) × symbols per
+    /// length, not symbols³.
     pub fn refresh_length_mass(&mut self) {
         let c = self.chars as usize;
         let (bow, eow, base) = (self.bow(), self.eow(), self.char_base());
-        let mut mass = vec![0.0; self.max_len + 1];
-        // State (a, b): the last two symbols, a ∈ chars ∪ {BOW}, b ∈ chars; index a·c + b.
-        let mut state = vec![0.0; (c + 1) * c];
-        for b in 0..c {
-            state[c * c + b] = self.char_model.prob(&[bow], b as u32, base);
-        }
-        let transition = |a: usize, b: usize| -> Vec<f64> {
-            let a = a as u32;
-            let history = [if a as usize == c { bow } else { a }, b as u32];
-            (0..=c as u32)
-                .map(|x| {
-                    self.char_model
-                        .prob(&history, if x as usize == c { eow } else { x }, base)
-                })
-                .collect()
-        };
-        let table: Vec<Vec<f64>> = (0..=c)
-            .flat_map(|a| (0..c).map(move |b| (a, b)))
-            .map(|(a, b)| transition(a, b))
+        let cm = &self.char_model;
+        // Outcome i: symbol i for i < c, the end of the word for i = c.
+        let outcome = |i: usize| if i == c { eow } else { i as u32 };
+        let root = cm.restaurant(&[]);
+        let row0: Vec<f64> = (0..=c)
+            .map(|i| cm.predictive_at(root, 0, outcome(i), base))
             .collect();
+        // Rows of one-symbol contexts b ∈ symbols ∪ {BOW} (index c).
+        let row1: Vec<Vec<f64>> = (0..=c)
+            .map(|b| {
+                let r = cm.restaurant(&[if b == c { bow } else { b as u32 }]);
+                (0..=c)
+                    .map(|i| cm.predictive_at(r, 1, outcome(i), row0[i]))
+                    .collect()
+            })
+            .collect();
+        // Trigram contexts (a, b), a ∈ symbols ∪ {BOW}, b a symbol, and their rows.
+        let mut contexts: Vec<(usize, usize)> = Vec::new();
+        let mut row2: Vec<Vec<f64>> = Vec::new();
+        let mut index = vec![usize::MAX; (c + 1) * c];
+        if cm.order() >= 3 {
+            for (ctx, r) in cm.restaurants_at(2) {
+                let a = if ctx[0] == bow { c } else { ctx[0] as usize };
+                let b = ctx[1] as usize;
+                if a > c || b >= c {
+                    continue;
+                }
+                index[a * c + b] = contexts.len();
+                contexts.push((a, b));
+                row2.push(
+                    (0..=c)
+                        .map(|i| cm.predictive_at(Some(r), 2, outcome(i), row1[b][i]))
+                        .collect(),
+                );
+            }
+        }
+        // State: the mass of explicit trigram contexts, and per last symbol the rest.
+        let mut explicit = vec![0.0; contexts.len()];
+        let mut rest = vec![0.0; c];
+        let add = |explicit: &mut [f64], rest: &mut [f64], a: usize, x: usize, v: f64| match index
+            [a * c + x]
+        {
+            usize::MAX => rest[x] += v,
+            j => explicit[j] += v,
+        };
+        for (x, &p) in row1[c][..c].iter().enumerate() {
+            add(&mut explicit, &mut rest, c, x, p);
+        }
+        let mut mass = vec![0.0; self.max_len + 1];
         for slot in mass.iter_mut().skip(1) {
-            let mut next = vec![0.0; (c + 1) * c];
+            let mut next_explicit = vec![0.0; contexts.len()];
+            let mut next_rest = vec![0.0; c];
             let mut end = 0.0;
-            for a in 0..=c {
-                for b in 0..c {
-                    let v = state[a * c + b];
-                    if v == 0.0 {
-                        continue;
-                    }
-                    let row = &table[a * c + b];
-                    end += v * row[c];
-                    for x in 0..c {
-                        next[b * c + x] += v * row[x];
-                    }
+            for (b, &v) in rest.iter().enumerate() {
+                if v == 0.0 {
+                    continue;
+                }
+                end += v * row1[b][c];
+                for (x, &p) in row1[b][..c].iter().enumerate() {
+                    add(&mut next_explicit, &mut next_rest, b, x, v * p);
+                }
+            }
+            for (j, &v) in explicit.iter().enumerate() {
+                if v == 0.0 {
+                    continue;
+                }
+                let b = contexts[j].1;
+                end += v * row2[j][c];
+                for (x, &p) in row2[j][..c].iter().enumerate() {
+                    add(&mut next_explicit, &mut next_rest, b, x, v * p);
                 }
             }
             *slot = end;
-            state = next;
+            explicit = next_explicit;
+            rest = next_rest;
         }
         self.length_mass = mass;
     }

@@ -1,112 +1,183 @@
-//! Online segmentation (Algorithm 1, line 20, for one particle): each new utterance is
-//! segmented from the current model, then the last `lag` utterances (the new one
-//! included) are resampled for a few sweeps — fixed-lag rejuvenation, as in SpCoSLAM
-//! 2.0. Older utterances keep their segmentation in the counts, so a step costs O(lag),
-//! not O(t).
+//! Online segmentation (Algorithm 1, line 20, for one particle): each new lattice is
+//! decoded into words by sampling from the current model, then the last `lag`
+//! utterances (the new one included) are resampled for a few sweeps — fixed-lag
+//! rejuvenation, as in SpCoSLAM 2.0. Older utterances keep their words in the counts,
+//! frozen, so a step costs O(lag), not O(t).
 //!
-//! State and its cost: a particle holds its whole model (restaurants, lexicon) and the
-//! word ids of the utterances still inside the lag window; cloning a particle at
-//! resampling copies the model, which grows with the number of distinct words and
-//! contexts seen, not with steps × particles of history (`spcoslam bench`-style figures
-//! are in the closing notes of issue 5).
+//! State and its cost: a particle holds its whole model (restaurants, lexicon, the
+//! known-word prefix tree), every utterance's word ids (a few u32 per step) and the
+//! lattices of the window behind shared pointers, so cloning one at resampling copies
+//! the model — which grows with the distinct words and contexts seen, not with the number
+//! of steps — and never a lattice. A shared frozen history with per-particle deltas
+//! would make clones cheaper still but every probability lookup slower; the measured
+//! clone cost (`cargo bench --bench segment`) is small next to one step, so the
+//! particles own their models.
 
+use super::decode::sample_lattice;
 use super::npylm::Npylm;
-use super::segment::{add_utterance, remove_utterance, sample_segmentation, words};
+use super::segment::{add_utterance, remove_utterance};
+use super::spans::Scales;
 use crate::rng::{stream, Channel};
-use std::collections::VecDeque;
+use crate::speech::Lattice;
+use std::sync::Arc;
 
 /// Stream index base of online steps (below it: the batch sweeps).
 const ONLINE_STREAM_BASE: u64 = 1 << 40;
+
+/// Settings of an online segmenter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OnlineOptions {
+    /// Symbols of the alphabet (syllables: 115).
+    pub chars: u32,
+    /// Longest word, in symbols.
+    pub max_len: usize,
+    /// Order of the spelling model (2 or 3).
+    pub char_order: usize,
+    /// Utterances rejuvenated at each step, the new one included.
+    pub lag: usize,
+    /// Sweeps over the window per step.
+    pub sweeps: usize,
+    /// Exponents of the language and acoustic models.
+    pub scales: Scales,
+}
+
+impl OnlineOptions {
+    /// Defaults for syllable lattices: words of at most 10 syllables, trigram spelling
+    /// model, LAG = 10, 2 sweeps, acoustic scale 1 (our lattices' probabilities are
+    /// calibrated: they are the channel's own).
+    pub fn syllables() -> Self {
+        Self {
+            chars: crate::speech::COUNT as u32,
+            max_len: 10,
+            char_order: 3,
+            lag: 10,
+            sweeps: 2,
+            scales: Scales::default(),
+        }
+    }
+}
 
 /// One particle's online segmenter.
 #[derive(Debug, Clone)]
 pub struct OnlineSegmenter {
     model: Npylm,
-    /// `(utterance, its word ids)` of the last `lag` utterances, oldest first.
-    window: VecDeque<(Vec<u32>, Vec<u32>)>,
-    lag: usize,
-    sweeps: usize,
+    options: OnlineOptions,
+    /// Word ids of every utterance so far.
+    segmentations: Vec<Vec<u32>>,
+    /// Lattices of the last `lag` utterances, oldest first.
+    window: Vec<Arc<Lattice>>,
     seed: u64,
-    steps: u64,
 }
 
 impl OnlineSegmenter {
-    /// A segmenter over `chars` symbols with words of at most `max_len`, a character model
-    /// of order `char_order`, rejuvenating the last `lag` utterances for `sweeps` sweeps.
-    pub fn new(
-        chars: u32,
-        max_len: usize,
-        char_order: usize,
-        lag: usize,
-        sweeps: usize,
-        seed: u64,
-    ) -> Self {
+    /// An empty segmenter drawing from the streams of `seed`.
+    pub fn new(options: OnlineOptions, seed: u64) -> Self {
         Self {
-            model: Npylm::new(chars, max_len, char_order),
-            window: VecDeque::new(),
-            lag: lag.max(1),
-            sweeps,
+            model: Npylm::new(options.chars, options.max_len, options.char_order),
+            options,
+            segmentations: Vec::new(),
+            window: Vec::new(),
             seed,
-            steps: 0,
         }
     }
 
-    /// The model.
+    /// The model (LM_t of this particle).
     pub fn model(&self) -> &Npylm {
         &self.model
     }
 
-    /// Adds one utterance and rejuvenates the window; returns the word lengths of every
-    /// utterance in the window after it, oldest first.
-    pub fn observe(&mut self, utterance: &[u32]) -> Vec<Vec<usize>> {
-        self.steps += 1;
-        let mut rng = stream(self.seed, Channel::Lexicon, ONLINE_STREAM_BASE + self.steps);
-        let lengths = sample_segmentation(&self.model, utterance, 1.0, &mut rng);
-        let ids = words(&mut self.model, utterance, &lengths);
+    /// Word ids of every utterance so far, in order.
+    pub fn segmentations(&self) -> &[Vec<u32>] {
+        &self.segmentations
+    }
+
+    /// The spellings of utterance `t`'s words (0-based).
+    pub fn words(&self, t: usize) -> Vec<Vec<u32>> {
+        self.segmentations[t]
+            .iter()
+            .map(|&w| self.model.spelling(w).to_vec())
+            .collect()
+    }
+
+    /// Adds one utterance's lattice and rejuvenates the window.
+    pub fn observe(&mut self, lattice: Arc<Lattice>) {
+        let t = self.segmentations.len();
+        let mut rng = stream(self.seed, Channel::Lexicon, ONLINE_STREAM_BASE + t as u64);
+        let scales = self.options.scales;
+        let decoded = sample_lattice(&self.model, &lattice, scales, &mut rng);
+        let ids = self.intern(&decoded.words);
         add_utterance(&mut self.model, &ids, &mut rng);
-        self.window.push_back((utterance.to_vec(), ids));
-        if self.window.len() > self.lag {
+        self.segmentations.push(ids);
+        self.window.push(lattice);
+        if self.window.len() > self.options.lag.max(1) {
             // Leaves the window: its words stay in the counts, frozen.
-            self.window.pop_front();
+            self.window.remove(0);
         }
-        for _ in 0..self.sweeps {
-            for slot in self.window.iter_mut() {
-                remove_utterance(&mut self.model, &slot.1, &mut rng);
-                let l = sample_segmentation(&self.model, &slot.0, 1.0, &mut rng);
-                slot.1 = words(&mut self.model, &slot.0, &l);
-                add_utterance(&mut self.model, &slot.1, &mut rng);
+        let first = self.segmentations.len() - self.window.len();
+        for _ in 0..self.options.sweeps {
+            for (j, lattice) in self.window.iter().enumerate() {
+                let slot = first + j;
+                remove_utterance(&mut self.model, &self.segmentations[slot], &mut rng);
+                let decoded = sample_lattice(&self.model, lattice, scales, &mut rng);
+                let ids = decoded
+                    .words
+                    .iter()
+                    .map(|w| self.model.intern(w))
+                    .collect::<Vec<_>>();
+                add_utterance(&mut self.model, &ids, &mut rng);
+                self.segmentations[slot] = ids;
             }
         }
         self.model.resample_hyperparameters(&mut rng);
-        self.window
-            .iter()
-            .map(|(_, ids)| ids.iter().map(|&w| self.model.spelling(w).len()).collect())
-            .collect()
+    }
+
+    fn intern(&mut self, words: &[Vec<u32>]) -> Vec<u32> {
+        words.iter().map(|w| self.model.intern(w)).collect()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::speech::Syllable;
 
     #[test]
-    fn same_seed_same_segmentations_and_the_window_is_bounded() {
-        let utterances: Vec<Vec<u32>> = (0..30u32)
-            .map(|k| vec![k % 3, 1, 2, (k + 1) % 3, 0, 1])
+    fn same_seed_same_segmentations_and_only_the_window_changes() {
+        let utterances: Vec<Arc<Lattice>> = (0..30u8)
+            .map(|k| {
+                let s: Vec<Syllable> = [k % 3, 1, 2, (k + 1) % 3, 0, 1]
+                    .iter()
+                    .map(|&c| Syllable(c))
+                    .collect();
+                Arc::new(Lattice::from_sequence(&s).unwrap())
+            })
             .collect();
-        let run = |seed| {
-            let mut s = OnlineSegmenter::new(3, 4, 3, 5, 2, seed);
-            utterances.iter().map(|u| s.observe(u)).collect::<Vec<_>>()
+        let options = OnlineOptions {
+            chars: 3,
+            max_len: 4,
+            lag: 5,
+            ..OnlineOptions::syllables()
         };
-        let (a, b) = (run(1), run(1));
-        assert_eq!(a, b);
-        assert!(a.iter().all(|w| w.len() <= 5));
-        for (t, window) in a.iter().enumerate() {
-            // The newest utterance is last, and every segmentation covers its utterance.
-            let first = t + 1 - window.len();
-            for (j, l) in window.iter().enumerate() {
-                assert_eq!(l.iter().sum::<usize>(), utterances[first + j].len());
+        let run = |seed| {
+            let mut s = OnlineSegmenter::new(options, seed);
+            let mut history = Vec::new();
+            for u in &utterances {
+                s.observe(u.clone());
+                history.push(s.segmentations().to_vec());
             }
+            (s, history)
+        };
+        let ((a, ha), (_, hb)) = (run(1), run(1));
+        assert_eq!(ha, hb);
+        for t in 1..ha.len() {
+            // Utterances that have left the window keep their words.
+            let frozen = (t + 1).saturating_sub(options.lag);
+            assert_eq!(ha[t][..frozen], ha[t - 1][..frozen], "step {t}");
+        }
+        for (t, u) in utterances.iter().enumerate() {
+            let spelled: Vec<u32> = a.words(t).concat();
+            let truth: Vec<u32> = u.best_path().iter().map(|s| u32::from(s.0)).collect();
+            assert_eq!(spelled, truth);
         }
     }
 }

@@ -18,7 +18,8 @@ pub struct Prf {
 }
 
 impl Prf {
-    fn new(correct: usize, predicted: usize, truth: usize) -> Self {
+    /// From counts of correct, predicted and true items (0 where a count is 0).
+    pub fn new(correct: usize, predicted: usize, truth: usize) -> Self {
         let ratio = |a: usize, b: usize| if b == 0 { 0.0 } else { a as f64 / b as f64 };
         let (p, r) = (ratio(correct, predicted), ratio(correct, truth));
         Self {

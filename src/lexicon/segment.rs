@@ -3,6 +3,7 @@
 //! and backward sampling over (end position, word length, previous word length) in log
 //! space, and its words are added back (Mochihashi et al. 2009, §4).
 
+use super::decode::draw;
 use super::npylm::{Npylm, BOS, EOS, UNKNOWN};
 use crate::speech::log_sum_exp;
 use rand::{Rng, RngExt};
@@ -74,19 +75,7 @@ pub fn sample_segmentation<R: Rng + ?Sized>(
             alpha[e].push(a);
         }
     }
-    let pick = |scores: &[f64], rng: &mut R| -> usize {
-        let m = scores.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let total: f64 = scores.iter().map(|s| (s - m).exp()).sum();
-        let mut u = rng.random::<f64>() * total;
-        for (i, s) in scores.iter().enumerate() {
-            let w = (s - m).exp();
-            if u < w {
-                return i;
-            }
-            u -= w;
-        }
-        scores.len() - 1
-    };
+    let pick = |scores: &[f64], rng: &mut R| draw(scores, rng.random::<f64>());
     let last: Vec<f64> = (1..=max.min(n))
         .map(|k| alpha[n][k - 1] + bigram(subs[n][k - 1].id, EOS, eos_unigram))
         .collect();

@@ -1,0 +1,203 @@
+//! `spcoslam segment --session DIR`: one particle's online segmentation of a session's
+//! teaching lattices, scored per step against the truth (the paper's Fig. 7 and
+//! Table IV, plus token F, name discovery and PAR).
+
+use super::segment::SegmentArgs;
+use anyhow::{Context, Result};
+use spcoslam::eval::segmentation::{phoneme_accuracy, word_scores, WordScores};
+use spcoslam::io::write_atomic;
+use spcoslam::lexicon::{best_lattice, OnlineOptions, OnlineSegmenter, Scales};
+use spcoslam::session::load_session;
+use spcoslam::speech::{to_romaji, Lattice, Syllable};
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// One step's row.
+struct Row {
+    scores: WordScores,
+    /// PAR of this step's 1-best path.
+    par_heard: f64,
+    /// PAR of this step's utterance recognized with LM_{t−1}.
+    par_recognized: f64,
+    seconds: f64,
+}
+
+/// Runs session mode.
+pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
+    let session = load_session(dir)?;
+    let teachings: Vec<_> = session
+        .observations
+        .iter()
+        .filter_map(|o| o.teaching.as_ref())
+        .collect();
+    let truths = &session.truth.utterances;
+    if teachings.is_empty() {
+        anyhow::bail!("{}: the session has no teaching events", dir.display());
+    }
+    if truths.len() != teachings.len() {
+        anyhow::bail!(
+            "{}: {} teaching lattices but {} utterance truths",
+            dir.display(),
+            teachings.len(),
+            truths.len()
+        );
+    }
+    let options = OnlineOptions {
+        lag: args.lag.max(1),
+        sweeps: args.sweeps,
+        max_len: args.max_len,
+        char_order: usize::from(args.char_order),
+        scales: Scales {
+            lm: 1.0,
+            acoustic: args.acoustic_scale,
+        },
+        ..OnlineOptions::syllables()
+    };
+    let mut segmenter = OnlineSegmenter::new(options, args.seed);
+    let mut rows = Vec::with_capacity(teachings.len());
+    for (t, teaching) in teachings.iter().enumerate() {
+        let started = Instant::now();
+        let truth: Vec<Syllable> = truths[t].spoken.syllables.clone();
+        let heard = teaching.lattice.best_path();
+        let recognized = best_lattice(segmenter.model(), &teaching.lattice, options.scales)
+            .words
+            .concat();
+        let recognized: Vec<Syllable> = recognized.iter().map(|&s| Syllable(s as u8)).collect();
+        let input = if args.no_lm_update {
+            Lattice::from_sequence(&heard)
+                .with_context(|| format!("step {}: an empty lattice", t + 1))?
+        } else {
+            teaching.lattice.clone()
+        };
+        segmenter.observe(Arc::new(input));
+        let predicted: Vec<Vec<Vec<u32>>> = (0..=t).map(|u| segmenter.words(u)).collect();
+        let model = segmenter.model();
+        let scores = word_scores(t + 1, &predicted, truths, &|w| model.known(w).is_some());
+        let row = Row {
+            par_heard: phoneme_accuracy(&heard, &truth),
+            par_recognized: phoneme_accuracy(&recognized, &truth),
+            seconds: started.elapsed().as_secs_f64(),
+            scores,
+        };
+        if t == 0 {
+            eprintln!("{}", table_line(&COLUMNS.map(String::from)));
+        }
+        eprintln!("{}", table_line(&row.cells(3)));
+        rows.push(row);
+    }
+    summarize(&rows, &segmenter, truths.len());
+    eprintln!("last utterances (truth → words):");
+    let first = teachings.len().saturating_sub(args.show);
+    for (t, truth) in truths.iter().enumerate().skip(first) {
+        let words: Vec<String> = segmenter.words(t).iter().map(|w| spelled(w)).collect();
+        eprintln!(
+            "  {:>3} {} → {}",
+            t + 1,
+            truth.spoken.phrase_words.join("|"),
+            words.join("|")
+        );
+    }
+    if let Some(out) = &args.out {
+        write_atomic(out, csv(&rows).as_bytes())?;
+        eprintln!("per-step scores: {}", out.display());
+    }
+    Ok(())
+}
+
+fn summarize(rows: &[Row], segmenter: &OnlineSegmenter, steps: usize) {
+    let last = &rows[rows.len() - 1].scores;
+    let mean = |f: fn(&Row) -> f64| rows.iter().map(f).sum::<f64>() / rows.len() as f64;
+    let seconds: f64 = rows.iter().map(|r| r.seconds).sum();
+    eprintln!(
+        "step {}: {} words (phrase segmentation {}, morphemes {}: {:+.0}% of phrase), token F {:.3}, names {}/{}, name PAR {:.3}",
+        last.step,
+        last.words,
+        last.phrase_words,
+        last.morphemes,
+        100.0 * (last.words as f64 / last.phrase_words as f64 - 1.0),
+        last.token.f,
+        last.names_found,
+        last.names_taught,
+        last.name_par
+    );
+    eprintln!(
+        "mean PAR over steps: 1-best {:.3}, recognized with LM_(t-1) {:.3}; {} steps in {:.2} s ({:.1} ms per step)",
+        mean(|r| r.par_heard),
+        mean(|r| r.par_recognized),
+        steps,
+        seconds,
+        1e3 * seconds / steps as f64
+    );
+    let model = segmenter.model();
+    let mut lexicon: Vec<String> = model.known_words().map(|(_, w)| spelled(w)).collect();
+    lexicon.sort_by_key(|w| std::cmp::Reverse(w.len()));
+    lexicon.truncate(15);
+    eprintln!("longest discovered words: {}", lexicon.join(" "));
+}
+
+fn spelled(w: &[u32]) -> String {
+    let s: Vec<Syllable> = w.iter().map(|&c| Syllable(c as u8)).collect();
+    to_romaji(&s)
+}
+
+/// Column names of the per-step table and CSV.
+const COLUMNS: [&str; 13] = [
+    "step",
+    "words",
+    "morphemes",
+    "phrase_words",
+    "token_precision",
+    "token_recall",
+    "token_f",
+    "names_found",
+    "names_taught",
+    "name_par",
+    "par_heard",
+    "par_recognized",
+    "seconds",
+];
+
+impl Row {
+    /// The row's values, reals with `digits` decimals, in [`COLUMNS`] order.
+    fn cells(&self, digits: usize) -> [String; 13] {
+        let s = &self.scores;
+        let real = |x: f64| format!("{x:.digits$}");
+        [
+            s.step.to_string(),
+            s.words.to_string(),
+            s.morphemes.to_string(),
+            s.phrase_words.to_string(),
+            real(s.token.precision),
+            real(s.token.recall),
+            real(s.token.f),
+            s.names_found.to_string(),
+            s.names_taught.to_string(),
+            real(s.name_par),
+            real(self.par_heard),
+            real(self.par_recognized),
+            real(self.seconds),
+        ]
+    }
+}
+
+/// Cells right-aligned in columns as wide as their names (shortened to 8).
+fn table_line(cells: &[String; 13]) -> String {
+    cells
+        .iter()
+        .zip(COLUMNS)
+        .map(|(c, name)| format!("{c:>w$}", w = name.len().min(8)))
+        .map(|c| c.chars().take(8).collect::<String>())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn csv(rows: &[Row]) -> String {
+    let mut out = COLUMNS.join(",");
+    out.push('\n');
+    for r in rows {
+        out.push_str(&r.cells(6).join(","));
+        out.push('\n');
+    }
+    out
+}

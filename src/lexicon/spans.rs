@@ -1,0 +1,321 @@
+//! The words a lattice spells between two of its nodes, under one model.
+//!
+//! From each start node a walk over the lattice's arcs keeps one state per distinct
+//! spelling prefix while the prefix is on the prefix tree of known words, and one per
+//! (node, last two syllables) once it leaves it: the character trigram needs no more.
+//! Every state's score accumulates acoustic and spelling log-probabilities over all the
+//! lattice paths that reach it. A depth-`k` state at node `e` ends a word of `k`
+//! syllables: a known word (its acoustic mass alone, since the word model prices it) or
+//! an unknown one (acoustic × `G0'`, the base measure, summed over all unknown spellings
+//! at once). Nothing is enumerated path by path, and known and unknown words are kept
+//! apart exactly, with no subtraction.
+//!
+//! The same walk in the max semiring gives the best path of each word, for Viterbi
+//! decoding.
+
+use super::npylm::Npylm;
+use crate::det::DetHashMap;
+use crate::speech::{log_sum_exp, Lattice};
+
+/// Context symbol for "no symbol" (the history before the begin-of-word marker).
+const NO_SYMBOL: u32 = u32::MAX;
+
+/// How alternatives combine: summed (forward filtering) or maximised (Viterbi).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Semiring {
+    /// `ln(eᵃ + eᵇ)`.
+    Log,
+    /// `max(a, b)`.
+    Max,
+}
+
+impl Semiring {
+    /// `a ⊕ b`.
+    pub fn plus(self, a: f64, b: f64) -> f64 {
+        match self {
+            Semiring::Log => log_sum_exp(a, b),
+            Semiring::Max => a.max(b),
+        }
+    }
+}
+
+/// Exponents of the two scores: the language model's (an inverse temperature when
+/// annealing) and the acoustic model's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scales {
+    /// Exponent of language-model probabilities (word and spelling model).
+    pub lm: f64,
+    /// Exponent of the lattice's acoustic probabilities.
+    pub acoustic: f64,
+}
+
+impl Default for Scales {
+    fn default() -> Self {
+        Self {
+            lm: 1.0,
+            acoustic: 1.0,
+        }
+    }
+}
+
+/// A known word spelled from a start node to `end`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KnownSpan {
+    /// End node.
+    pub end: usize,
+    /// The word.
+    pub id: u32,
+    /// Scaled log acoustic probability of the lattice paths spelling it (⊕ over paths).
+    pub acoustic: f64,
+}
+
+/// A walk state.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+enum Key {
+    /// On the known-word prefix tree: the node and the spelling so far.
+    Prefix(usize, Vec<u32>),
+    /// Off it: the node and the last two symbols of the spelling.
+    Free(usize, u32, u32),
+}
+
+impl Key {
+    fn node(&self) -> usize {
+        match self {
+            Key::Prefix(n, _) | Key::Free(n, _, _) => *n,
+        }
+    }
+
+    /// The character model's history `(h₂, h₁)` after this state.
+    fn history(&self, bow: u32) -> (u32, u32) {
+        match self {
+            Key::Prefix(_, s) => match s.as_slice() {
+                [] => (NO_SYMBOL, bow),
+                [a] => (bow, *a),
+                [.., a, b] => (*a, *b),
+            },
+            Key::Free(_, a, b) => (*a, *b),
+        }
+    }
+}
+
+/// A state's scores: ⊕ over paths of acoustic + spelling, and the spelling part alone
+/// (one value per prefix; unused off the tree).
+#[derive(Debug, Clone, Copy)]
+struct Value {
+    score: f64,
+    spelling: f64,
+}
+
+/// The spans of one lattice.
+#[derive(Debug)]
+pub struct Spans<'m> {
+    model: &'m Npylm,
+    semiring: Semiring,
+    scales: Scales,
+    /// Per start node, its walk: `layers[s][k]` are the states after `k` syllables.
+    layers: Vec<Vec<DetHashMap<Key, Value>>>,
+    /// Per start node, the known words it begins.
+    pub known: Vec<Vec<KnownSpan>>,
+    /// Per start node, `(end, ⊕ over unknown spellings of scaled acoustic + lm·ln G0')`.
+    pub unknown: Vec<Vec<(usize, f64)>>,
+    into: Vec<Vec<usize>>,
+    chars: CharCache,
+}
+
+/// Memoised `ln P_char(c | h₂, h₁)` for one fixed model.
+#[derive(Debug, Default)]
+struct CharCache(DetHashMap<(u32, u32, u32), f64>);
+
+impl CharCache {
+    fn get(&mut self, model: &Npylm, (h2, h1): (u32, u32), c: u32) -> f64 {
+        *self.0.entry((h2, h1, c)).or_insert_with(|| {
+            if h2 == NO_SYMBOL {
+                model.char_log_prob(&[h1], c)
+            } else {
+                model.char_log_prob(&[h2, h1], c)
+            }
+        })
+    }
+}
+
+impl<'m> Spans<'m> {
+    /// Walks `lattice` from every node, words of at most `model.max_len()` syllables.
+    pub fn new(model: &'m Npylm, lattice: &Lattice, semiring: Semiring, scales: Scales) -> Self {
+        let nodes = lattice.nodes();
+        let mut out: Vec<Vec<usize>> = vec![Vec::new(); nodes];
+        let mut into: Vec<Vec<usize>> = vec![Vec::new(); nodes];
+        for (i, a) in lattice.arcs().iter().enumerate() {
+            out[a.from].push(i);
+            into[a.to].push(i);
+        }
+        let mut spans = Self {
+            model,
+            semiring,
+            scales,
+            layers: Vec::with_capacity(nodes),
+            known: Vec::with_capacity(nodes),
+            unknown: Vec::with_capacity(nodes),
+            into,
+            chars: CharCache::default(),
+        };
+        for s in 0..nodes {
+            spans.walk_from(s, lattice, &out);
+        }
+        spans
+    }
+
+    /// The state after `key` reads syllable `c` into `node`.
+    fn step(&self, key: &Key, c: u32, node: usize) -> Key {
+        match key {
+            Key::Prefix(_, s) => {
+                let mut longer = Vec::with_capacity(s.len() + 1);
+                longer.extend_from_slice(s);
+                longer.push(c);
+                if self.model.is_known_prefix(&longer) {
+                    Key::Prefix(node, longer)
+                } else {
+                    Key::Free(node, key.history(self.model.begin_of_word()).1, c)
+                }
+            }
+            Key::Free(_, _, h1) => Key::Free(node, *h1, c),
+        }
+    }
+
+    /// Scaled `ln P_char(c | history of key)`.
+    fn char_score(&mut self, key: &Key, c: u32) -> f64 {
+        let history = key.history(self.model.begin_of_word());
+        self.scales.lm * self.chars.get(self.model, history, c)
+    }
+
+    /// The score of ending an unknown word of `k` syllables in state `key`.
+    fn end_score(&mut self, key: &Key, value: Value, k: usize) -> f64 {
+        let eow = self.model.chars();
+        value.score + self.char_score(key, eow) + self.scales.lm * self.model.log_length_factor(k)
+    }
+
+    fn walk_from(&mut self, s: usize, lattice: &Lattice, out: &[Vec<usize>]) {
+        let mut layers = vec![DetHashMap::default()];
+        layers[0].insert(
+            Key::Prefix(s, Vec::new()),
+            Value {
+                score: 0.0,
+                spelling: 0.0,
+            },
+        );
+        let mut known = Vec::new();
+        let mut unknown: Vec<(usize, f64)> = Vec::new();
+        for k in 1..=self.model.max_len() {
+            let mut next: DetHashMap<Key, Value> = DetHashMap::default();
+            let previous: &DetHashMap<Key, Value> = &layers[k - 1];
+            let states: Vec<(Key, Value)> = previous.iter().map(|(a, b)| (a.clone(), *b)).collect();
+            for (key, value) in states {
+                for &i in &out[key.node()] {
+                    let arc = lattice.arcs()[i];
+                    let c = u32::from(arc.syllable.0);
+                    let lp = self.char_score(&key, c);
+                    let to = self.step(&key, c, arc.to);
+                    let score = value.score + self.scales.acoustic * arc.log_prob + lp;
+                    let spelling = value.spelling + lp;
+                    let semiring = self.semiring;
+                    next.entry(to)
+                        .and_modify(|v| v.score = semiring.plus(v.score, score))
+                        .or_insert(Value { score, spelling });
+                }
+            }
+            if next.is_empty() {
+                break;
+            }
+            let ends: Vec<(Key, Value)> = next.iter().map(|(a, b)| (a.clone(), *b)).collect();
+            for (key, value) in ends {
+                let end = key.node();
+                let word = match &key {
+                    Key::Prefix(_, spelling) => self.model.known(spelling),
+                    Key::Free(..) => None,
+                };
+                match word {
+                    Some(id) => known.push(KnownSpan {
+                        end,
+                        id,
+                        acoustic: value.score - value.spelling,
+                    }),
+                    None => {
+                        let score = self.end_score(&key, value, k);
+                        match unknown.iter_mut().find(|(e, _)| *e == end) {
+                            Some(slot) => slot.1 = self.semiring.plus(slot.1, score),
+                            None => unknown.push((end, score)),
+                        }
+                    }
+                }
+            }
+            layers.push(next);
+        }
+        self.layers.push(layers);
+        self.known.push(known);
+        self.unknown.push(unknown);
+    }
+
+    /// The spelling of an unknown word from `s` to `e`: drawn in proportion to its
+    /// score (Log) or the best one (Max); `choose` picks an index from scores.
+    pub fn unknown_spelling(
+        &mut self,
+        lattice: &Lattice,
+        s: usize,
+        e: usize,
+        choose: &mut dyn FnMut(&[f64]) -> usize,
+    ) -> Vec<u32> {
+        let mut candidates: Vec<(usize, Key)> = Vec::new();
+        let mut scores = Vec::new();
+        for k in 1..self.layers[s].len() {
+            let states: Vec<(Key, Value)> = self.layers[s][k]
+                .iter()
+                .filter(|(key, _)| key.node() == e)
+                .map(|(a, b)| (a.clone(), *b))
+                .collect();
+            for (key, value) in states {
+                if let Key::Prefix(_, spelling) = &key {
+                    if self.model.known(spelling).is_some() {
+                        continue;
+                    }
+                }
+                scores.push(self.end_score(&key, value, k));
+                candidates.push((k, key));
+            }
+        }
+        let (mut k, mut key) = candidates.swap_remove(choose(&scores));
+        let mut tail = Vec::new();
+        loop {
+            let (node, c) = match &key {
+                Key::Prefix(_, spelling) => {
+                    let mut word = spelling.clone();
+                    word.extend(tail.iter().rev());
+                    return word;
+                }
+                Key::Free(node, _, c) => (*node, *c),
+            };
+            tail.push(c);
+            let mut previous: Vec<Key> = Vec::new();
+            let mut scores = Vec::new();
+            for i in self.into[node].clone() {
+                let arc = lattice.arcs()[i];
+                if u32::from(arc.syllable.0) != c {
+                    continue;
+                }
+                let states: Vec<(Key, Value)> = self.layers[s][k - 1]
+                    .iter()
+                    .filter(|(p, _)| p.node() == arc.from)
+                    .map(|(a, b)| (a.clone(), *b))
+                    .collect();
+                for (p, value) in states {
+                    if self.step(&p, c, node) != key {
+                        continue;
+                    }
+                    let lp = self.char_score(&p, c);
+                    scores.push(value.score + self.scales.acoustic * arc.log_prob + lp);
+                    previous.push(p);
+                }
+            }
+            key = previous.swap_remove(choose(&scores));
+            k -= 1;
+        }
+    }
+}
