@@ -5,6 +5,7 @@
 
 use spcoslam::lexicon::corpus::Corpus;
 use spcoslam::lexicon::{segment_text, OnlineOptions, OnlineSegmenter, SegmentOptions};
+use spcoslam::rng::{stream, Channel};
 use spcoslam::sim::{simulate, Scenario};
 use spcoslam::speech::Lattice;
 use std::sync::Arc;
@@ -42,9 +43,9 @@ fn session_lattices() -> Vec<Arc<Lattice>> {
 /// A segmenter that has observed the first 49 lattices, and the 50th.
 fn segmenter_at_step_49() -> (OnlineSegmenter, Arc<Lattice>) {
     let lattices = session_lattices();
-    let mut s = OnlineSegmenter::new(OnlineOptions::syllables(), 1);
-    for l in &lattices[..49] {
-        s.observe(l.clone());
+    let mut s = OnlineSegmenter::new(OnlineOptions::syllables());
+    for (t, l) in lattices[..49].iter().enumerate() {
+        s.observe(l.clone(), &mut stream(1, Channel::Lexicon, t as u64));
     }
     (s, lattices[49].clone())
 }
@@ -57,7 +58,7 @@ fn online_step_at_t50_lag10(bencher: divan::Bencher) {
     bencher
         .with_inputs(|| s.clone())
         .bench_local_values(|mut seg| {
-            seg.observe(next.clone());
+            seg.observe(next.clone(), &mut stream(1, Channel::Lexicon, 49));
             seg
         });
 }

@@ -10,12 +10,14 @@
 pub mod concepts;
 pub mod config;
 pub mod det;
+pub mod engine;
 pub mod eval;
 pub mod grid;
 pub mod io;
 pub mod lexicon;
 pub mod math;
 pub mod render;
+pub mod report;
 pub mod rng;
 pub mod session;
 pub mod sim;

@@ -28,8 +28,12 @@ pub enum Channel {
     Slam = 7,
     /// SLAM resampling (indexed by update).
     Resample = 8,
-    /// Word segmentation (indexed by sweep).
+    /// Word segmentation (indexed by sweep, or by teaching step × particles + particle).
     Lexicon = 9,
+    /// Spatial concepts (indexed by teaching step × particles + particle, or by sweep).
+    Concepts = 10,
+    /// Evaluation draws, such as place-recognition candidates (indexed by particle).
+    Evaluation = 11,
 }
 
 /// Words (32-bit) reserved per index inside a channel: 2³² words, 16 GiB of output.

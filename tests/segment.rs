@@ -125,6 +125,7 @@ fn empty_lines_are_counted_and_an_empty_corpus_refused() {
 mod session {
     use spcoslam::eval::segmentation::word_scores;
     use spcoslam::lexicon::{best_lattice, OnlineOptions, OnlineSegmenter, Scales};
+    use spcoslam::rng::{stream, Channel};
     use spcoslam::sim::simulate;
     use std::process::Command;
     use std::sync::Arc;
@@ -145,8 +146,8 @@ mod session {
             .collect();
         let truths = &session.truth.utterances;
         let run = || {
-            let mut s = OnlineSegmenter::new(OnlineOptions::syllables(), 3);
-            for l in &lattices {
+            let mut s = OnlineSegmenter::new(OnlineOptions::syllables());
+            for (t, l) in lattices.iter().enumerate() {
                 let recognized = best_lattice(s.model(), l, Scales::default()).words.concat();
                 assert_eq!(
                     recognized,
@@ -155,7 +156,7 @@ mod session {
                         .map(|s| u32::from(s.0))
                         .collect::<Vec<_>>()
                 );
-                s.observe(l.clone());
+                s.observe(l.clone(), &mut stream(3, Channel::Lexicon, t as u64));
             }
             s
         };

@@ -11,8 +11,8 @@ use spcoslam::sim::{exact_scan, simulate, LidarConfig, Scene, World};
 
 mod common;
 use spcoslam::slam::{
-    integrate_scan, map_server_grid, run_scans, BeamModel, BeamTable, Likelihood, OccupancyMap,
-    ParticleFilter, PreparedScan, ScanInput, SlamParams,
+    integrate_scan, map_server_grid, run_scans, session_scans, BeamModel, BeamTable, Likelihood,
+    OccupancyMap, ParticleFilter, PreparedScan, SlamParams,
 };
 
 fn lidar() -> LidarConfig {
@@ -145,18 +145,8 @@ fn run(session: &Session, particles: usize) -> spcoslam::slam::RunOutput {
         particles,
         ..SlamParams::default()
     };
-    let filter = ParticleFilter::new(params, geometry(l), l.beams, Pose2::default(), 7).unwrap();
-    let scans: Vec<ScanInput> = session
-        .observations
-        .iter()
-        .map(|o| ScanInput {
-            timestamp: o.time,
-            odometry: o.odometry,
-            ranges: &o.ranges,
-            force: o.teaching.is_some(),
-        })
-        .collect();
-    run_scans(filter, &scans, &|_, _| {}).unwrap()
+    let filter = ParticleFilter::for_lidar(params, l, 7).unwrap();
+    run_scans(filter, &session_scans(&session.observations), &|_, _| {}).unwrap()
 }
 
 #[test]

@@ -1,7 +1,10 @@
 //! Command-line interface: argument parsing (clap) validates only; each subcommand's
 //! `run` does the work. `spcoslam` with no subcommand runs the main job.
 
+mod ask;
 mod eval;
+mod output;
+mod run;
 mod segment;
 mod segment_session;
 mod simulate;
@@ -22,6 +25,12 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Simulate, learn and evaluate: the scorecard of one or more methods [the default].
+    Run(run::RunArgs),
+    /// Learn from a saved session and evaluate.
+    Learn(run::LearnArgs),
+    /// Place recognition with a saved model: where is the place named in an utterance?
+    Ask(ask::AskArgs),
     /// Simulate a teaching session into a session directory.
     Simulate(simulate::SimulateArgs),
     /// Inspect world files.
@@ -43,7 +52,10 @@ enum Command {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => simulate::run(&simulate::SimulateArgs::default()),
+        None => run::run(&run::RunArgs::default()),
+        Some(Command::Run(args)) => run::run(&args),
+        Some(Command::Learn(args)) => run::run_learn(&args),
+        Some(Command::Ask(args)) => ask::run(&args),
         Some(Command::Simulate(args)) => simulate::run(&args),
         Some(Command::World(cmd)) => world::run(&cmd),
         Some(Command::Speech(cmd)) => speech::run(&cmd),

@@ -7,6 +7,7 @@ use anyhow::{Context, Result};
 use spcoslam::eval::segmentation::{phoneme_accuracy, word_scores, WordScores};
 use spcoslam::io::write_atomic;
 use spcoslam::lexicon::{best_lattice, OnlineOptions, OnlineSegmenter, Scales};
+use spcoslam::rng::{stream, Channel};
 use spcoslam::session::load_session;
 use spcoslam::speech::{to_romaji, Lattice, Syllable};
 use std::path::Path;
@@ -26,11 +27,7 @@ struct Row {
 /// Runs session mode.
 pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
     let session = load_session(dir)?;
-    let teachings: Vec<_> = session
-        .observations
-        .iter()
-        .filter_map(|o| o.teaching.as_ref())
-        .collect();
+    let teachings: Vec<_> = session.teachings().collect();
     let truths = &session.truth.utterances;
     if teachings.is_empty() {
         anyhow::bail!("{}: the session has no teaching events", dir.display());
@@ -54,7 +51,7 @@ pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
         },
         ..OnlineOptions::syllables()
     };
-    let mut segmenter = OnlineSegmenter::new(options, args.seed);
+    let mut segmenter = OnlineSegmenter::new(options);
     let mut rows = Vec::with_capacity(teachings.len());
     for (t, teaching) in teachings.iter().enumerate() {
         let started = Instant::now();
@@ -70,7 +67,10 @@ pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
         } else {
             teaching.lattice.clone()
         };
-        segmenter.observe(Arc::new(input));
+        segmenter.observe(
+            Arc::new(input),
+            &mut stream(args.seed, Channel::Lexicon, t as u64),
+        );
         let predicted: Vec<Vec<Vec<u32>>> = (0..=t).map(|u| segmenter.words(u)).collect();
         let model = segmenter.model();
         let scores = word_scores(t + 1, &predicted, truths, &|w| model.known(w).is_some());

@@ -1,11 +1,11 @@
 //! `spcoslam simulate`.
 
+use super::output::OutputArgs;
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use spcoslam::session::write_session;
 use spcoslam::sim::{simulate, Scenario};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
@@ -19,15 +19,8 @@ pub struct SimulateArgs {
     /// Seed of every random stream [default: the scenario's].
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Output directory [default: a fresh directory under runs/].
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Replace a non-empty output directory.
-    #[arg(long)]
-    pub force: bool,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub output: OutputArgs,
 }
 
 /// Loads the scenario named by `path`, or the embedded default.
@@ -38,18 +31,6 @@ pub fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
     })
 }
 
-/// A directory under `runs/` that does not exist yet: `runs/NAME-seedS`, then `-2`, `-3`, ...
-fn fresh_run_dir(name: &str, seed: u64) -> PathBuf {
-    let base = format!("runs/{name}-seed{seed}");
-    let mut dir = PathBuf::from(&base);
-    let mut k = 2;
-    while dir.exists() {
-        dir = PathBuf::from(format!("{base}-{k}"));
-        k += 1;
-    }
-    dir
-}
-
 /// Runs `spcoslam simulate`.
 pub fn run(args: &SimulateArgs) -> Result<()> {
     let started = Instant::now();
@@ -58,10 +39,9 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         scenario = scenario.with_seed(seed);
     }
     let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| fresh_run_dir(&scenario.name, scenario.seed));
-    let show = !args.quiet && std::io::stderr().is_terminal();
+        .output
+        .dir_or_fresh(&format!("runs/{}-seed{}", scenario.name, scenario.seed));
+    let show = args.output.shows_progress();
     let bar = Mutex::new(show.then(|| {
         let b = ProgressBar::new(1);
         b.set_style(
@@ -85,7 +65,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     if let Ok(Some(b)) = bar.lock().map(|mut g| g.take()) {
         b.finish_and_clear();
     }
-    let dir = write_session(&session, &out, args.force)?;
+    let dir = write_session(&session, &out, args.output.force)?;
     let distance: f64 = session
         .truth
         .poses

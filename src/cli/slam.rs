@@ -139,11 +139,7 @@ fn from_log(args: &SlamArgs, path: &Path) -> Result<Input> {
 fn from_session(dir: &Path) -> Result<Input> {
     let session = load_session(dir)?;
     let l = &session.meta.lidar;
-    let geometry = LaserGeometry {
-        start_angle: l.min_angle(),
-        increment: l.increment(),
-        max_range: l.max_range,
-    };
+    let geometry = l.geometry();
     let scans = session
         .observations
         .into_iter()

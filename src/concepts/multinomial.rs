@@ -18,7 +18,12 @@ pub fn ln_plug_in(counts: &[u32], observation: &[u32], concentration: f64) -> f6
 
 /// Eq. 16/17 for a new concept: `−F · ln E`, the uniform multinomial over `E` dimensions.
 pub fn ln_uniform(dimensions: usize, observation: &[u32]) -> f64 {
-    -f64::from(observation.iter().sum::<u32>()) * (dimensions as f64).ln()
+    let draws = observation.iter().sum::<u32>();
+    if draws == 0 {
+        // No observation has probability 1, even over no dimensions (not 0 · ln 0).
+        return 0.0;
+    }
+    -f64::from(draws) * (dimensions as f64).ln()
 }
 
 /// The exact Dirichlet-multinomial predictive of the *sequence* of `F` draws summarised
@@ -72,6 +77,8 @@ mod tests {
                 < 1e-12
         );
         assert!((ln_uniform(4, &[2, 0, 1, 0]) + 3.0 * 4f64.ln()).abs() < 1e-12);
+        assert_eq!(ln_uniform(0, &[]), 0.0);
+        assert_eq!(ln_uniform(3, &[0, 0, 0]), 0.0);
         assert!(
             (ln_plug_in(&[0; 4], &[2, 0, 1, 0], 0.2) - ln_uniform(4, &[2, 0, 1, 0])).abs() < 1e-12
         );

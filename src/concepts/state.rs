@@ -206,23 +206,44 @@ impl ConceptState {
         Ok((choice, weights))
     }
 
+    /// Recounts every concept's words from `words[t]`, the current segmentation of event
+    /// `t` (the word segmenter may have revised earlier utterances since they were
+    /// recorded); events beyond `words` keep no words.
+    pub fn recount_words(&mut self, words: &[Vec<u32>]) {
+        for c in &mut self.concepts {
+            c.words.clear();
+        }
+        self.all_words.clear();
+        for (&(l, _), ws) in self.assignments.iter().zip(words) {
+            for &w in ws {
+                *self.concepts[l].words.entry(w).or_default() += 1;
+                *self.all_words.entry(w).or_default() += 1;
+            }
+        }
+    }
+
     /// Adds `event` to the counts under `choice`.
     pub fn record(&mut self, event: &Event, choice: Choice) {
         let (l, k) = match choice {
             Choice::Existing { l, k } => (l, k),
-            Choice::NewPosition { l } => {
-                self.positions.push(PositionStats::default());
-                (l, self.positions.len() - 1)
-            }
-            Choice::NewConcept => {
-                self.concepts.push(Concept {
-                    image: vec![0; event.image.len()],
-                    ..Concept::default()
-                });
-                self.positions.push(PositionStats::default());
-                (self.concepts.len() - 1, self.positions.len() - 1)
-            }
+            Choice::NewPosition { l } => (l, self.positions.len()),
+            Choice::NewConcept => (self.concepts.len(), self.positions.len()),
         };
+        self.record_at(event, l, k);
+    }
+
+    /// Adds `event` to concept `l` and position distribution `k`; `l` may be
+    /// `concepts.len()` and `k` `positions.len()`, opening a new one.
+    pub fn record_at(&mut self, event: &Event, l: usize, k: usize) {
+        if l == self.concepts.len() {
+            self.concepts.push(Concept {
+                image: vec![0; event.image.len()],
+                ..Concept::default()
+            });
+        }
+        if k == self.positions.len() {
+            self.positions.push(PositionStats::default());
+        }
         let c = &mut self.concepts[l];
         c.n += 1;
         *c.positions.entry(k).or_default() += 1;
@@ -324,6 +345,18 @@ mod tests {
         let words: f64 =
             (2.0 / 23.0 * (2.2 / 3.8) + 1.0 / 23.0 * (0.2 / 2.8) + 20.0 / 23.0 / 4.0) / (2.2 / 5.8);
         assert!((w.words - words.ln()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn recounting_with_the_recorded_words_changes_nothing() {
+        let mut s = seeded();
+        let before = s.clone();
+        s.recount_words(&[vec![0, 1], vec![1], vec![2, 3]]);
+        assert_eq!(s, before);
+        s.recount_words(&[vec![4], vec![4], vec![]]);
+        assert_eq!(s.concepts[0].words.get(&4), Some(&2));
+        assert!(s.concepts[1].words.is_empty());
+        assert_eq!(s.all_words.values().sum::<u32>(), 2);
     }
 
     #[test]

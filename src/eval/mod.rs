@@ -2,6 +2,8 @@
 
 pub mod ate;
 pub mod clustering;
+pub mod learning;
 pub mod map_quality;
+pub mod place_recognition;
 pub mod relations;
 pub mod segmentation;

@@ -75,6 +75,11 @@ impl StagedDir {
         })
     }
 
+    /// The staging directory, where files go until [`StagedDir::commit`].
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
     /// Writes `relative` (e.g. `truth/map.pgm`) inside the staged directory.
     pub fn write(&self, relative: &str, bytes: &[u8]) -> Result<(), FileError> {
         let path = self.staging.join(relative);

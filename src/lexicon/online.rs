@@ -17,12 +17,9 @@ use super::decode::sample_lattice;
 use super::npylm::Npylm;
 use super::segment::{add_utterance, remove_utterance};
 use super::spans::Scales;
-use crate::rng::{stream, Channel};
 use crate::speech::Lattice;
+use rand::Rng;
 use std::sync::Arc;
-
-/// Stream index base of online steps (below it: the batch sweeps).
-const ONLINE_STREAM_BASE: u64 = 1 << 40;
 
 /// Settings of an online segmenter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,18 +63,16 @@ pub struct OnlineSegmenter {
     segmentations: Vec<Vec<u32>>,
     /// Lattices of the last `lag` utterances, oldest first.
     window: Vec<Arc<Lattice>>,
-    seed: u64,
 }
 
 impl OnlineSegmenter {
-    /// An empty segmenter drawing from the streams of `seed`.
-    pub fn new(options: OnlineOptions, seed: u64) -> Self {
+    /// An empty segmenter.
+    pub fn new(options: OnlineOptions) -> Self {
         Self {
             model: Npylm::new(options.chars, options.max_len, options.char_order),
             options,
             segmentations: Vec::new(),
             window: Vec::new(),
-            seed,
         }
     }
 
@@ -99,36 +94,42 @@ impl OnlineSegmenter {
             .collect()
     }
 
-    /// Adds one utterance's lattice and rejuvenates the window.
-    pub fn observe(&mut self, lattice: Arc<Lattice>) {
-        let t = self.segmentations.len();
-        let mut rng = stream(self.seed, Channel::Lexicon, ONLINE_STREAM_BASE + t as u64);
+    /// Adds one utterance's lattice and rejuvenates the window, drawing from `rng` (the
+    /// caller's: a particle's stream for this step, so that copies made by resampling
+    /// go separate ways).
+    pub fn observe<R: Rng + ?Sized>(&mut self, lattice: Arc<Lattice>, rng: &mut R) {
         let scales = self.options.scales;
-        let decoded = sample_lattice(&self.model, &lattice, scales, &mut rng);
+        let decoded = sample_lattice(&self.model, &lattice, scales, rng);
         let ids = self.intern(&decoded.words);
-        add_utterance(&mut self.model, &ids, &mut rng);
+        add_utterance(&mut self.model, &ids, rng);
         self.segmentations.push(ids);
         self.window.push(lattice);
         if self.window.len() > self.options.lag.max(1) {
             // Leaves the window: its words stay in the counts, frozen.
             self.window.remove(0);
         }
+        self.rejuvenate(self.options.sweeps, rng);
+    }
+
+    /// `sweeps` blocked Gibbs sweeps over the window, then the hyperparameters.
+    pub fn rejuvenate<R: Rng + ?Sized>(&mut self, sweeps: usize, rng: &mut R) {
+        let scales = self.options.scales;
         let first = self.segmentations.len() - self.window.len();
-        for _ in 0..self.options.sweeps {
+        for _ in 0..sweeps {
             for (j, lattice) in self.window.iter().enumerate() {
                 let slot = first + j;
-                remove_utterance(&mut self.model, &self.segmentations[slot], &mut rng);
-                let decoded = sample_lattice(&self.model, lattice, scales, &mut rng);
+                remove_utterance(&mut self.model, &self.segmentations[slot], rng);
+                let decoded = sample_lattice(&self.model, lattice, scales, rng);
                 let ids = decoded
                     .words
                     .iter()
                     .map(|w| self.model.intern(w))
                     .collect::<Vec<_>>();
-                add_utterance(&mut self.model, &ids, &mut rng);
+                add_utterance(&mut self.model, &ids, rng);
                 self.segmentations[slot] = ids;
             }
         }
-        self.model.resample_hyperparameters(&mut rng);
+        self.model.resample_hyperparameters(rng);
     }
 
     fn intern(&mut self, words: &[Vec<u32>]) -> Vec<u32> {
@@ -139,6 +140,7 @@ impl OnlineSegmenter {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rng::{stream, Channel};
     use crate::speech::Syllable;
 
     #[test]
@@ -159,10 +161,10 @@ mod tests {
             ..OnlineOptions::syllables()
         };
         let run = |seed| {
-            let mut s = OnlineSegmenter::new(options, seed);
+            let mut s = OnlineSegmenter::new(options);
             let mut history = Vec::new();
-            for u in &utterances {
-                s.observe(u.clone());
+            for (t, u) in utterances.iter().enumerate() {
+                s.observe(u.clone(), &mut stream(seed, Channel::Lexicon, t as u64));
                 history.push(s.segmentations().to_vec());
             }
             (s, history)

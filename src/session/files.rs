@@ -2,6 +2,7 @@
 
 use super::{
     GroundTruth, Observation, Session, SessionMeta, Sources, Teaching, TruthEvent, UtteranceTruth,
+    FORMAT_VERSION,
 };
 use crate::grid::Grid;
 use crate::io::{carmen, map_server, read_text, tum, FileError, StagedDir};
@@ -171,10 +172,34 @@ fn carmen_log(session: &Session) -> String {
     out
 }
 
+/// Fails unless `text` (a `session.json`) declares this build's [`FORMAT_VERSION`].
+fn check_version(path: &Path, text: &str) -> Result<(), FileError> {
+    #[derive(Deserialize)]
+    struct Version {
+        format_version: Option<u32>,
+    }
+    let v: Version = serde_json::from_str(text)
+        .map_err(|e| FileError::parse(path, e.line(), "session", e.to_string()))?;
+    match v.format_version {
+        Some(FORMAT_VERSION) => Ok(()),
+        other => Err(FileError::parse(
+            path,
+            1,
+            "format_version",
+            format!(
+                "the session was written in format {}; this spcoslam reads format {FORMAT_VERSION} (simulate it again)",
+                other.map_or_else(|| "(none)".to_string(), |v| v.to_string())
+            ),
+        )),
+    }
+}
+
 /// Reads a session directory written by [`write_session`].
 pub fn load_session(dir: &Path) -> Result<Session, FileError> {
     let meta_path = dir.join("session.json");
-    let meta: SessionMeta = serde_json::from_str(&read_text(&meta_path)?)
+    let text = read_text(&meta_path)?;
+    check_version(&meta_path, &text)?;
+    let meta: SessionMeta = serde_json::from_str(&text)
         .map_err(|e| FileError::parse(&meta_path, e.line(), "session", e.to_string()))?;
     let records: Vec<ObservationRecord> = read_jsonl(&dir.join("observations.jsonl"))?;
     let observations = records

@@ -84,6 +84,13 @@ pub struct SessionMeta {
     pub speech: SpeechConfig,
 }
 
+impl Session {
+    /// The teaching events, in order.
+    pub fn teachings(&self) -> impl Iterator<Item = &Teaching> + '_ {
+        self.observations.iter().filter_map(|o| o.teaching.as_ref())
+    }
+}
+
 /// What the learner receives at one frame. Never contains ground truth.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Observation {

@@ -158,6 +158,15 @@ impl Default for LidarConfig {
 }
 
 impl LidarConfig {
+    /// The ray geometry, as the SLAM filter and CARMEN logs describe it.
+    pub fn geometry(&self) -> crate::io::carmen::LaserGeometry {
+        crate::io::carmen::LaserGeometry {
+            start_angle: self.min_angle(),
+            increment: self.increment(),
+            max_range: self.max_range,
+        }
+    }
+
     /// Angle of the first ray, relative to the robot's heading (rad).
     pub fn min_angle(&self) -> f64 {
         -self.fov_deg.to_radians() / 2.0

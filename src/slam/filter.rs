@@ -113,6 +113,21 @@ impl ParticleFilter {
         })
     }
 
+    /// A filter for a simulated lidar mounted at the robot's centre.
+    pub fn for_lidar(
+        params: SlamParams,
+        lidar: &crate::sim::LidarConfig,
+        seed: u64,
+    ) -> Result<Self, SlamError> {
+        Self::new(
+            params,
+            lidar.geometry(),
+            lidar.beams,
+            Pose2::default(),
+            seed,
+        )
+    }
+
     /// The parameters.
     pub fn params(&self) -> &SlamParams {
         &self.params

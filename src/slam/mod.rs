@@ -27,5 +27,5 @@ pub use matcher::{fit_proposal, BeamModel, Likelihood, Match, PoseGaussian};
 pub use motion::{motion_log_prior, sample_motion_model};
 pub use params::{ParamError, SlamParams};
 pub use resample::{effective_sample_size, normalized_weights, systematic_resample};
-pub use run::{map_server_grid, run_scans, RunOutput, ScanInput};
+pub use run::{map_server_grid, run_scans, session_scans, RunOutput, ScanInput};
 pub use scan::{BeamTable, PreparedScan};

@@ -7,6 +7,7 @@ use super::scan::PreparedScan;
 use crate::grid::{Grid, GridGeometry};
 use crate::io::map_server::{FREE, OCCUPIED, UNKNOWN};
 use crate::math::Pose2;
+use crate::session::Observation;
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -21,6 +22,19 @@ pub struct ScanInput<'a> {
     pub ranges: &'a [f32],
     /// Update now whatever the travel (a teaching event).
     pub force: bool,
+}
+
+/// The scans of a session's observations; teaching events force an update.
+pub fn session_scans(observations: &[Observation]) -> Vec<ScanInput<'_>> {
+    observations
+        .iter()
+        .map(|o| ScanInput {
+            timestamp: o.time,
+            odometry: o.odometry,
+            ranges: &o.ranges,
+            force: o.teaching.is_some(),
+        })
+        .collect()
 }
 
 /// What a run produces.

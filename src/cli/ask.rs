@@ -1,0 +1,106 @@
+//! `spcoslam ask --model DIR "<utterance>"`: place recognition on a saved model.
+
+use anyhow::{Context, Result};
+use clap::Args;
+use spcoslam::eval::place_recognition::recognize_place;
+use spcoslam::lexicon::{best_lattice, Scales};
+use spcoslam::report::{read_model, ModelFile};
+use spcoslam::rng::{stream, Channel};
+use spcoslam::speech::{parse_romaji, Lattice};
+use std::path::PathBuf;
+
+/// Arguments of `spcoslam ask`.
+#[derive(Debug, Args)]
+pub struct AskArgs {
+    /// A method's output directory (holding `model.json`) or the model file itself.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// The utterance, in romaji syllables (e.g. "kyuukeijoniiqte").
+    pub utterance: String,
+    /// Seed of the candidate positions.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// Runs `spcoslam ask`.
+pub fn run(args: &AskArgs) -> Result<()> {
+    let path = if args.model.is_dir() {
+        args.model.join("model.json")
+    } else {
+        args.model.clone()
+    };
+    let model = read_model(&path)?;
+    let syllables = parse_romaji(&args.utterance)
+        .with_context(|| format!("the utterance `{}`", args.utterance))?;
+    let lattice = Lattice::from_sequence(&syllables)
+        .with_context(|| format!("the utterance `{}`", args.utterance))?;
+    let lm = model.language_model();
+    let decoded = best_lattice(&lm, &lattice, Scales::default());
+    let ids: Vec<u32> = decoded
+        .words
+        .iter()
+        .filter_map(|w| lm.known(w).and_then(ModelFile::lexicon_index))
+        .map(|i| i as u32)
+        .collect();
+    let words: Vec<&str> = ids
+        .iter()
+        .map(|&i| model.lexicon[i as usize].0.as_str())
+        .collect();
+    let state = model.concept_state();
+    let mut rng = stream(args.seed, Channel::Evaluation, 0);
+    let Some([x, y]) = recognize_place(&state, &ids, model.lexicon.len(), &model.params, &mut rng)
+    else {
+        anyhow::bail!(
+            "{}: the model has no position distributions",
+            path.display()
+        );
+    };
+    println!("heard words: {}", words.join(" | "));
+    println!("position: ({x:.2}, {y:.2})");
+    if let Some((l, c)) = best_concept(&model, &ids) {
+        let mut top: Vec<(u32, &str)> = c
+            .words
+            .iter()
+            .map(|&(w, n)| (n, model.lexicon[w].0.as_str()))
+            .collect();
+        top.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(b.1)));
+        let top: Vec<String> = top
+            .iter()
+            .take(5)
+            .map(|(n, w)| format!("{w} ({n})"))
+            .collect();
+        println!("concept {l} ({} events): {}", c.n, top.join(", "));
+    }
+    Ok(())
+}
+
+/// The concept maximising `π_l p(S | W_l)`.
+fn best_concept<'m>(
+    model: &'m ModelFile,
+    words: &[u32],
+) -> Option<(usize, &'m spcoslam::report::ConceptEntry)> {
+    let g = model.lexicon.len() as f64;
+    let beta = model.params.beta;
+    let n: f64 = model.concepts.iter().map(|c| f64::from(c.n)).sum();
+    model
+        .concepts
+        .iter()
+        .enumerate()
+        .map(|(l, c)| {
+            let total = f64::from(c.words.iter().map(|w| w.1).sum::<u32>()) + g * beta;
+            let count = |w: u32| {
+                c.words
+                    .iter()
+                    .find(|x| x.0 == w as usize)
+                    .map_or(0.0, |x| f64::from(x.1))
+            };
+            let score = (f64::from(c.n) / n).ln()
+                + words
+                    .iter()
+                    .map(|&w| ((count(w) + beta) / total).ln())
+                    .sum::<f64>();
+            (l, c, score)
+        })
+        .max_by(|a, b| a.2.total_cmp(&b.2))
+        .map(|(l, c, _)| (l, c))
+}

@@ -1,0 +1,40 @@
+//! Options every command that writes a run directory shares.
+
+use clap::Args;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+/// Where output goes and how the run talks.
+#[derive(Debug, Clone, Default, Args)]
+pub struct OutputArgs {
+    /// Output directory [default: a fresh directory under runs/].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace a non-empty output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl OutputArgs {
+    /// `--out`, or `base` (then `base-2`, `base-3`, … until one does not exist).
+    pub fn dir_or_fresh(&self, base: &str) -> PathBuf {
+        if let Some(out) = &self.out {
+            return out.clone();
+        }
+        let mut dir = PathBuf::from(base);
+        let mut k = 2;
+        while dir.exists() {
+            dir = PathBuf::from(format!("{base}-{k}"));
+            k += 1;
+        }
+        dir
+    }
+
+    /// Whether to draw progress bars (not `--quiet`, and stderr is a terminal).
+    pub fn shows_progress(&self) -> bool {
+        !self.quiet && std::io::stderr().is_terminal()
+    }
+}

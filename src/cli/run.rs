@@ -1,0 +1,187 @@
+//! `spcoslam run` (simulate → learn → evaluate) and `spcoslam learn` (a saved session).
+
+use super::output::OutputArgs;
+use super::simulate::load_scenario;
+use anyhow::{Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use spcoslam::engine::{learn, EngineParams, Method};
+use spcoslam::eval::learning::{score_learning, Scorecard};
+use spcoslam::io::{write_atomic, StagedDir};
+use spcoslam::report::{scorecard_table, steps_csv, write_model, ModelFile};
+use spcoslam::session::{load_session, Session};
+use spcoslam::sim::simulate;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Options shared by `run` and `learn`.
+#[derive(Debug, Clone, Args)]
+pub struct LearnOptions {
+    /// Methods: A, B, C, D, A-no-images, A-no-lm-update, comma-separated, or `all`.
+    #[arg(long, default_value = "A")]
+    pub method: String,
+    /// Particles R.
+    #[arg(long, default_value_t = 30)]
+    pub particles: usize,
+    /// Seed of the learner [default: the session's].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+impl Default for LearnOptions {
+    fn default() -> Self {
+        Self {
+            method: "A".into(),
+            particles: 30,
+            seed: None,
+            output: OutputArgs::default(),
+        }
+    }
+}
+
+/// Arguments of `spcoslam run`.
+#[derive(Debug, Clone, Default, Args)]
+pub struct RunArgs {
+    /// Scenario file [default: the embedded scenarios/office.toml].
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Also write the simulated session into the output directory (`session/`).
+    #[arg(long)]
+    pub keep_session: bool,
+    #[command(flatten)]
+    pub learn: LearnOptions,
+}
+
+/// Arguments of `spcoslam learn`.
+#[derive(Debug, Clone, Args)]
+pub struct LearnArgs {
+    /// A session directory written by `spcoslam simulate`.
+    #[arg(long)]
+    pub session: PathBuf,
+    #[command(flatten)]
+    pub learn: LearnOptions,
+}
+
+/// Parses `A,B`, `all`, … into methods.
+pub fn parse_methods(text: &str) -> Result<Vec<Method>> {
+    if text.eq_ignore_ascii_case("all") {
+        return Ok(Method::ALL.to_vec());
+    }
+    text.split(',')
+        .map(|m| m.trim().parse::<Method>().map_err(anyhow::Error::from))
+        .collect()
+}
+
+/// Runs `spcoslam run`.
+pub fn run(args: &RunArgs) -> Result<()> {
+    let started = Instant::now();
+    let methods = parse_methods(&args.learn.method)?;
+    let scenario = load_scenario(args.scenario.as_deref())?;
+    let scenario = match args.learn.seed {
+        Some(seed) => scenario.with_seed(seed),
+        None => scenario,
+    };
+    let session = simulate(&scenario, &|_, _, _| {})
+        .with_context(|| format!("simulating {}", scenario.source.path().display()))?;
+    eprintln!(
+        "simulated {} (seed {}): {} teaching steps, {} frames in {:.2} s",
+        scenario.name,
+        scenario.seed,
+        session.meta.steps,
+        session.meta.frames,
+        started.elapsed().as_secs_f64()
+    );
+    let out = args
+        .learn
+        .output
+        .dir_or_fresh(&format!("runs/{}-seed{}-run", scenario.name, scenario.seed));
+    let staged = StagedDir::new(&out, args.learn.output.force)?;
+    if args.keep_session {
+        spcoslam::session::write_session(&session, &staged.path().join("session"), false)?;
+    }
+    learn_all(&session, &methods, &args.learn, staged.path())?;
+    let dir = staged.commit()?;
+    eprintln!(
+        "whole run {:.1} s -> {}",
+        started.elapsed().as_secs_f64(),
+        dir.display()
+    );
+    Ok(())
+}
+
+/// Runs `spcoslam learn`.
+pub fn run_learn(args: &LearnArgs) -> Result<()> {
+    let methods = parse_methods(&args.learn.method)?;
+    let session = load_session(&args.session)?;
+    let out = args.learn.output.dir_or_fresh(&format!(
+        "runs/{}-seed{}-learn",
+        session.meta.scenario, session.meta.seed
+    ));
+    let staged = StagedDir::new(&out, args.learn.output.force)?;
+    learn_all(&session, &methods, &args.learn, staged.path())?;
+    let dir = staged.commit()?;
+    eprintln!("-> {}", dir.display());
+    Ok(())
+}
+
+/// Learns with every method, prints the scorecard and writes every output under `out`.
+fn learn_all(
+    session: &Session,
+    methods: &[Method],
+    options: &LearnOptions,
+    out: &Path,
+) -> Result<Vec<Scorecard>> {
+    let seed = options.seed.unwrap_or(session.meta.seed);
+    let mut params = EngineParams::with_seed(seed);
+    params.slam.particles = options.particles;
+    let mut cards = Vec::new();
+    for &method in methods {
+        let bar = options.output.shows_progress().then(|| {
+            let b = ProgressBar::new(session.observations.len() as u64);
+            b.set_style(
+                ProgressStyle::with_template(&format!(
+                    "{:>15} [{{bar:40}}] {{pos}}/{{len}} frames {{elapsed}}",
+                    method.name()
+                ))
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+            );
+            b
+        });
+        let progress = |done: usize, _: usize| {
+            if let Some(b) = &bar {
+                b.set_position(done as u64);
+            }
+        };
+        let learned = learn(session, method, &params, &progress)
+            .with_context(|| format!("learning with method {method}"))?;
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        let (card, steps) = score_learning(
+            session,
+            &learned,
+            &params.concepts,
+            params.lexicon.scales,
+            seed,
+        );
+        let dir = out.join(method.name());
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        write_atomic(&dir.join("steps.csv"), steps_csv(&steps).as_bytes())?;
+        let model = ModelFile::new(&learned.learners[learned.best], method, &params.concepts);
+        write_model(&dir.join("model.json"), &model)?;
+        let json = serde_json::to_string_pretty(&card)?;
+        write_atomic(&dir.join("scorecard.json"), json.as_bytes())?;
+        eprintln!(
+            "{method}: learned in {:.1} s, NMI(C) {:.3} NMI(i) {:.3} PRR {:.2}",
+            learned.seconds, card.best.nmi_c, card.best.nmi_i, card.prr
+        );
+        cards.push(card);
+    }
+    let table = scorecard_table(&cards);
+    println!("{table}");
+    write_atomic(&out.join("scorecard.txt"), table.as_bytes())?;
+    Ok(cards)
+}

@@ -1,0 +1,106 @@
+//! One particle's learner state beside its SLAM state: its word segmenter (its language
+//! model LM) and its spatial concepts.
+
+use super::method::Features;
+use crate::concepts::{ConceptParams, ConceptState, Event, StepWeights, StudentTError};
+use crate::lexicon::OnlineSegmenter;
+use crate::rng::{stream, Channel};
+use crate::speech::Lattice;
+use rand::rngs::ChaCha8Rng;
+use std::sync::Arc;
+
+/// What a particle's learner is taught at one event.
+#[derive(Debug, Clone)]
+pub struct Teaching<'a> {
+    /// The particle's position at the event.
+    pub position: [f64; 2],
+    /// The utterance (its lattice, or its 1-best path without the LM update).
+    pub utterance: Arc<Lattice>,
+    /// The image-feature histogram.
+    pub image: &'a [u32],
+}
+
+/// The random streams of one particle at one teaching step.
+#[derive(Debug)]
+pub struct StepStreams {
+    /// For word segmentation.
+    pub lexicon: ChaCha8Rng,
+    /// For the concept draw.
+    pub concepts: ChaCha8Rng,
+}
+
+impl StepStreams {
+    /// The streams of particle slot `particle` of `particles` at teaching step `step`.
+    pub fn new(seed: u64, step: usize, particles: usize, particle: usize) -> Self {
+        let index = (step * particles + particle) as u64;
+        Self {
+            lexicon: stream(seed, Channel::Lexicon, index),
+            concepts: stream(seed, Channel::Concepts, index),
+        }
+    }
+}
+
+/// A particle's learner.
+#[derive(Debug, Clone)]
+pub struct Learner {
+    /// Word segmentation and the language model.
+    pub segmenter: OnlineSegmenter,
+    /// Spatial concepts.
+    pub concepts: ConceptState,
+    /// The teaching positions on this particle's path, by step.
+    pub positions: Vec<[f64; 2]>,
+}
+
+impl Learner {
+    /// A learner that has heard nothing.
+    pub fn new(segmenter: OnlineSegmenter) -> Self {
+        Self {
+            segmenter,
+            concepts: ConceptState::default(),
+            positions: Vec::new(),
+        }
+    }
+
+    /// Algorithm 1, lines 17–21 for this particle at a teaching event: word
+    /// segmentation of the utterance (`lexicon_rng`), then `(i_t, C_t)` drawn from eq. 24
+    /// (`concept_rng`) after the weight factors ω_f, ω_s of eq. 12 are computed from
+    /// the concepts before it; returns those factors.
+    pub fn teach(
+        &mut self,
+        teaching: Teaching<'_>,
+        features: Features,
+        params: &ConceptParams,
+        streams: &mut StepStreams,
+    ) -> Result<StepWeights, StudentTError> {
+        let Teaching {
+            position,
+            utterance,
+            image,
+        } = teaching;
+        self.segmenter.observe(utterance, &mut streams.lexicon);
+        let words = self.segmenter.segmentations();
+        let t = words.len() - 1;
+        // The segmenter may have revised earlier utterances: counts follow S_{1:t}.
+        self.concepts.recount_words(&words[..t]);
+        let vocabulary = self.segmenter.model().known_words().count();
+        let image = if features.images { image } else { &[] };
+        let event = Event {
+            position,
+            words: &words[t],
+            image,
+        };
+        let (_, weights) =
+            self.concepts
+                .observe(&event, vocabulary, params, &mut streams.concepts)?;
+        self.positions.push(position);
+        Ok(weights)
+    }
+
+    /// The log factor this learner multiplies into its particle's weight.
+    pub fn log_factor(weights: &StepWeights, features: Features) -> f64 {
+        if !features.concept_weights {
+            return 0.0;
+        }
+        weights.words + if features.images { weights.image } else { 0.0 }
+    }
+}

@@ -1,0 +1,133 @@
+//! The learner: SpCoSLAM's Algorithm 1 ([`learn_online`]) and the baselines it is
+//! compared with, all run on the same session.
+//!
+//! Design: every particle decodes each lattice under its own language model (exact
+//! joint recognition and segmentation, [`crate::lexicon::sample_lattice`]), so the
+//! "recognition with LM_{t−1}" of line 3 — the Viterbi word sequence under the
+//! max-weight particle's model — is what is reported (PAR) and what place recognition
+//! uses, not a lossy N-best handed to the segmenter. Without the LM update, particles
+//! segment only each lattice's acoustic 1-best string.
+
+mod batch;
+mod learner;
+mod method;
+mod online;
+
+pub use batch::{learn_batch, BatchParams};
+pub use learner::{Learner, StepStreams, Teaching};
+pub use method::{Features, Method, UnknownMethod};
+pub use online::learn_online;
+
+use crate::concepts::{ConceptParams, StudentTError};
+use crate::lexicon::OnlineOptions;
+use crate::math::Pose2;
+use crate::session::Session;
+use crate::slam::{SlamError, SlamParams};
+use crate::speech::LatticeError;
+use serde::{Deserialize, Serialize};
+
+/// Everything a learner is configured by.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EngineParams {
+    /// The SLAM filter (R = `slam.particles`).
+    pub slam: SlamParams,
+    /// Concept hyperparameters (the paper's defaults).
+    pub concepts: ConceptParams,
+    /// The word segmenter.
+    pub lexicon: OnlineOptions,
+    /// The batch baseline (D).
+    pub batch: BatchParams,
+    /// Seed of the learner's streams.
+    pub seed: u64,
+}
+
+impl EngineParams {
+    /// The defaults with seed `seed`.
+    pub fn with_seed(seed: u64) -> Self {
+        Self {
+            slam: SlamParams::default(),
+            concepts: ConceptParams::default(),
+            lexicon: OnlineOptions::syllables(),
+            batch: BatchParams::default(),
+            seed,
+        }
+    }
+}
+
+/// What the learner records at one teaching step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepRecord {
+    /// Teaching step (1-based).
+    pub step: usize,
+    /// Frame of the event.
+    pub frame: usize,
+    /// Normalised particle weights after the step's factors, before resampling.
+    pub weights: Vec<f64>,
+    /// The max-weight particle.
+    pub best: usize,
+    /// Per particle, `(C, i)` of every event so far.
+    pub labels: Vec<Vec<(usize, usize)>>,
+    /// The max-weight particle's words of every utterance so far (syllable indices).
+    pub best_words: Vec<Vec<Vec<u32>>>,
+    /// This step's utterance recognised with LM_{t−1} (syllable indices).
+    pub recognized: Vec<u32>,
+    /// Wall time since the start of learning (s).
+    pub seconds: f64,
+}
+
+/// A learned model and its history.
+#[derive(Debug, Clone)]
+pub struct Learned {
+    /// The method.
+    pub method: Method,
+    /// Per teaching step (the batch method: one record, at the end).
+    pub steps: Vec<StepRecord>,
+    /// The final particles' learners.
+    pub learners: Vec<Learner>,
+    /// Their normalised weights.
+    pub weights: Vec<f64>,
+    /// The max-weight particle.
+    pub best: usize,
+    /// Its path at filter updates: `(frame, pose)`.
+    pub path: Vec<(usize, Pose2)>,
+    /// Resamplings of the filter.
+    pub resamplings: usize,
+    /// Wall time (s).
+    pub seconds: f64,
+}
+
+/// Why learning failed.
+#[derive(Debug, thiserror::Error)]
+pub enum EngineError {
+    /// The SLAM filter refused its input or parameters.
+    #[error(transparent)]
+    Slam(#[from] SlamError),
+    /// A position predictive could not be formed.
+    #[error(transparent)]
+    Concepts(#[from] StudentTError),
+    /// A lattice had no path.
+    #[error(transparent)]
+    Lattice(#[from] LatticeError),
+    /// An observation expected to be a teaching event is not.
+    #[error("frame {0} is not a teaching event")]
+    NotTeaching(usize),
+    /// The session has no teaching events.
+    #[error("the session has no teaching events")]
+    NoTeaching,
+}
+
+/// Learns from `session` with `method`.
+pub fn learn(
+    session: &Session,
+    method: Method,
+    params: &EngineParams,
+    progress: &dyn Fn(usize, usize),
+) -> Result<Learned, EngineError> {
+    if session.observations.iter().all(|o| o.teaching.is_none()) {
+        return Err(EngineError::NoTeaching);
+    }
+    match method {
+        Method::D => learn_batch(session, params, progress),
+        _ => learn_online(session, method, params, progress),
+    }
+}

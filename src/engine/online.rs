@@ -1,0 +1,131 @@
+//! The online learners (A), (B), (C) and the ablations: SpCoSLAM's Algorithm 1 over a
+//! session's observations.
+
+use super::learner::{Learner, StepStreams, Teaching};
+use super::method::Method;
+use super::{EngineError, EngineParams, Learned, StepRecord};
+use crate::lexicon::{best_lattice, OnlineSegmenter};
+use crate::math::Pose2;
+use crate::session::{Observation, Session};
+use crate::slam::ParticleFilter;
+use crate::speech::Lattice;
+use rayon::prelude::*;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Learns online from `session` with `method` (not [`Method::D`]); `progress(done,
+/// total)` is told of the frames processed.
+pub fn learn_online(
+    session: &Session,
+    method: Method,
+    params: &EngineParams,
+    progress: &dyn Fn(usize, usize),
+) -> Result<Learned, EngineError> {
+    let started = Instant::now();
+    let mut filter = ParticleFilter::for_lidar(params.slam, &session.meta.lidar, params.seed)?;
+    let particles = params.slam.particles;
+    let mut learners = vec![Learner::new(OnlineSegmenter::new(params.lexicon)); particles];
+    let mut update_frames = Vec::new();
+    let mut steps = Vec::new();
+    let total = session.observations.len();
+    for (k, observation) in session.observations.iter().enumerate() {
+        let teaching = observation.teaching.is_some();
+        if teaching || filter.needs_update(&observation.odometry) {
+            // Lines 5–10 and 16 for every particle: motion, scan matching, ω_z, map.
+            filter.update(observation.odometry, &observation.ranges)?;
+            update_frames.push(observation.frame);
+            if teaching {
+                let record = teach(&mut filter, &mut learners, observation, method, params)?;
+                steps.push(StepRecord {
+                    seconds: started.elapsed().as_secs_f64(),
+                    ..record
+                });
+            }
+            // Lines 22–25: resampling carries each particle's learner with it.
+            if let Some(ancestors) = filter.resample_if_needed() {
+                learners = ancestors.iter().map(|&a| learners[a].clone()).collect();
+            }
+        }
+        if k % 256 == 0 || k + 1 == total {
+            progress(k + 1, total);
+        }
+    }
+    let weights = filter.weights();
+    let best = filter.best_index();
+    let path = filter
+        .path(best)
+        .into_iter()
+        .map(|(u, pose, _)| (update_frames[u], pose))
+        .collect();
+    Ok(Learned {
+        method,
+        steps,
+        learners,
+        weights,
+        best,
+        path,
+        resamplings: filter.stats().resamplings,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Algorithm 1 at a teaching event, after the SLAM update of its scan: recognition with
+/// LM_{t−1} (line 3), then for every particle in parallel word segmentation, the draw of
+/// `(i_t, C_t)` and ω_f, ω_s (lines 11, 17–21), multiplied into the weights (line 12).
+fn teach(
+    filter: &mut ParticleFilter,
+    learners: &mut [Learner],
+    observation: &Observation,
+    method: Method,
+    params: &EngineParams,
+) -> Result<StepRecord, EngineError> {
+    let features = method.features();
+    let Some(t) = &observation.teaching else {
+        return Err(EngineError::NotTeaching(observation.frame));
+    };
+    let lm_previous = learners[filter.best_index()].segmenter.model();
+    let recognized = best_lattice(lm_previous, &t.lattice, params.lexicon.scales)
+        .words
+        .concat();
+    let utterance = Arc::new(if features.lm_update {
+        t.lattice.clone()
+    } else {
+        Lattice::from_sequence(&t.lattice.best_path())?
+    });
+    let step = t.step;
+    let poses: Vec<Pose2> = filter.particles().iter().map(|p| p.pose).collect();
+    let count = learners.len();
+    let factors: Vec<f64> = learners
+        .par_iter_mut()
+        .zip(&poses)
+        .enumerate()
+        .map(|(i, (learner, pose))| {
+            let mut streams = StepStreams::new(params.seed, step, count, i);
+            let teaching = Teaching {
+                position: [pose.x, pose.y],
+                utterance: utterance.clone(),
+                image: &t.image,
+            };
+            learner
+                .teach(teaching, features, &params.concepts, &mut streams)
+                .map(|w| Learner::log_factor(&w, features))
+        })
+        .collect::<Result<_, _>>()?;
+    filter.add_log_weights(&factors)?;
+    let best = filter.best_index();
+    Ok(StepRecord {
+        step,
+        frame: observation.frame,
+        weights: filter.weights(),
+        best,
+        labels: learners
+            .iter()
+            .map(|l| l.concepts.assignments.clone())
+            .collect(),
+        best_words: (0..learners[best].segmenter.segmentations().len())
+            .map(|u| learners[best].segmenter.words(u))
+            .collect(),
+        recognized,
+        seconds: 0.0,
+    })
+}

@@ -1,0 +1,272 @@
+//! Scoring a learned model against the session's truth: the paper's Table II (NMI and
+//! ARI of C and i, EAR of L and K) per step and at the end, for the max-weight particle
+//! and as the mean over particles, plus PRR, segmentation, PAR and SLAM ATE.
+//!
+//! Truth: C by place name (places sharing a name share a concept), i by place (each
+//! teaching place is one position distribution). NMI uses the arithmetic-mean
+//! normalisation (scikit-learn's default since 0.22).
+
+use super::ate::ate_rmse;
+use super::clustering::{ari, ear, nmi};
+use super::place_recognition::place_recognition_rate;
+use super::segmentation::{phoneme_accuracy, word_scores, WordScores};
+use crate::concepts::ConceptParams;
+use crate::engine::{Learned, Method};
+use crate::lexicon::Scales;
+use crate::math::Pose2;
+use crate::rng::{stream, Channel};
+use crate::session::Session;
+use serde::Serialize;
+
+/// Clustering scores of one labelling.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct ConceptScores {
+    /// NMI of the concepts C against names.
+    pub nmi_c: f64,
+    /// NMI of the position distributions i against places.
+    pub nmi_i: f64,
+    /// ARI of C.
+    pub ari_c: f64,
+    /// ARI of i.
+    pub ari_i: f64,
+    /// EAR of the number of concepts L.
+    pub ear_l: f64,
+    /// EAR of the number of position distributions K.
+    pub ear_k: f64,
+}
+
+impl ConceptScores {
+    /// Column names of [`ConceptScores::values`].
+    pub const NAMES: [&'static str; 6] =
+        ["NMI(C)", "NMI(i)", "ARI(C)", "ARI(i)", "EAR(L)", "EAR(K)"];
+
+    /// The scores in [`ConceptScores::NAMES`] order.
+    pub fn values(&self) -> [f64; 6] {
+        [
+            self.nmi_c, self.nmi_i, self.ari_c, self.ari_i, self.ear_l, self.ear_k,
+        ]
+    }
+
+    fn from_values(v: [f64; 6]) -> Self {
+        let [nmi_c, nmi_i, ari_c, ari_i, ear_l, ear_k] = v;
+        Self {
+            nmi_c,
+            nmi_i,
+            ari_c,
+            ari_i,
+            ear_l,
+            ear_k,
+        }
+    }
+
+    fn mean(all: &[ConceptScores], weights: &[f64]) -> Self {
+        let total: f64 = weights.iter().sum();
+        let mut m = [0.0; 6];
+        for (s, &w) in all.iter().zip(weights) {
+            for (slot, v) in m.iter_mut().zip(s.values()) {
+                *slot += w / total * v;
+            }
+        }
+        Self::from_values(m)
+    }
+}
+
+/// Index labels of the truth: `(C by name, i by place)` per teaching step.
+fn truth_labels(session: &Session) -> (Vec<usize>, Vec<usize>) {
+    let mut names: Vec<&str> = Vec::new();
+    let mut places: Vec<&str> = Vec::new();
+    let mut c = Vec::new();
+    let mut i = Vec::new();
+    for e in &session.truth.events {
+        let n = names.iter().position(|&x| x == e.name).unwrap_or_else(|| {
+            names.push(&e.name);
+            names.len() - 1
+        });
+        let p = places
+            .iter()
+            .position(|&x| x == e.place)
+            .unwrap_or_else(|| {
+                places.push(&e.place);
+                places.len() - 1
+            });
+        c.push(n);
+        i.push(p);
+    }
+    (c, i)
+}
+
+fn distinct(labels: &[usize]) -> usize {
+    let mut v = labels.to_vec();
+    v.sort_unstable();
+    v.dedup();
+    v.len()
+}
+
+/// Scores of the labels `(l, k)` of the first `labels.len()` events.
+pub fn concept_scores(
+    labels: &[(usize, usize)],
+    truth_c: &[usize],
+    truth_i: &[usize],
+) -> ConceptScores {
+    let n = labels.len();
+    let (tc, ti) = (&truth_c[..n], &truth_i[..n]);
+    let ec: Vec<usize> = labels.iter().map(|z| z.0).collect();
+    let ei: Vec<usize> = labels.iter().map(|z| z.1).collect();
+    ConceptScores {
+        nmi_c: nmi(tc, &ec),
+        nmi_i: nmi(ti, &ei),
+        ari_c: ari(tc, &ec),
+        ari_i: ari(ti, &ei),
+        ear_l: ear(distinct(tc), distinct(&ec)),
+        ear_k: ear(distinct(ti), distinct(&ei)),
+    }
+}
+
+/// Scores at one teaching step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepScores {
+    /// Teaching step.
+    pub step: usize,
+    /// Of the max-weight particle.
+    pub best: ConceptScores,
+    /// Weighted mean over particles.
+    pub mean: ConceptScores,
+    /// The max-weight particle's segmentation of utterances so far.
+    pub words: WordScores,
+    /// PAR of this step's utterance recognised with LM_{t−1} (online methods).
+    pub par_recognized: Option<f64>,
+    /// PAR of this step's acoustic 1-best path.
+    pub par_heard: f64,
+    /// Wall time of learning so far (s).
+    pub seconds: f64,
+}
+
+/// The final scorecard of one method on one session.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scorecard {
+    /// The method.
+    pub method: Method,
+    /// Final clustering scores of the max-weight particle.
+    pub best: ConceptScores,
+    /// Final weighted mean over particles.
+    pub mean: ConceptScores,
+    /// PRR of the max-weight particle.
+    pub prr: f64,
+    /// Weighted mean PRR over particles.
+    pub prr_mean: f64,
+    /// Final segmentation scores (max-weight particle).
+    pub words: WordScores,
+    /// Mean PAR of the utterances recognised with LM_{t−1} (online methods).
+    pub par_recognized: Option<f64>,
+    /// Mean PAR of every teaching utterance's acoustic 1-best path.
+    pub par_heard: f64,
+    /// ATE RMSE of the max-weight particle's path (m, after SE(2) alignment).
+    pub ate: f64,
+    /// Filter resamplings.
+    pub resamplings: usize,
+    /// Wall time of learning (s).
+    pub seconds: f64,
+}
+
+/// Scores `learned` against `session`.
+pub fn score_learning(
+    session: &Session,
+    learned: &Learned,
+    params: &ConceptParams,
+    scales: Scales,
+    seed: u64,
+) -> (Scorecard, Vec<StepScores>) {
+    let (tc, ti) = truth_labels(session);
+    let teachings: Vec<_> = session.teachings().collect();
+    let truths = &session.truth.utterances;
+    let steps: Vec<StepScores> = learned
+        .steps
+        .iter()
+        .map(|r| {
+            let per: Vec<ConceptScores> = r
+                .labels
+                .iter()
+                .map(|l| concept_scores(l, &tc, &ti))
+                .collect();
+            let t = r.best_words.len();
+            let truth_syllables = |u: usize| -> Vec<u32> {
+                truths[u]
+                    .spoken
+                    .syllables
+                    .iter()
+                    .map(|s| u32::from(s.0))
+                    .collect()
+            };
+            let heard: Vec<u32> = teachings[t - 1]
+                .lattice
+                .best_path()
+                .iter()
+                .map(|s| u32::from(s.0))
+                .collect();
+            let model = learned.learners[learned.best].segmenter.model();
+            StepScores {
+                step: r.step,
+                best: per[r.best],
+                mean: ConceptScores::mean(&per, &r.weights),
+                words: word_scores(t, &r.best_words, truths, &|w| model.known(w).is_some()),
+                par_recognized: (learned.method != Method::D)
+                    .then(|| phoneme_accuracy(&r.recognized, &truth_syllables(t - 1))),
+                par_heard: phoneme_accuracy(&heard, &truth_syllables(t - 1)),
+                seconds: r.seconds,
+            }
+        })
+        .collect();
+    let prrs: Vec<f64> = learned
+        .learners
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let mut rng = stream(seed, Channel::Evaluation, i as u64);
+            place_recognition_rate(
+                session,
+                l.segmenter.model(),
+                &l.concepts,
+                scales,
+                params,
+                &mut rng,
+            )
+        })
+        .collect();
+    let total: f64 = learned.weights.iter().sum();
+    let prr_mean = prrs
+        .iter()
+        .zip(&learned.weights)
+        .map(|(p, w)| p * w / total)
+        .sum();
+    let (estimate, truth): (Vec<Pose2>, Vec<Pose2>) = learned
+        .path
+        .iter()
+        .filter_map(|&(f, p)| session.truth.poses.get(f).map(|t| (p, *t)))
+        .unzip();
+    let last = steps.last().cloned();
+    let mean_of = |f: &dyn Fn(&StepScores) -> Option<f64>| {
+        let v: Vec<f64> = steps.iter().filter_map(f).collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    };
+    let card = Scorecard {
+        method: learned.method,
+        best: last.as_ref().map(|s| s.best).unwrap_or_default(),
+        mean: last.as_ref().map(|s| s.mean).unwrap_or_default(),
+        prr: prrs[learned.best],
+        prr_mean,
+        words: last
+            .map(|s| s.words)
+            .unwrap_or_else(|| word_scores(0, &[], truths, &|_| false)),
+        par_recognized: mean_of(&|s| s.par_recognized),
+        par_heard: teachings
+            .iter()
+            .zip(truths)
+            .map(|(t, u)| phoneme_accuracy(&t.lattice.best_path(), &u.spoken.syllables))
+            .sum::<f64>()
+            / teachings.len().max(1) as f64,
+        ate: ate_rmse(&estimate, &truth),
+        resamplings: learned.resamplings,
+        seconds: learned.seconds,
+    };
+    (card, steps)
+}

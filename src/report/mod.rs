@@ -1,0 +1,10 @@
+//! Reports for people and for programs: the scorecard table, per-step CSV, and the
+//! learned model as JSON.
+
+mod model;
+mod tables;
+
+pub use model::{
+    read_model, write_model, ConceptEntry, ModelError, ModelFile, MODEL_FORMAT_VERSION,
+};
+pub use tables::{scorecard_table, steps_csv};

@@ -1,0 +1,255 @@
+//! The learned model of the max-weight particle as a JSON file (`model.json`): its
+//! lexicon with word frequencies, its concepts (word and image counts, position
+//! distributions used) and its position distributions' statistics — enough to
+//! recognise places with `spcoslam ask`. The language model is saved as its lexicon and
+//! unigram counts; `ask` recognises with a unigram model rebuilt from them.
+
+use crate::concepts::{Concept, ConceptParams, ConceptState, PositionStats};
+use crate::det::DetHashMap;
+use crate::engine::{Learner, Method};
+use crate::io::{read_text, write_atomic, FileError};
+use crate::lexicon::{add_utterance, Npylm, OnlineOptions};
+use crate::rng::{stream, Channel};
+use crate::speech::{parse_romaji, to_romaji, Syllable};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Version of the model file format.
+pub const MODEL_FORMAT_VERSION: u32 = 1;
+
+/// One concept in the file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConceptEntry {
+    /// Events assigned.
+    pub n: u32,
+    /// Word counts, by index into [`ModelFile::lexicon`].
+    pub words: Vec<(usize, u32)>,
+    /// Image-feature counts.
+    pub image: Vec<u32>,
+    /// Events per position distribution.
+    pub positions: Vec<(usize, u32)>,
+}
+
+/// The file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelFile {
+    /// [`MODEL_FORMAT_VERSION`].
+    pub format_version: u32,
+    /// What wrote it.
+    pub generator: String,
+    /// The method that learned it.
+    pub method: Method,
+    /// Concept hyperparameters.
+    pub params: ConceptParams,
+    /// Known words (romaji) with their frequency in the particle's segmentations.
+    pub lexicon: Vec<(String, u32)>,
+    /// Concepts.
+    pub concepts: Vec<ConceptEntry>,
+    /// Position distributions' sufficient statistics.
+    pub positions: Vec<PositionStats>,
+    /// `(C_t, i_t)` of every teaching event.
+    pub assignments: Vec<(usize, usize)>,
+}
+
+/// A model file that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// Reading or parsing failed.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// Written by another format version.
+    #[error("{path}: model format {found}; this spcoslam reads format {MODEL_FORMAT_VERSION} (learn it again)")]
+    Version {
+        /// The file.
+        path: String,
+        /// Its version.
+        found: u32,
+    },
+    /// A field contradicts another.
+    #[error("{path}: {field}: {message}")]
+    Invalid {
+        /// The file.
+        path: String,
+        /// The field.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+fn romaji(w: &[u32]) -> String {
+    let s: Vec<Syllable> = w.iter().map(|&c| Syllable(c as u8)).collect();
+    to_romaji(&s)
+}
+
+impl ModelFile {
+    /// The file of one learner.
+    pub fn new(learner: &Learner, method: Method, params: &ConceptParams) -> Self {
+        let model = learner.segmenter.model();
+        let mut frequency: DetHashMap<u32, u32> = DetHashMap::default();
+        for ws in learner.segmenter.segmentations() {
+            for &w in ws {
+                *frequency.entry(w).or_default() += 1;
+            }
+        }
+        let mut ids: Vec<u32> = frequency.keys().copied().collect();
+        ids.sort_unstable();
+        let index: DetHashMap<u32, usize> = ids.iter().enumerate().map(|(i, &w)| (w, i)).collect();
+        let sorted = |m: &DetHashMap<u32, u32>| {
+            let mut v: Vec<(usize, u32)> = m
+                .iter()
+                .filter_map(|(w, &c)| index.get(w).map(|&i| (i, c)))
+                .collect();
+            v.sort_unstable();
+            v
+        };
+        let concepts = learner
+            .concepts
+            .concepts
+            .iter()
+            .map(|c| {
+                let mut positions: Vec<(usize, u32)> =
+                    c.positions.iter().map(|(&k, &n)| (k, n)).collect();
+                positions.sort_unstable();
+                ConceptEntry {
+                    n: c.n,
+                    words: sorted(&c.words),
+                    image: c.image.clone(),
+                    positions,
+                }
+            })
+            .collect();
+        Self {
+            format_version: MODEL_FORMAT_VERSION,
+            generator: format!("spcoslam {}", env!("CARGO_PKG_VERSION")),
+            method,
+            params: *params,
+            lexicon: ids
+                .iter()
+                .map(|&w| (romaji(model.spelling(w)), frequency[&w]))
+                .collect(),
+            concepts,
+            positions: learner.concepts.positions.clone(),
+            assignments: learner.concepts.assignments.clone(),
+        }
+    }
+
+    /// The concept state, word ids being lexicon indices.
+    pub fn concept_state(&self) -> ConceptState {
+        let mut state = ConceptState {
+            concepts: self
+                .concepts
+                .iter()
+                .map(|c| Concept {
+                    n: c.n,
+                    words: c.words.iter().map(|&(w, n)| (w as u32, n)).collect(),
+                    image: c.image.clone(),
+                    positions: c.positions.iter().copied().collect(),
+                })
+                .collect(),
+            positions: self.positions.clone(),
+            assignments: self.assignments.clone(),
+            all_words: DetHashMap::default(),
+        };
+        for c in &state.concepts {
+            for (&w, &n) in &c.words {
+                *state.all_words.entry(w).or_default() += n;
+            }
+        }
+        state
+    }
+
+    /// A language model over the lexicon with its unigram frequencies, word ids being
+    /// lexicon indices (words are interned in lexicon order).
+    pub fn language_model(&self) -> Npylm {
+        let o = OnlineOptions::syllables();
+        let mut model = Npylm::new(o.chars, o.max_len, o.char_order);
+        let mut rng = stream(0, Channel::Lexicon, 0);
+        let spellings: Vec<Vec<u32>> = self
+            .lexicon
+            .iter()
+            .map(|(w, _)| {
+                parse_romaji(w)
+                    .map(|s| s.iter().map(|c| u32::from(c.0)).collect())
+                    .unwrap_or_default()
+            })
+            .collect();
+        let ids: Vec<u32> = spellings.iter().map(|s| model.intern(s)).collect();
+        for (&id, (_, count)) in ids.iter().zip(&self.lexicon) {
+            for _ in 0..*count {
+                add_utterance(&mut model, &[id], &mut rng);
+            }
+        }
+        model
+    }
+
+    /// Lexicon index of model word `id` (interned in lexicon order after BOS and EOS).
+    pub fn lexicon_index(id: u32) -> Option<usize> {
+        (id as usize).checked_sub(2)
+    }
+
+    fn validate(&self, path: &Path) -> Result<(), ModelError> {
+        let invalid = |field: String, message: String| ModelError::Invalid {
+            path: path.display().to_string(),
+            field,
+            message,
+        };
+        for (i, (w, _)) in self.lexicon.iter().enumerate() {
+            parse_romaji(w).map_err(|e| invalid(format!("lexicon[{i}]"), e.to_string()))?;
+        }
+        for (l, c) in self.concepts.iter().enumerate() {
+            if let Some(&(w, _)) = c.words.iter().find(|(w, _)| *w >= self.lexicon.len()) {
+                return Err(invalid(
+                    format!("concepts[{l}].words"),
+                    format!("word {w} is not in the lexicon"),
+                ));
+            }
+            if let Some(&(k, _)) = c.positions.iter().find(|(k, _)| *k >= self.positions.len()) {
+                return Err(invalid(
+                    format!("concepts[{l}].positions"),
+                    format!("position distribution {k} does not exist"),
+                ));
+            }
+        }
+        if let Some((t, _)) = self
+            .assignments
+            .iter()
+            .enumerate()
+            .find(|(_, &(l, k))| l >= self.concepts.len() || k >= self.positions.len())
+        {
+            return Err(invalid(
+                format!("assignments[{t}]"),
+                "refers to a missing concept or position".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Writes `model` to `path` atomically.
+pub fn write_model(path: &Path, model: &ModelFile) -> Result<(), FileError> {
+    let text = serde_json::to_string_pretty(model)
+        .map_err(|e| FileError::parse(path, 0, "model", e.to_string()))?;
+    write_atomic(path, text.as_bytes())
+}
+
+/// Reads and checks a model file.
+pub fn read_model(path: &Path) -> Result<ModelFile, ModelError> {
+    let text = read_text(path)?;
+    #[derive(Deserialize)]
+    struct Version {
+        format_version: u32,
+    }
+    let v: Version = serde_json::from_str(&text)
+        .map_err(|e| FileError::parse(path, e.line(), "format_version", e.to_string()))?;
+    if v.format_version != MODEL_FORMAT_VERSION {
+        return Err(ModelError::Version {
+            path: path.display().to_string(),
+            found: v.format_version,
+        });
+    }
+    let model: ModelFile = serde_json::from_str(&text)
+        .map_err(|e| FileError::parse(path, e.line(), "model", e.to_string()))?;
+    model.validate(path)?;
+    Ok(model)
+}

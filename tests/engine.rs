@@ -1,0 +1,106 @@
+//! Issue 6: the learner on a small scenario — it learns, it is reproducible, and each
+//! particle's learner follows its own path through resampling.
+
+use spcoslam::engine::{learn, EngineParams, Method};
+use spcoslam::eval::learning::score_learning;
+use spcoslam::sim::simulate;
+
+mod common;
+
+fn small_session() -> spcoslam::session::Session {
+    let scenario = common::office_scenario("seed = 11\nsteps = 16\n");
+    simulate(&scenario, &|_, _, _| {}).unwrap()
+}
+
+fn params() -> EngineParams {
+    let mut p = EngineParams::with_seed(5);
+    p.slam.particles = 8;
+    p
+}
+
+#[test]
+fn method_a_learns_and_the_same_seed_gives_the_same_scorecard() {
+    let session = small_session();
+    let p = params();
+    let run = || {
+        let learned = learn(&session, Method::A, &p, &|_, _| {}).unwrap();
+        let (card, steps) = score_learning(&session, &learned, &p.concepts, p.lexicon.scales, 5);
+        (learned, card, steps)
+    };
+    let (learned, a, steps) = run();
+    let (_, b, _) = run();
+    let strip = |mut c: spcoslam::eval::learning::Scorecard| {
+        c.seconds = 0.0;
+        c
+    };
+    assert_eq!(strip(a.clone()), strip(b));
+    assert_eq!(steps.len(), 16);
+    assert!(a.best.nmi_i >= 0.7, "NMI(i) {}", a.best.nmi_i);
+    assert!(a.ate < 0.3, "ATE {}", a.ate);
+    // Every particle's learner has seen every step.
+    for l in &learned.learners {
+        assert_eq!(l.concepts.assignments.len(), 16);
+        assert_eq!(l.segmenter.segmentations().len(), 16);
+    }
+}
+
+#[test]
+fn learners_follow_their_particles_through_resampling() {
+    let session = small_session();
+    let p = params();
+    let learned = learn(&session, Method::A, &p, &|_, _| {}).unwrap();
+    assert!(
+        learned.resamplings > 0,
+        "no resampling happened: the test proves nothing"
+    );
+    let best = &learned.learners[learned.best];
+    let frames: Vec<usize> = session
+        .observations
+        .iter()
+        .filter(|o| o.teaching.is_some())
+        .map(|o| o.frame)
+        .collect();
+    // The best particle's path at each teaching frame is where its learner was taught.
+    for (t, frame) in frames.iter().enumerate() {
+        let pose = learned
+            .path
+            .iter()
+            .find(|(f, _)| f == frame)
+            .map(|(_, p)| *p)
+            .expect("a teaching event is a filter update");
+        assert_eq!(best.positions[t], [pose.x, pose.y], "step {}", t + 1);
+    }
+}
+
+#[test]
+fn the_batch_baseline_labels_every_event() {
+    let session = small_session();
+    let mut p = params();
+    p.batch.iterations = 20;
+    p.batch.segment_sweeps = 20;
+    p.batch.truncation = 30;
+    let learned = learn(&session, Method::D, &p, &|_, _| {}).unwrap();
+    let (card, _) = score_learning(&session, &learned, &p.concepts, p.lexicon.scales, 5);
+    assert_eq!(learned.learners[0].concepts.assignments.len(), 16);
+    assert!(card.best.nmi_i > 0.5, "NMI(i) {}", card.best.nmi_i);
+}
+
+#[test]
+fn the_methods_without_images_learn_places_too() {
+    let session = small_session();
+    let p = params();
+    for method in [Method::B, Method::C] {
+        let learned = learn(&session, method, &p, &|_, _| {}).unwrap();
+        let (card, _) = score_learning(&session, &learned, &p.concepts, p.lexicon.scales, 5);
+        assert!(
+            card.best.nmi_i >= 0.7,
+            "{method}: NMI(i) {}",
+            card.best.nmi_i
+        );
+        assert!(
+            card.best.ear_k > 0.5,
+            "{method}: EAR(K) {}",
+            card.best.ear_k
+        );
+    }
+}
