@@ -10,6 +10,7 @@ mod segment_session;
 mod simulate;
 mod slam;
 mod speech;
+mod sweep;
 mod world;
 
 use clap::{Parser, Subcommand};
@@ -29,6 +30,10 @@ enum Command {
     Run(run::RunArgs),
     /// Learn from a saved session and evaluate.
     Learn(run::LearnArgs),
+    /// Many seeds of one scenario: the table as mean ± sd and per-step curves.
+    Sweep(sweep::SweepArgs),
+    /// Merge the trials of several sweep directories (shards) into one table.
+    Merge(sweep::MergeArgs),
     /// Place recognition with a saved model: where is the place named in an utterance?
     Ask(ask::AskArgs),
     /// Simulate a teaching session into a session directory.
@@ -56,6 +61,8 @@ pub fn main() -> ExitCode {
         Some(Command::Run(args)) => run::run(&args),
         Some(Command::Learn(args)) => run::run_learn(&args),
         Some(Command::Ask(args)) => ask::run(&args),
+        Some(Command::Sweep(args)) => sweep::run(&args),
+        Some(Command::Merge(args)) => sweep::run_merge(&args),
         Some(Command::Simulate(args)) => simulate::run(&args),
         Some(Command::World(cmd)) => world::run(&cmd),
         Some(Command::Speech(cmd)) => speech::run(&cmd),

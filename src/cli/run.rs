@@ -5,8 +5,8 @@ use super::simulate::load_scenario;
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use spcoslam::engine::{learn, EngineParams, Method};
-use spcoslam::eval::learning::{score_learning, Scorecard};
+use spcoslam::engine::{learn, EngineParams, Learned, Method};
+use spcoslam::eval::learning::{score_learning, Scorecard, StepScores};
 use spcoslam::io::{write_atomic, StagedDir};
 use spcoslam::report::{scorecard_table, steps_csv, write_model, ModelFile};
 use spcoslam::session::{load_session, Session};
@@ -126,6 +126,52 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
     Ok(())
 }
 
+/// The engine's parameters for `options` on `session`.
+pub fn engine_params(session: &Session, options: &LearnOptions) -> EngineParams {
+    let mut params = EngineParams::with_seed(options.seed.unwrap_or(session.meta.seed));
+    params.slam.particles = options.particles;
+    params
+}
+
+/// Learns `session` with `method` (a progress bar if `show`) and scores it.
+pub fn learn_and_score(
+    session: &Session,
+    method: Method,
+    params: &EngineParams,
+    show: bool,
+) -> Result<(Learned, Scorecard, Vec<StepScores>)> {
+    let bar = show.then(|| {
+        let b = ProgressBar::new(session.observations.len() as u64);
+        b.set_style(
+            ProgressStyle::with_template(&format!(
+                "{:>15} [{{bar:40}}] {{pos}}/{{len}} frames {{elapsed}}",
+                method.name()
+            ))
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        b
+    });
+    let progress = |done: usize, _: usize| {
+        if let Some(b) = &bar {
+            b.set_position(done as u64);
+        }
+    };
+    let learned = learn(session, method, params, &progress)
+        .with_context(|| format!("learning with method {method}"))?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let (card, steps) = score_learning(
+        session,
+        &learned,
+        &params.concepts,
+        params.lexicon.scales,
+        params.seed,
+    );
+    Ok((learned, card, steps))
+}
+
 /// Learns with every method, prints the scorecard and writes every output under `out`.
 fn learn_all(
     session: &Session,
@@ -133,40 +179,11 @@ fn learn_all(
     options: &LearnOptions,
     out: &Path,
 ) -> Result<Vec<Scorecard>> {
-    let seed = options.seed.unwrap_or(session.meta.seed);
-    let mut params = EngineParams::with_seed(seed);
-    params.slam.particles = options.particles;
+    let params = engine_params(session, options);
     let mut cards = Vec::new();
     for &method in methods {
-        let bar = options.output.shows_progress().then(|| {
-            let b = ProgressBar::new(session.observations.len() as u64);
-            b.set_style(
-                ProgressStyle::with_template(&format!(
-                    "{:>15} [{{bar:40}}] {{pos}}/{{len}} frames {{elapsed}}",
-                    method.name()
-                ))
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> "),
-            );
-            b
-        });
-        let progress = |done: usize, _: usize| {
-            if let Some(b) = &bar {
-                b.set_position(done as u64);
-            }
-        };
-        let learned = learn(session, method, &params, &progress)
-            .with_context(|| format!("learning with method {method}"))?;
-        if let Some(b) = bar {
-            b.finish_and_clear();
-        }
-        let (card, steps) = score_learning(
-            session,
-            &learned,
-            &params.concepts,
-            params.lexicon.scales,
-            seed,
-        );
+        let (learned, card, steps) =
+            learn_and_score(session, method, &params, options.output.shows_progress())?;
         let dir = out.join(method.name());
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         write_atomic(&dir.join("steps.csv"), steps_csv(&steps).as_bytes())?;

@@ -63,6 +63,10 @@ pub fn ari(truth: &[usize], estimate: &[usize]) -> f64 {
         truth: a,
         estimate: b,
     } = counts(truth, estimate);
+    if n < 2.0 {
+        // One sample (or none): nothing is split; scikit-learn's limit case.
+        return 1.0;
+    }
     let pairs = |x: f64| x * (x - 1.0) / 2.0;
     let index: f64 = joint.values().map(|&x| pairs(x)).sum();
     let sa: f64 = a.values().map(|&x| pairs(x)).sum();
@@ -105,6 +109,8 @@ mod tests {
             (nmi(&[0, 1, 2], &[0, 0, 0]), ari(&[0, 1, 2], &[0, 0, 0])),
             (0.0, 0.0)
         );
+        // One sample: scikit-learn returns 1.0 for both.
+        assert_eq!((nmi(&[4], &[2]), ari(&[4], &[2])), (1.0, 1.0));
     }
 
     #[test]

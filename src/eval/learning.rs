@@ -16,10 +16,10 @@ use crate::lexicon::Scales;
 use crate::math::Pose2;
 use crate::rng::{stream, Channel};
 use crate::session::Session;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Clustering scores of one labelling.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ConceptScores {
     /// NMI of the concepts C against names.
     pub nmi_c: f64,
@@ -123,7 +123,7 @@ pub fn concept_scores(
 }
 
 /// Scores at one teaching step.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StepScores {
     /// Teaching step.
     pub step: usize,
@@ -142,7 +142,7 @@ pub struct StepScores {
 }
 
 /// The final scorecard of one method on one session.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Scorecard {
     /// The method.
     pub method: Method,

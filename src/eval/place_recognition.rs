@@ -2,8 +2,9 @@
 //! ("{name} ni iqte") is recognised with the learned language model; candidate positions
 //! are drawn from every position distribution (10 each); the estimate is the candidate
 //! maximising `p(x | S, Θ) ∝ Σ_l π_l p(S | W_l) Σ_k ψ_lk N(x | μ_k, Σ_k)`; it is correct
-//! if it lies in the rectangle around that place's true teaching positions, grown by
-//! 0.5 m on every side.
+//! if it lies in the rectangle around the true teaching positions of a place bearing
+//! that name (places sharing a name are one concept: either answers "go to the dead
+//! end"), grown by 0.5 m on every side.
 //!
 //! Θ is the posterior mean given the particle's counts: `π_l = n_l / n`,
 //! `ψ_lk = n_lk / n_l`, `W_l` as in eq. 16, `μ_k` the NIW posterior mean `m_k` and
@@ -166,13 +167,28 @@ pub fn place_recognition_rate<R: Rng + ?Sized>(
     let vocabulary = model.known_words().count();
     let (mut correct, mut asked) = (0usize, 0usize);
     for (query, truth) in session.queries.iter().zip(&session.truth.queries) {
-        let Some([x0, y0, x1, y1]) = place_rectangle(session, &truth.place) else {
+        let mut named: Vec<&str> = session
+            .truth
+            .events
+            .iter()
+            .filter(|e| e.name == truth.name)
+            .map(|e| e.place.as_str())
+            .collect();
+        named.sort_unstable();
+        named.dedup();
+        let rectangles: Vec<[f64; 4]> = named
+            .iter()
+            .filter_map(|p| place_rectangle(session, p))
+            .collect();
+        if rectangles.is_empty() {
             continue;
-        };
+        }
         asked += 1;
         let words = recognized_word_ids(model, query, scales);
         if let Some([x, y]) = recognize_place(state, &words, vocabulary, params, rng) {
-            if (x0..=x1).contains(&x) && (y0..=y1).contains(&y) {
+            let inside =
+                |&[x0, y0, x1, y1]: &[f64; 4]| (x0..=x1).contains(&x) && (y0..=y1).contains(&y);
+            if rectangles.iter().any(inside) {
                 correct += 1;
             }
         }

@@ -181,7 +181,7 @@ pub fn word_over<'w, T: PartialEq>(
 }
 
 /// How a session's utterances are segmented at one teaching step.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WordScores {
     /// Teaching step (1-based): utterances `1..=step` are scored.
     pub step: usize,

@@ -2,9 +2,11 @@
 //! learned model as JSON.
 
 mod model;
+mod sweep;
 mod tables;
 
 pub use model::{
     read_model, write_model, ConceptEntry, ModelError, ModelFile, MODEL_FORMAT_VERSION,
 };
+pub use sweep::{sweep_curves_csv, sweep_table, TrialResult};
 pub use tables::{scorecard_table, steps_csv};

@@ -1,0 +1,189 @@
+//! `spcoslam sweep` (many seeds of one scenario, optionally one shard of them) and
+//! `spcoslam merge` (the table of trials gathered from several sweep directories).
+
+use super::output::OutputArgs;
+use super::run::{engine_params, learn_and_score, parse_methods, LearnOptions};
+use super::simulate::load_scenario;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use rayon::prelude::*;
+use spcoslam::io::{read_text, write_atomic};
+use spcoslam::report::{sweep_curves_csv, sweep_table, TrialResult};
+use spcoslam::sim::simulate;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `spcoslam sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Scenario file [default: the embedded scenarios/office.toml].
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Trials: trial j uses seed (scenario seed + j) for the session and the learners.
+    #[arg(long, default_value_t = 10)]
+    pub trials: usize,
+    /// Methods, comma-separated, or `all`.
+    #[arg(long, default_value = "all")]
+    pub methods: String,
+    /// Particles R.
+    #[arg(long, default_value_t = 30)]
+    pub particles: usize,
+    /// Run only shard i of n (1-based): trials j with j mod n = i − 1.
+    #[arg(long, value_parser = parse_shard)]
+    pub shard: Option<(usize, usize)>,
+    /// Trials run at once (each also uses every core for its particles).
+    #[arg(long, default_value_t = 2)]
+    pub parallel: usize,
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+/// Arguments of `spcoslam merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Sweep directories (each with a `trials/` folder).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Where the merged table and curves go.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (i, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("`{s}`: a shard is i/n, e.g. 3/10"))?;
+    let (i, n): (usize, usize) = (
+        i.trim()
+            .parse()
+            .map_err(|_| format!("`{s}`: shard index `{i}` is not a number"))?,
+        n.trim()
+            .parse()
+            .map_err(|_| format!("`{s}`: shard count `{n}` is not a number"))?,
+    );
+    if n == 0 || i == 0 || i > n {
+        return Err(format!("`{s}`: need 1 ≤ i ≤ n"));
+    }
+    Ok((i, n))
+}
+
+/// Runs `spcoslam sweep`.
+pub fn run(args: &SweepArgs) -> Result<()> {
+    let started = Instant::now();
+    let methods = parse_methods(&args.methods)?;
+    let scenario = load_scenario(args.scenario.as_deref())?;
+    let out = args
+        .output
+        .dir_or_fresh(&format!("runs/{}-sweep", scenario.name));
+    let trials_dir = out.join("trials");
+    std::fs::create_dir_all(&trials_dir)
+        .with_context(|| format!("creating {}", trials_dir.display()))?;
+    let (shard, shards) = args.shard.unwrap_or((1, 1));
+    let mine: Vec<usize> = (0..args.trials)
+        .filter(|j| j % shards == shard - 1)
+        .collect();
+    eprintln!(
+        "sweep {}: trials {:?} of {} (shard {shard}/{shards}), methods {}",
+        scenario.name,
+        mine,
+        args.trials,
+        methods
+            .iter()
+            .map(|m| m.name())
+            .collect::<Vec<_>>()
+            .join(",")
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.parallel.max(1))
+        .build()?;
+    pool.install(|| {
+        mine.par_iter().try_for_each(|&j| -> Result<()> {
+            let path = trials_dir.join(format!("trial-{j:03}.json"));
+            if path.exists() && !args.output.force {
+                eprintln!("trial {j}: kept {}", path.display());
+                return Ok(());
+            }
+            let seed = scenario.seed + j as u64;
+            let session = simulate(&scenario.clone().with_seed(seed), &|_, _, _| {})?;
+            let options = LearnOptions {
+                particles: args.particles,
+                seed: Some(seed),
+                ..LearnOptions::default()
+            };
+            let params = engine_params(&session, &options);
+            let mut results = Vec::new();
+            for &m in &methods {
+                let (_, card, steps) = learn_and_score(&session, m, &params, false)?;
+                eprintln!(
+                    "trial {j} (seed {seed}) {m}: NMI(C) {:.3} NMI(i) {:.3} PRR {:.2} in {:.1} s",
+                    card.best.nmi_c, card.best.nmi_i, card.prr, card.seconds
+                );
+                results.push((card, steps));
+            }
+            let trial = TrialResult {
+                trial: j,
+                seed,
+                methods: results,
+            };
+            write_atomic(&path, serde_json::to_string(&trial)?.as_bytes())?;
+            Ok(())
+        })
+    })?;
+    let trials = read_trials(std::slice::from_ref(&out))?;
+    write_aggregate(&trials, &out)?;
+    eprintln!(
+        "{} trials in {:.0} s -> {}",
+        trials.len(),
+        started.elapsed().as_secs_f64(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// Runs `spcoslam merge`.
+pub fn run_merge(args: &MergeArgs) -> Result<()> {
+    let trials = read_trials(&args.dirs)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    write_aggregate(&trials, &args.out)?;
+    eprintln!("{} trials -> {}", trials.len(), args.out.display());
+    Ok(())
+}
+
+/// Every `trials/trial-*.json` under `dirs`, by trial index (a trial found twice is an
+/// error: two sweeps ran the same seed).
+fn read_trials(dirs: &[PathBuf]) -> Result<Vec<TrialResult>> {
+    let mut trials: Vec<TrialResult> = Vec::new();
+    for dir in dirs {
+        let folder = dir.join("trials");
+        let entries = std::fs::read_dir(&folder)
+            .with_context(|| format!("{}: not a sweep directory", dir.display()))?;
+        let mut paths: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .collect();
+        paths.sort();
+        for p in paths {
+            let t: TrialResult = serde_json::from_str(&read_text(&p)?)
+                .with_context(|| format!("{}: not a trial result", p.display()))?;
+            if trials.iter().any(|u| u.trial == t.trial) {
+                bail!(
+                    "{}: trial {} was already read from another directory",
+                    p.display(),
+                    t.trial
+                );
+            }
+            trials.push(t);
+        }
+    }
+    trials.sort_by_key(|t| t.trial);
+    Ok(trials)
+}
+
+fn write_aggregate(trials: &[TrialResult], out: &Path) -> Result<()> {
+    let table = sweep_table(trials);
+    println!("{table}");
+    write_atomic(&out.join("table.txt"), table.as_bytes())?;
+    write_atomic(&out.join("curves.csv"), sweep_curves_csv(trials).as_bytes())?;
+    Ok(())
+}

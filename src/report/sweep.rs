@@ -1,0 +1,155 @@
+//! Many trials of the same scenario: each trial's scorecards and curves, and their
+//! aggregate as mean ± sd (table) and per-step mean ± sd curves (CSV).
+
+use crate::engine::Method;
+use crate::eval::learning::{ConceptScores, Scorecard, StepScores};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+
+/// One trial (one seed) of every method.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialResult {
+    /// Trial index, from 0.
+    pub trial: usize,
+    /// The seed of its session and learners.
+    pub seed: u64,
+    /// Per method, its scorecard and per-step scores.
+    pub methods: Vec<(Scorecard, Vec<StepScores>)>,
+}
+
+/// Mean and sample standard deviation.
+fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let m = v.iter().sum::<f64>() / n;
+    let var = if v.len() > 1 {
+        v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (m, var.sqrt())
+}
+
+/// The scorecard values aggregated, with their column names.
+fn card_values(c: &Scorecard) -> Vec<(&'static str, f64)> {
+    let mut v: Vec<(&'static str, f64)> = ConceptScores::NAMES
+        .iter()
+        .copied()
+        .zip(c.best.values())
+        .collect();
+    v.extend([
+        ("PRR", c.prr),
+        ("PRR mean", c.prr_mean),
+        ("words", c.words.words as f64),
+        ("names", c.words.names_found as f64),
+        ("token F", c.words.token.f),
+        ("ATE m", c.ate),
+        ("time s", c.seconds),
+    ]);
+    v
+}
+
+/// Methods in the order they first appear.
+fn methods(trials: &[TrialResult]) -> Vec<Method> {
+    let mut out: Vec<Method> = Vec::new();
+    for t in trials {
+        for (c, _) in &t.methods {
+            if !out.contains(&c.method) {
+                out.push(c.method);
+            }
+        }
+    }
+    out
+}
+
+/// The table: one row per method, each column `mean ± sd` over trials.
+pub fn sweep_table(trials: &[TrialResult]) -> String {
+    let mut out = String::new();
+    let ms = methods(trials);
+    let Some(first) = trials.iter().flat_map(|t| &t.methods).next() else {
+        return "no trials\n".to_string();
+    };
+    let names: Vec<&str> = card_values(&first.0).iter().map(|v| v.0).collect();
+    let _ = write!(out, "{:<15} {:>3}", "method", "n");
+    for n in &names {
+        let _ = write!(out, " {n:>13}");
+    }
+    out.push('\n');
+    for m in ms {
+        let cards: Vec<&Scorecard> = trials
+            .iter()
+            .flat_map(|t| &t.methods)
+            .map(|(c, _)| c)
+            .filter(|c| c.method == m)
+            .collect();
+        let _ = write!(out, "{:<15} {:>3}", m.name(), cards.len());
+        for (i, _) in names.iter().enumerate() {
+            let v: Vec<f64> = cards.iter().map(|c| card_values(c)[i].1).collect();
+            let (mean, sd) = mean_sd(&v);
+            let _ = write!(out, " {:>13}", format!("{mean:.3}±{sd:.3}"));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Per-step curves: for each method and step, mean and sd over trials of the
+/// max-weight particle's scores and of the segmented-word count.
+pub fn sweep_curves_csv(trials: &[TrialResult]) -> String {
+    let mut out = String::from("method,step,trials");
+    for n in [
+        "nmi_c",
+        "nmi_i",
+        "ari_c",
+        "ari_i",
+        "ear_l",
+        "ear_k",
+        "words",
+        "names_found",
+    ] {
+        let _ = write!(out, ",{n}_mean,{n}_sd");
+    }
+    out.push('\n');
+    for m in methods(trials) {
+        let runs: Vec<&Vec<StepScores>> = trials
+            .iter()
+            .flat_map(|t| &t.methods)
+            .filter(|(c, _)| c.method == m)
+            .map(|(_, s)| s)
+            .collect();
+        let steps = runs.iter().map(|r| r.len()).max().unwrap_or(0);
+        for k in 0..steps {
+            let at: Vec<&StepScores> = runs.iter().filter_map(|r| r.get(k)).collect();
+            let _ = write!(out, "{},{},{}", m.name(), at[0].step, at.len());
+            let mut columns: Vec<Vec<f64>> = vec![Vec::new(); 8];
+            for s in &at {
+                for (c, v) in columns.iter_mut().zip(s.best.values()) {
+                    c.push(v);
+                }
+                columns[6].push(s.words.words as f64);
+                columns[7].push(s.words.names_found as f64);
+            }
+            for c in &columns {
+                let (mean, sd) = mean_sd(c);
+                let _ = write!(out, ",{mean:.6},{sd:.6}");
+            }
+            out.push('\n');
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_and_sample_sd() {
+        let (m, s) = mean_sd(&[1.0, 2.0, 3.0, 4.0]);
+        assert!((m - 2.5).abs() < 1e-12);
+        assert!((s - (5.0f64 / 3.0).sqrt()).abs() < 1e-12);
+        assert_eq!(mean_sd(&[7.0]), (7.0, 0.0));
+    }
+}

@@ -1,0 +1,128 @@
+//! Issue 6: `sweep` shards and `merge` give the same table as one sweep; `run`, `ask`
+//! and bad method names from the command line.
+
+use std::path::Path;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_spcoslam"))
+}
+
+fn scenario(dir: &Path) -> std::path::PathBuf {
+    let world = std::fs::canonicalize("worlds/office.toml").unwrap();
+    let path = dir.join("small.toml");
+    std::fs::write(
+        &path,
+        format!("world = \"{}\"\nseed = 3\nsteps = 6\n", world.display()),
+    )
+    .unwrap();
+    path
+}
+
+fn ok(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn two_shards_merge_into_the_table_of_one_sweep() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = scenario(tmp.path());
+    let sweep = |out: &str, shard: Option<&str>| {
+        let mut c = bin();
+        c.args([
+            "sweep",
+            "--trials",
+            "2",
+            "--methods",
+            "C",
+            "--particles",
+            "3",
+            "--scenario",
+        ])
+        .arg(&s)
+        .arg("--out")
+        .arg(tmp.path().join(out));
+        if let Some(sh) = shard {
+            c.args(["--shard", sh]);
+        }
+        ok(&mut c);
+    };
+    sweep("whole", None);
+    sweep("a", Some("1/2"));
+    sweep("b", Some("2/2"));
+    let merged = tmp.path().join("merged");
+    ok(bin()
+        .arg("merge")
+        .arg(tmp.path().join("a"))
+        .arg(tmp.path().join("b"))
+        .arg("--out")
+        .arg(&merged));
+    let table = |dir: &Path| std::fs::read_to_string(dir.join("table.txt")).unwrap();
+    // Wall times differ between runs: compare every column but the last.
+    let strip = |t: String| -> Vec<String> {
+        t.lines()
+            .map(|l| l.rsplit_once(' ').map_or(l, |x| x.0).to_string())
+            .collect()
+    };
+    let whole = table(&tmp.path().join("whole"));
+    assert!(whole.lines().nth(1).unwrap().starts_with("C"));
+    assert!(whole.lines().nth(1).unwrap().contains(" 2 "));
+    assert_eq!(strip(whole), strip(table(&merged)));
+    let curves = std::fs::read_to_string(merged.join("curves.csv")).unwrap();
+    assert_eq!(curves.lines().count(), 1 + 6);
+    // Merging a shard twice is refused.
+    let twice = bin()
+        .arg("merge")
+        .arg(tmp.path().join("a"))
+        .arg(tmp.path().join("whole"))
+        .arg("--out")
+        .arg(tmp.path().join("bad"))
+        .output()
+        .unwrap();
+    assert!(!twice.status.success());
+}
+
+#[test]
+fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = scenario(tmp.path());
+    let out = tmp.path().join("run");
+    let table = ok(bin()
+        .args([
+            "run",
+            "--method",
+            "A",
+            "--particles",
+            "3",
+            "--quiet",
+            "--scenario",
+        ])
+        .arg(&s)
+        .arg("--out")
+        .arg(&out));
+    assert!(table.contains("NMI(C)") && table.lines().nth(1).unwrap().starts_with("A "));
+    assert!(out.join("A/model.json").exists() && out.join("A/steps.csv").exists());
+    let answer = ok(bin()
+        .args(["ask", "--model"])
+        .arg(out.join("A"))
+        .arg("toireniiqte"));
+    assert!(answer.contains("position: ("), "{answer}");
+    let bad = bin()
+        .args(["ask", "--model"])
+        .arg(out.join("A"))
+        .arg("toirexniiqte")
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    let e = String::from_utf8_lossy(&bad.stderr);
+    assert!(e.contains("toirexniiqte") && e.contains('x'), "{e}");
+    let bad = bin().args(["run", "--method", "E"]).output().unwrap();
+    let e = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && e.contains("A, B, C, D"), "{e}");
+}
