@@ -411,3 +411,30 @@ fn malformed_laser_logs_are_reported_by_line_or_skipped_when_lenient() {
     );
     assert!(!ok && err.contains("particles"), "{err}");
 }
+
+#[test]
+fn sessions_and_models_of_another_format_version_are_refused_by_name() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("world.toml"), WORLD).unwrap();
+    std::fs::write(tmp.path().join("s.toml"), SCENARIO).unwrap();
+    let scenario = Scenario::load(&tmp.path().join("s.toml")).unwrap();
+    let session = spcoslam::sim::simulate(&scenario, &|_, _, _| {}).unwrap();
+    let dir = tmp.path().join("session");
+    spcoslam::session::write_session(&session, &dir, false).unwrap();
+    assert!(spcoslam::session::load_session(&dir).is_ok());
+    let meta = dir.join("session.json");
+    let text = std::fs::read_to_string(&meta).unwrap();
+    let old = format!("\"format_version\": {}", spcoslam::session::FORMAT_VERSION);
+    assert!(text.contains(&old), "{text}");
+    std::fs::write(&meta, text.replace(&old, "\"format_version\": 99")).unwrap();
+    let e = spcoslam::session::load_session(&dir).unwrap_err().to_string();
+    assert!(e.contains("session.json") && e.contains("format_version") && e.contains("99"), "{e}");
+
+    let model = tmp.path().join("model.json");
+    std::fs::write(&model, "{\"format_version\": 7}").unwrap();
+    let e = spcoslam::report::read_model(&model).unwrap_err().to_string();
+    assert!(e.contains("model.json") && e.contains("format 7"), "{e}");
+    std::fs::write(&model, "{\"format_version\": 1, \"method\": \"A\"").unwrap();
+    let e = spcoslam::report::read_model(&model).unwrap_err().to_string();
+    assert!(e.contains("model.json:1"), "{e}");
+}
