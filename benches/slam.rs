@@ -4,8 +4,6 @@
 //! `cargo bench --bench slam`. Whole runs report median and p95 update times too:
 //! `spcoslam slam --log ../shared/data/mit-csail/mit-csail.clf --out runs/mit`.
 
-use spcoslam::io::carmen::LaserGeometry;
-use spcoslam::math::Pose2;
 use spcoslam::sim::{simulate, Scenario};
 use spcoslam::slam::{ParticleFilter, SlamParams};
 
@@ -17,20 +15,8 @@ fn main() {
 fn update_30_particles_360_beams(bencher: divan::Bencher) {
     let scenario = Scenario::embedded_default().unwrap();
     let session = simulate(&scenario, &|_, _, _| {}).unwrap();
-    let l = &session.meta.lidar;
-    let geometry = LaserGeometry {
-        start_angle: l.min_angle(),
-        increment: l.increment(),
-        max_range: l.max_range,
-    };
-    let mut filter = ParticleFilter::new(
-        SlamParams::default(),
-        geometry,
-        l.beams,
-        Pose2::default(),
-        1,
-    )
-    .unwrap();
+    let mut filter =
+        ParticleFilter::for_lidar(SlamParams::default(), &session.meta.lidar, 1).unwrap();
     let mut frames = session.observations.iter();
     let mut next = None;
     while filter.stats().updates < 40 {

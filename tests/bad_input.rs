@@ -427,14 +427,23 @@ fn sessions_and_models_of_another_format_version_are_refused_by_name() {
     let old = format!("\"format_version\": {}", spcoslam::session::FORMAT_VERSION);
     assert!(text.contains(&old), "{text}");
     std::fs::write(&meta, text.replace(&old, "\"format_version\": 99")).unwrap();
-    let e = spcoslam::session::load_session(&dir).unwrap_err().to_string();
-    assert!(e.contains("session.json") && e.contains("format_version") && e.contains("99"), "{e}");
+    let e = spcoslam::session::load_session(&dir)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("session.json") && e.contains("format_version") && e.contains("99"),
+        "{e}"
+    );
 
     let model = tmp.path().join("model.json");
     std::fs::write(&model, "{\"format_version\": 7}").unwrap();
-    let e = spcoslam::report::read_model(&model).unwrap_err().to_string();
+    let e = spcoslam::report::read_model(&model)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("model.json") && e.contains("format 7"), "{e}");
     std::fs::write(&model, "{\"format_version\": 1, \"method\": \"A\"").unwrap();
-    let e = spcoslam::report::read_model(&model).unwrap_err().to_string();
+    let e = spcoslam::report::read_model(&model)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("model.json:1"), "{e}");
 }

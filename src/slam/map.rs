@@ -14,14 +14,10 @@ pub const PATCH_BITS: u32 = 5;
 const PATCH: usize = 1 << PATCH_BITS;
 const MASK: i64 = PATCH as i64 - 1;
 
-/// One cell (36 bytes; the fields the likelihood reads come first).
+/// One cell's counts (20 bytes; its mean hit point and surface direction, which the
+/// likelihood reads, are kept apart in a dense [`Surface`] array).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Cell {
-    /// Mean of the end points of the beams that ended here (m), updated incrementally.
-    pub mean: [f32; 2],
-    /// The unit doubled-angle direction of the surface, or zero if the directions seen
-    /// disagree (a corner) or none was seen.
-    pub direction: [f32; 2],
     /// Whether the cell is a surface (`hits / visits` above the map's threshold),
     /// refreshed on every write.
     pub surface: bool,
@@ -42,18 +38,14 @@ impl Cell {
         (self.visits > 0).then(|| f64::from(self.hits) / f64::from(self.visits))
     }
 
-    /// The mean end point of the beams that hit this cell.
-    pub fn mean_hit(&self) -> [f64; 2] {
-        [f64::from(self.mean[0]), f64::from(self.mean[1])]
-    }
-
-    /// Counts a beam ending at `p` in this cell, on a surface of direction `φ` if known.
+    /// Counts a beam ending at `p` in this cell, on a surface of direction `φ` if known,
+    /// updating its mean hit point and direction in `surface`.
     #[inline]
-    fn add_hit(&mut self, p: [f64; 2], direction: Option<f64>) {
+    fn add_hit(&mut self, surface: &mut Surface, p: [f64; 2], direction: Option<f64>) {
         self.hits += 1;
         let n = self.hits as f32;
-        self.mean[0] += (p[0] as f32 - self.mean[0]) / n;
-        self.mean[1] += (p[1] as f32 - self.mean[1]) / n;
+        surface.mean[0] += (p[0] as f32 - surface.mean[0]) / n;
+        surface.mean[1] += (p[1] as f32 - surface.mean[1]) / n;
         if let Some(phi) = direction {
             let (s, c) = (2.0 * phi).sin_cos();
             self.direction_sum[0] += c as f32;
@@ -61,7 +53,7 @@ impl Cell {
             self.directions = self.directions.saturating_add(1);
             let norm = self.direction_sum[0].hypot(self.direction_sum[1]);
             // Directions that agree give a long sum; a corner's cancel out.
-            self.direction = if norm >= DIRECTION_AGREEMENT * f32::from(self.directions) {
+            surface.direction = if norm >= DIRECTION_AGREEMENT * f32::from(self.directions) {
                 [self.direction_sum[0] / norm, self.direction_sum[1] / norm]
             } else {
                 [0.0, 0.0]
@@ -74,7 +66,19 @@ impl Cell {
     pub fn is_surface(&self, threshold: f32) -> bool {
         self.hits > 0 && self.hits as f32 > threshold * self.visits as f32
     }
+}
 
+/// What the likelihood reads of a cell: 16 bytes, kept densely beside the counts.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Surface {
+    /// Mean of the end points of the beams that ended here (m), updated incrementally.
+    pub mean: [f32; 2],
+    /// The unit doubled-angle direction of the surface, or zero if the directions seen
+    /// disagree (a corner) or none was seen.
+    pub direction: [f32; 2],
+}
+
+impl Surface {
     /// Squared distance from `e` to the surface: to the line through the mean hit point
     /// along the surface direction if known, else to the mean hit point.
     #[inline]
@@ -112,12 +116,18 @@ fn floor(v: f64) -> i64 {
 #[derive(Debug, Clone)]
 struct Patch {
     cells: [Cell; PATCH * PATCH],
+    /// Per row, bit x set iff cell x of the row is a surface.
+    rows: [u32; PATCH],
+    /// Every cell's mean hit point and direction.
+    surfaces: [Surface; PATCH * PATCH],
 }
 
 impl Patch {
     fn new() -> Self {
         Self {
             cells: [Cell::default(); PATCH * PATCH],
+            rows: [0; PATCH],
+            surfaces: [Surface::default(); PATCH * PATCH],
         }
     }
 
@@ -126,6 +136,12 @@ impl Patch {
     fn refresh(&mut self, k: usize, threshold: f32) {
         let c = &mut self.cells[k];
         c.surface = c.is_surface(threshold);
+        let bit = 1u32 << (k % PATCH);
+        if c.surface {
+            self.rows[k / PATCH] |= bit;
+        } else {
+            self.rows[k / PATCH] &= !bit;
+        }
     }
 }
 
@@ -198,6 +214,12 @@ impl OccupancyMap {
         Some(&patch.cells[Self::offset(c)])
     }
 
+    /// The mean hit point and surface direction of cell `c`, if its patch exists.
+    pub fn surface(&self, c: [i64; 2]) -> Option<&Surface> {
+        let patch = self.patches[self.patch_index(c)?].as_ref()?;
+        Some(&patch.surfaces[Self::offset(c)])
+    }
+
     /// Squared distance from `e` to the nearest surface among the 3 × 3 cells around the
     /// cell of `e` (gmapping's windowed likelihood field, evaluated where needed, with
     /// point-to-line distances), if a surface is there.
@@ -206,19 +228,18 @@ impl OccupancyMap {
         let inv = self.inv_resolution as f32;
         let c = [floor_f32(ef[0] * inv), floor_f32(ef[1] * inv)];
         let mut best = f32::INFINITY;
-        let mut consider = |cell: &Cell| {
-            if cell.surface {
-                best = best.min(cell.distance2(ef));
-            }
-        };
         let (lx, ly) = (c[0] & MASK, c[1] & MASK);
         if lx > 0 && lx < MASK && ly > 0 && ly < MASK {
-            // The window lies inside one patch: one look-up.
+            // The window lies inside one patch: one look-up, and only its surface cells
+            // (found from the row bit masks) are read.
             let patch = self.patch_index(c).and_then(|k| self.patches[k].as_ref())?;
-            let centre = Self::offset(c);
-            for row in [centre - PATCH, centre, centre + PATCH] {
-                for cell in &patch.cells[row - 1..=row + 1] {
-                    consider(cell);
+            let (x, y) = (lx as usize, ly as usize);
+            for row in y - 1..=y + 1 {
+                let mut bits = (patch.rows[row] >> (x - 1)) & 0b111;
+                while bits != 0 {
+                    let b = bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    best = best.min(patch.surfaces[row * PATCH + x - 1 + b].distance2(ef));
                 }
             }
         } else {
@@ -227,7 +248,10 @@ impl OccupancyMap {
                     let n = [c[0] + dx, c[1] + dy];
                     if let Some(patch) = self.patch_index(n).and_then(|k| self.patches[k].as_ref())
                     {
-                        consider(&patch.cells[Self::offset(n)]);
+                        let o = Self::offset(n);
+                        if patch.rows[o / PATCH] & (1 << (o % PATCH)) != 0 {
+                            best = best.min(patch.surfaces[o].distance2(ef));
+                        }
                     }
                 }
             }
@@ -371,9 +395,12 @@ impl OccupancyMap {
                 let o = Self::offset(c);
                 patch.cells[o].visits += 1;
                 if end == cells.len() && hit && c == b {
-                    patch.cells[o].add_hit(to, direction);
+                    patch.cells[o].add_hit(&mut patch.surfaces[o], to, direction);
                 }
-                patch.refresh(o, threshold);
+                // A cell never hit is no surface before or after: nothing to refresh.
+                if patch.cells[o].hits > 0 {
+                    patch.refresh(o, threshold);
+                }
             }
             start = end;
         }
@@ -430,7 +457,7 @@ mod tests {
         }
         let end = m.cell([10, 0]).unwrap();
         assert_eq!((end.hits, end.visits), (1, 1));
-        assert!((end.mean_hit()[0] - 1.05).abs() < 1e-6);
+        assert!((m.surface([10, 0]).unwrap().mean[0] - 1.05).abs() < 1e-6);
         assert!(m.cell([5, 1]).is_none_or(|c| c.visits == 0));
     }
 

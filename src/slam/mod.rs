@@ -22,7 +22,7 @@ mod run;
 mod scan;
 
 pub use filter::{integrate_scan, FilterStats, Particle, ParticleFilter, PathNode, SlamError};
-pub use map::{Cell, OccupancyMap};
+pub use map::{Cell, OccupancyMap, Surface};
 pub use matcher::{fit_proposal, BeamModel, Likelihood, Match, PoseGaussian};
 pub use motion::{motion_log_prior, sample_motion_model};
 pub use params::{ParamError, SlamParams};
