@@ -91,7 +91,7 @@ fn best_concept<'m>(
             let count = |w: u32| {
                 c.words
                     .iter()
-                    .find(|x| x.0 == w as usize)
+                    .find(|x| Some(x.0) == ModelFile::lexicon_index(w))
                     .map_or(0.0, |x| f64::from(x.1))
             };
             let score = (f64::from(c.n) / n).ln()

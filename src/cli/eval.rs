@@ -4,10 +4,15 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use serde::Serialize;
 use spcoslam::eval::ate::ate_rmse;
+use spcoslam::eval::learning::score_labels;
 use spcoslam::eval::map_quality::{map_quality, MapQuality};
+use spcoslam::eval::place_recognition::place_recognition_rate;
 use spcoslam::eval::relations::{parse_relations, score_relations};
 use spcoslam::io::{map_server, read_text, tum};
+use spcoslam::lexicon::Scales;
 use spcoslam::math::Pose2;
+use spcoslam::report::read_model;
+use spcoslam::rng::{stream, Channel};
 use spcoslam::session::load_session;
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -19,6 +24,61 @@ pub enum EvalCommand {
     Relations(RelationsArgs),
     /// ATE and map quality of a `spcoslam slam` run on a simulated session.
     Slam(SlamEvalArgs),
+    /// Concept scores and PRR of a saved model (`model.json`) on its session.
+    Model(ModelEvalArgs),
+}
+
+/// Arguments of `spcoslam eval model`.
+#[derive(Debug, Args)]
+pub struct ModelEvalArgs {
+    /// The session directory the model was learned from.
+    #[arg(long)]
+    pub session: PathBuf,
+    /// A method's output directory (holding `model.json`) or the model file.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Seed of the place-recognition candidates.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// Scores a saved model: NMI, ARI, EAR of its assignments and PRR, recognising the
+/// test utterances with the unigram model saved with it (so PRR can differ from the
+/// figure `run` reports, which uses the particle's full language model).
+fn score_model(args: &ModelEvalArgs) -> Result<()> {
+    let session = load_session(&args.session)?;
+    let path = if args.model.is_dir() {
+        args.model.join("model.json")
+    } else {
+        args.model.clone()
+    };
+    let model = read_model(&path)?;
+    let events = session.truth.events.len();
+    if model.assignments.len() != events {
+        bail!(
+            "{}: {} teaching events, but {} has {}: not learned from this session",
+            path.display(),
+            model.assignments.len(),
+            args.session.display(),
+            events
+        );
+    }
+    let s = score_labels(&session, &model.assignments);
+    let lm = model.language_model();
+    let mut rng = stream(args.seed, Channel::Evaluation, 0);
+    let prr = place_recognition_rate(
+        &session,
+        &lm,
+        &model.concept_state(),
+        Scales::default(),
+        &model.params,
+        &mut rng,
+    );
+    println!(
+        "NMI(C) {:.3} NMI(i) {:.3} ARI(C) {:.3} ARI(i) {:.3} EAR(L) {:.3} EAR(K) {:.3} PRR {:.2} (unigram recognition)",
+        s.nmi_c, s.nmi_i, s.ari_c, s.ari_i, s.ear_l, s.ear_k, prr
+    );
+    Ok(())
 }
 
 /// Arguments of `spcoslam eval slam`.
@@ -109,6 +169,7 @@ pub struct RelationsArgs {
 pub fn run(cmd: &EvalCommand) -> Result<()> {
     let args = match cmd {
         EvalCommand::Relations(args) => args,
+        EvalCommand::Model(args) => return score_model(args),
         EvalCommand::Slam(args) => {
             let s = score_slam(args)?;
             if args.json {

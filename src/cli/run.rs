@@ -26,6 +26,12 @@ pub struct LearnOptions {
     /// Seed of the learner [default: the session's].
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Exponent of the lattices' acoustic probabilities in word segmentation.
+    #[arg(long, default_value_t = 1.0)]
+    pub acoustic_scale: f64,
+    /// Utterances the word segmenter rejuvenates at each step (fixed lag).
+    #[arg(long, default_value_t = 10)]
+    pub lag: usize,
     #[command(flatten)]
     pub output: OutputArgs,
 }
@@ -36,6 +42,8 @@ impl Default for LearnOptions {
             method: "A".into(),
             particles: 30,
             seed: None,
+            acoustic_scale: 1.0,
+            lag: 10,
             output: OutputArgs::default(),
         }
     }
@@ -130,6 +138,8 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
 pub fn engine_params(session: &Session, options: &LearnOptions) -> EngineParams {
     let mut params = EngineParams::with_seed(options.seed.unwrap_or(session.meta.seed));
     params.slam.particles = options.particles;
+    params.lexicon.scales.acoustic = options.acoustic_scale;
+    params.lexicon.lag = options.lag.max(1);
     params
 }
 

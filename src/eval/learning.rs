@@ -102,6 +102,13 @@ fn distinct(labels: &[usize]) -> usize {
     v.len()
 }
 
+/// Scores of the labels `(l, k)` of the first `labels.len()` teaching events of
+/// `session`.
+pub fn score_labels(session: &Session, labels: &[(usize, usize)]) -> ConceptScores {
+    let (tc, ti) = truth_labels(session);
+    concept_scores(labels, &tc, &ti)
+}
+
 /// Scores of the labels `(l, k)` of the first `labels.len()` events.
 pub fn concept_scores(
     labels: &[(usize, usize)],
@@ -146,9 +153,9 @@ pub struct StepScores {
 pub struct Scorecard {
     /// The method.
     pub method: Method,
-    /// Final clustering scores of the max-weight particle.
+    /// Clustering scores of the final max-weight particle (the saved model).
     pub best: ConceptScores,
-    /// Final weighted mean over particles.
+    /// Weighted mean over the final particles.
     pub mean: ConceptScores,
     /// PRR of the max-weight particle.
     pub prr: f64,
@@ -244,14 +251,26 @@ pub fn score_learning(
         .filter_map(|&(f, p)| session.truth.poses.get(f).map(|t| (p, *t)))
         .unzip();
     let last = steps.last().cloned();
+    // The final learners' labels (the model that is saved), not the last step's.
+    let finals: Vec<Vec<(usize, usize)>> = learned
+        .learners
+        .iter()
+        .map(|l| l.concepts.assignments.clone())
+        .collect();
     let mean_of = |f: &dyn Fn(&StepScores) -> Option<f64>| {
         let v: Vec<f64> = steps.iter().filter_map(f).collect();
         (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
     };
     let card = Scorecard {
         method: learned.method,
-        best: last.as_ref().map(|s| s.best).unwrap_or_default(),
-        mean: last.as_ref().map(|s| s.mean).unwrap_or_default(),
+        best: concept_scores(&finals[learned.best], &tc, &ti),
+        mean: ConceptScores::mean(
+            &finals
+                .iter()
+                .map(|l| concept_scores(l, &tc, &ti))
+                .collect::<Vec<_>>(),
+            &learned.weights,
+        ),
         prr: prrs[learned.best],
         prr_mean,
         words: last

@@ -134,7 +134,7 @@ impl ModelFile {
         }
     }
 
-    /// The concept state, word ids being lexicon indices.
+    /// The concept state, with the word ids of [`ModelFile::language_model`].
     pub fn concept_state(&self) -> ConceptState {
         let mut state = ConceptState {
             concepts: self
@@ -142,7 +142,11 @@ impl ModelFile {
                 .iter()
                 .map(|c| Concept {
                     n: c.n,
-                    words: c.words.iter().map(|&(w, n)| (w as u32, n)).collect(),
+                    words: c
+                        .words
+                        .iter()
+                        .map(|&(w, n)| (Self::word_id(w), n))
+                        .collect(),
                     image: c.image.clone(),
                     positions: c.positions.iter().copied().collect(),
                 })
@@ -159,8 +163,8 @@ impl ModelFile {
         state
     }
 
-    /// A language model over the lexicon with its unigram frequencies, word ids being
-    /// lexicon indices (words are interned in lexicon order).
+    /// A language model over the lexicon with its unigram frequencies; lexicon entry `i`
+    /// is word [`ModelFile::word_id`]`(i)`.
     pub fn language_model(&self) -> Npylm {
         let o = OnlineOptions::syllables();
         let mut model = Npylm::new(o.chars, o.max_len, o.char_order);
@@ -183,7 +187,13 @@ impl ModelFile {
         model
     }
 
-    /// Lexicon index of model word `id` (interned in lexicon order after BOS and EOS).
+    /// The language model's id of lexicon entry `i` (interned in lexicon order, after
+    /// the utterance start and end).
+    pub fn word_id(i: usize) -> u32 {
+        i as u32 + 2
+    }
+
+    /// The lexicon entry of the language model's word `id`.
     pub fn lexicon_index(id: u32) -> Option<usize> {
         (id as usize).checked_sub(2)
     }
