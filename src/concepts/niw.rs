@@ -81,6 +81,15 @@ pub struct NiwPosterior {
     pub scale: [[f64; 2]; 2],
 }
 
+impl NiwPosterior {
+    /// The posterior mean of the covariance, `V_k / (ν_k − d − 1)` (d = 2): Σ_k of Θ.
+    pub fn covariance_mean(&self) -> [[f64; 2]; 2] {
+        let f = 1.0 / (self.nu - D - 1.0);
+        let v = self.scale;
+        [[v[0][0] * f, v[0][1] * f], [v[1][0] * f, v[1][1] * f]]
+    }
+}
+
 impl NiwPrior {
     /// The posterior given `stats` (eqs. 19–23).
     pub fn posterior(&self, stats: &PositionStats) -> NiwPosterior {

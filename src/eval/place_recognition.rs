@@ -80,12 +80,7 @@ pub fn recognize_place<R: Rng + ?Sized>(
         .iter()
         .map(|s| {
             let p = params.niw.posterior(s);
-            let f = 1.0 / (p.nu - 3.0);
-            let v = p.scale;
-            Gaussian::new(
-                p.mean,
-                [[v[0][0] * f, v[0][1] * f], [v[1][0] * f, v[1][1] * f]],
-            )
+            Gaussian::new(p.mean, p.covariance_mean())
         })
         .collect();
     let n = f64::from(state.assignments.len() as u32);

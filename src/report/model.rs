@@ -4,6 +4,7 @@
 //! recognise places with `spcoslam ask`. The language model is saved as its lexicon and
 //! unigram counts; `ask` recognises with a unigram model rebuilt from them.
 
+use super::estimates::{estimates, Estimates};
 use crate::concepts::{Concept, ConceptParams, ConceptState, PositionStats};
 use crate::det::DetHashMap;
 use crate::engine::{Learner, Method};
@@ -49,6 +50,9 @@ pub struct ModelFile {
     pub positions: Vec<PositionStats>,
     /// `(C_t, i_t)` of every teaching event.
     pub assignments: Vec<(usize, usize)>,
+    /// Θ derived from the counts above (for reading; not read back).
+    #[serde(default)]
+    pub estimates: Estimates,
 }
 
 /// A model file that cannot be used.
@@ -131,6 +135,12 @@ impl ModelFile {
             concepts,
             positions: learner.concepts.positions.clone(),
             assignments: learner.concepts.assignments.clone(),
+            estimates: estimates(
+                &learner.concepts,
+                params,
+                model.known_words().count(),
+                &|w| romaji(model.spelling(w)),
+            ),
         }
     }
 
