@@ -28,6 +28,12 @@ pub struct SweepArgs {
     /// Particles R.
     #[arg(long, default_value_t = 30)]
     pub particles: usize,
+    /// Exponent of the lattices' acoustic probabilities in word segmentation.
+    #[arg(long, default_value_t = 1.0)]
+    pub acoustic_scale: f64,
+    /// Utterances the word segmenter rejuvenates at each step (fixed lag).
+    #[arg(long, default_value_t = 10)]
+    pub lag: usize,
     /// Run only shard i of n (1-based): trials j with j mod n = i − 1.
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<(usize, usize)>,
@@ -108,6 +114,8 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             let options = LearnOptions {
                 particles: args.particles,
                 seed: Some(seed),
+                acoustic_scale: args.acoustic_scale,
+                lag: args.lag,
                 ..LearnOptions::default()
             };
             let params = engine_params(&session, &options);
