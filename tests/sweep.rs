@@ -108,6 +108,18 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
         .arg(&out));
     assert!(table.contains("NMI(C)") && table.lines().nth(1).unwrap().starts_with("A "));
     assert!(out.join("A/model.json").exists() && out.join("A/steps.csv").exists());
+    let png = std::fs::read(out.join("A/map.png")).unwrap();
+    let info = png::Decoder::new(std::io::Cursor::new(png))
+        .read_info()
+        .unwrap()
+        .info()
+        .clone();
+    assert!(
+        info.width > 100 && info.height > 100,
+        "{}x{}",
+        info.width,
+        info.height
+    );
     let answer = ok(bin()
         .args(["ask", "--model"])
         .arg(out.join("A"))

@@ -8,9 +8,11 @@ use indicatif::{ProgressBar, ProgressStyle};
 use spcoslam::engine::{learn, EngineParams, Learned, Method};
 use spcoslam::eval::learning::{score_learning, Scorecard, StepScores};
 use spcoslam::io::{write_atomic, StagedDir};
+use spcoslam::render::render_concepts;
 use spcoslam::report::{scorecard_table, steps_csv, write_model, ModelFile};
 use spcoslam::session::{load_session, Session};
 use spcoslam::sim::simulate;
+use spcoslam::slam::map_server_grid;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -182,6 +184,9 @@ pub fn learn_and_score(
     Ok((learned, card, steps))
 }
 
+/// Pixels per metre of `map.png`.
+const MAP_SCALE: f64 = 25.0;
+
 /// Learns with every method, prints the scorecard and writes every output under `out`.
 fn learn_all(
     session: &Session,
@@ -199,6 +204,16 @@ fn learn_all(
         write_atomic(&dir.join("steps.csv"), steps_csv(&steps).as_bytes())?;
         let model = ModelFile::new(&learned.learners[learned.best], method, &params.concepts);
         write_model(&dir.join("model.json"), &model)?;
+        let grid = map_server_grid(&learned.map, params.slam.occupied_threshold);
+        let tour: Vec<[f64; 2]> = session
+            .truth
+            .poses
+            .iter()
+            .step_by(5)
+            .map(|p| [p.x, p.y])
+            .collect();
+        render_concepts(&grid, &model.estimates, &tour, MAP_SCALE)
+            .save_png(&dir.join("map.png"))?;
         let json = serde_json::to_string_pretty(&card)?;
         write_atomic(&dir.join("scorecard.json"), json.as_bytes())?;
         eprintln!(

@@ -267,6 +267,7 @@ pub fn learn_batch(
         weights: vec![1.0],
         best: 0,
         path,
+        map: slam.map,
         resamplings: slam.stats.resamplings,
         seconds: started.elapsed().as_secs_f64(),
     })

@@ -22,7 +22,7 @@ use crate::concepts::{ConceptParams, StudentTError};
 use crate::lexicon::OnlineOptions;
 use crate::math::Pose2;
 use crate::session::Session;
-use crate::slam::{SlamError, SlamParams};
+use crate::slam::{OccupancyMap, SlamError, SlamParams};
 use crate::speech::LatticeError;
 use serde::{Deserialize, Serialize};
 
@@ -90,6 +90,8 @@ pub struct Learned {
     pub best: usize,
     /// Its path at filter updates: `(frame, pose)`.
     pub path: Vec<(usize, Pose2)>,
+    /// Its map.
+    pub map: OccupancyMap,
     /// Resamplings of the filter.
     pub resamplings: usize,
     /// Wall time (s).

@@ -57,6 +57,7 @@ pub fn learn_online(
         .into_iter()
         .map(|(u, pose, _)| (update_frames[u], pose))
         .collect();
+    let map = filter.particles()[best].map.clone();
     Ok(Learned {
         method,
         steps,
@@ -64,6 +65,7 @@ pub fn learn_online(
         weights,
         best,
         path,
+        map,
         resamplings: filter.stats().resamplings,
         seconds: started.elapsed().as_secs_f64(),
     })

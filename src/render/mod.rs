@@ -1,7 +1,12 @@
-//! Pictures: a small RGB canvas written as PNG, and the world drawing.
+//! Pictures: a small RGB canvas written as PNG, the world drawing, and the learned
+//! concepts drawn on the learned map.
 
 mod canvas;
+mod concepts;
+mod view;
 mod world;
 
 pub use canvas::{Canvas, Rgb};
+pub use concepts::render_concepts;
+pub use view::View;
 pub use world::render_world;

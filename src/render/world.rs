@@ -2,9 +2,9 @@
 //! (coloured by scene category), the start, and optionally the planned tour.
 
 use super::canvas::{Canvas, Rgb};
+use super::view::{View, MARGIN};
 use crate::sim::{Leg, World};
 
-const MARGIN: f64 = 24.0;
 const WALL: Rgb = [40, 40, 40];
 const PATH: Rgb = [30, 90, 200];
 const TEXT: Rgb = [0, 0, 0];
@@ -22,40 +22,11 @@ pub const PALETTE: [Rgb; 10] = [
     [188, 189, 34],
 ];
 
-/// World-to-pixel mapping: `scale` pixels per metre, y up in the world, down in the image.
-#[derive(Debug, Clone, Copy)]
-struct View {
-    scale: f64,
-    min: [f64; 2],
-    max_y: f64,
-}
-
-impl View {
-    fn px(&self, p: [f64; 2]) -> [f64; 2] {
-        [
-            MARGIN + (p[0] - self.min[0]) * self.scale,
-            MARGIN + (self.max_y - p[1]) * self.scale,
-        ]
-    }
-
-    fn world(&self, x: f64, y: f64) -> [f64; 2] {
-        [
-            self.min[0] + (x - MARGIN) / self.scale,
-            self.max_y - (y - MARGIN) / self.scale,
-        ]
-    }
-}
-
 /// Draws `world` at `scale` pixels per metre, with the legs of a planned tour if given.
 pub fn render_world(world: &World, legs: &[Leg], scale: f64) -> Canvas {
     let b = world.bounds;
-    let view = View {
-        scale,
-        min: b.min,
-        max_y: b.max[1],
-    };
-    let width = ((b.max[0] - b.min[0]) * scale + 2.0 * MARGIN).ceil() as usize;
-    let height = ((b.max[1] - b.min[1]) * scale + 2.0 * MARGIN).ceil() as usize;
+    let view = View::new(b.min, b.max, scale);
+    let [width, height] = view.size();
     let mut c = Canvas::new(width, height, [255, 255, 255]);
     let (lo, hi) = (view.px([b.min[0], b.max[1]]), view.px([b.max[0], b.min[1]]));
     c.fill_rect(

@@ -1,0 +1,177 @@
+//! The learned map with the learned concepts on it (the paper's Fig. 3): the occupancy
+//! grid of the max-weight particle, the true tour faint underneath, and each position
+//! distribution's 2σ ellipse in its concept's colour, labelled with its index, its
+//! concept and the concept's top three words.
+
+use super::canvas::{Canvas, Rgb};
+use super::view::View;
+use super::world::PALETTE;
+use crate::grid::Grid;
+use crate::io::map_server::{FREE, OCCUPIED};
+use crate::report::Estimates;
+
+const UNKNOWN_COLOUR: Rgb = [205, 205, 205];
+const FREE_COLOUR: Rgb = [255, 255, 255];
+const OCCUPIED_COLOUR: Rgb = [30, 30, 30];
+const TOUR: Rgb = [120, 160, 230];
+const TEXT: Rgb = [0, 0, 0];
+
+/// The concept colour of concept `l`.
+pub fn concept_colour(l: usize) -> Rgb {
+    PALETTE[l % PALETTE.len()]
+}
+
+/// The points of the 2σ ellipse of covariance `cov` around `mean`.
+fn ellipse(mean: [f64; 2], cov: [[f64; 2]; 2], points: usize) -> Vec<[f64; 2]> {
+    // Σ = L Lᵀ; the 2σ contour is mean + 2 L (cos t, sin t).
+    let l00 = cov[0][0].max(0.0).sqrt();
+    let l10 = if l00 > 0.0 { cov[1][0] / l00 } else { 0.0 };
+    let l11 = (cov[1][1] - l10 * l10).max(0.0).sqrt();
+    (0..=points)
+        .map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / points as f64;
+            let (s, c) = t.sin_cos();
+            [mean[0] + 2.0 * l00 * c, mean[1] + 2.0 * (l10 * c + l11 * s)]
+        })
+        .collect()
+}
+
+/// Draws `map` (map_server values) at `scale` pixels per metre, the `tour` (true
+/// positions) faint, and the position distributions of `estimates`.
+pub fn render_concepts(
+    map: &Grid<u8>,
+    estimates: &Estimates,
+    tour: &[[f64; 2]],
+    scale: f64,
+) -> Canvas {
+    let g = map.geometry;
+    let min = g.origin;
+    let max = [
+        g.origin[0] + g.width as f64 * g.resolution,
+        g.origin[1] + g.height as f64 * g.resolution,
+    ];
+    let view = View::new(min, max, scale);
+    let [width, height] = view.size();
+    let mut c = Canvas::new(width, height, UNKNOWN_COLOUR);
+    for y in 0..height {
+        for x in 0..width {
+            let p = view.world(x as f64 + 0.5, y as f64 + 0.5);
+            let i = ((p[0] - min[0]) / g.resolution).floor();
+            let j = ((p[1] - min[1]) / g.resolution).floor();
+            if i < 0.0 || j < 0.0 || i as usize >= g.width || j as usize >= g.height {
+                continue;
+            }
+            let colour = match map.cells[g.index(i as usize, j as usize)] {
+                OCCUPIED => OCCUPIED_COLOUR,
+                FREE => FREE_COLOUR,
+                _ => continue,
+            };
+            c.set(x as i64, y as i64, colour);
+        }
+    }
+    for w in tour.windows(2) {
+        c.line(view.px(w[0]), view.px(w[1]), TOUR, 1.0);
+    }
+    // Each position distribution in the colour of the concept that uses it most.
+    let owner = |k: usize| {
+        estimates
+            .concepts
+            .iter()
+            .enumerate()
+            .filter_map(|(l, e)| e.positions.iter().find(|p| p.0 == k).map(|p| (l, p.1)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(l, _)| l)
+    };
+    for (k, p) in estimates.positions.iter().enumerate() {
+        let l = owner(k);
+        let colour = l.map_or(TEXT, concept_colour);
+        let points: Vec<[f64; 2]> = ellipse(p.mean, p.covariance, 72)
+            .into_iter()
+            .map(|q| view.px(q))
+            .collect();
+        for w in points.windows(2) {
+            c.line(w[0], w[1], colour, 2.0);
+        }
+        c.disc(view.px(p.mean), 3.0, colour);
+        let words = l.map_or_else(String::new, |l| {
+            let top: Vec<&str> = estimates.concepts[l]
+                .words
+                .iter()
+                .take(3)
+                .map(|w| w.0.as_str())
+                .collect();
+            format!(" C{l}: {}", top.join(" "))
+        });
+        let at = view.px(p.mean);
+        c.text(
+            at[0] as i64 + 6,
+            at[1] as i64 - 4,
+            &format!("{k}{words}"),
+            colour,
+            1,
+        );
+    }
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::GridGeometry;
+    use crate::report::{ConceptEstimate, PositionEstimate};
+
+    #[test]
+    fn an_ellipse_is_drawn_in_its_concept_colour_around_its_mean() {
+        let geometry = GridGeometry {
+            origin: [0.0, 0.0],
+            resolution: 0.1,
+            width: 100,
+            height: 60,
+        };
+        let mut map = Grid::filled(geometry, FREE);
+        map.cells[geometry.index(80, 50)] = OCCUPIED;
+        let estimates = Estimates {
+            positions: vec![PositionEstimate {
+                events: 3,
+                mean: [5.0, 3.0],
+                covariance: [[0.25, 0.0], [0.0, 0.09]],
+            }],
+            concepts: vec![
+                ConceptEstimate {
+                    pi: 0.1,
+                    words: vec![],
+                    image: vec![],
+                    positions: vec![],
+                },
+                ConceptEstimate {
+                    pi: 0.5,
+                    words: vec![("toire".into(), 0.4)],
+                    image: vec![],
+                    positions: vec![(0, 0.9)],
+                },
+            ],
+        };
+        let scale = 20.0;
+        let c = render_concepts(&map, &estimates, &[[1.0, 1.0], [9.0, 5.0]], scale);
+        let view = View::new([0.0, 0.0], [10.0, 6.0], scale);
+        assert_eq!([c.width(), c.height()], view.size());
+        // 2σ along x is 1 m: the ellipse passes through (6, 3) and (4, 3).
+        for x in [6.0, 4.0] {
+            let p = view.px([x, 3.0]);
+            assert_eq!(
+                c.pixel(p[0] as usize, p[1] as usize),
+                concept_colour(1),
+                "x = {x}"
+            );
+        }
+        let inside = view.px([5.0, 3.5]);
+        assert_eq!(c.pixel(inside[0] as usize, inside[1] as usize), FREE_COLOUR);
+        let wall = view.px([8.05, 5.05]);
+        assert_eq!(c.pixel(wall[0] as usize, wall[1] as usize), OCCUPIED_COLOUR);
+        // The PNG encodes and decodes to the same size.
+        let png = c.to_png().unwrap();
+        let decoder = png::Decoder::new(std::io::Cursor::new(png));
+        let reader = decoder.read_info().unwrap();
+        assert_eq!(reader.info().width as usize, c.width());
+    }
+}
