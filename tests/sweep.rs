@@ -76,6 +76,10 @@ fn two_shards_merge_into_the_table_of_one_sweep() {
     assert_eq!(strip(whole), strip(table(&merged)));
     let curves = std::fs::read_to_string(merged.join("curves.csv")).unwrap();
     assert_eq!(curves.lines().count(), 1 + 6);
+    let png = std::fs::read(merged.join("curves.png")).unwrap();
+    assert!(png::Decoder::new(std::io::Cursor::new(png))
+        .read_info()
+        .is_ok());
     // Merging a shard twice is refused.
     let twice = bin()
         .arg("merge")

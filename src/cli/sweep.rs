@@ -8,7 +8,8 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use rayon::prelude::*;
 use spcoslam::io::{read_text, write_atomic};
-use spcoslam::report::{sweep_curves_csv, sweep_table, TrialResult};
+use spcoslam::render::render_curves;
+use spcoslam::report::{sweep_curves, sweep_curves_csv, sweep_table, TrialResult};
 use spcoslam::sim::simulate;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -193,5 +194,6 @@ fn write_aggregate(trials: &[TrialResult], out: &Path) -> Result<()> {
     println!("{table}");
     write_atomic(&out.join("table.txt"), table.as_bytes())?;
     write_atomic(&out.join("curves.csv"), sweep_curves_csv(trials).as_bytes())?;
+    render_curves(&sweep_curves(trials)).save_png(&out.join("curves.png"))?;
     Ok(())
 }

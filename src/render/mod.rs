@@ -3,10 +3,12 @@
 
 mod canvas;
 mod concepts;
+mod curves;
 mod view;
 mod world;
 
 pub use canvas::{Canvas, Rgb};
 pub use concepts::render_concepts;
+pub use curves::render_curves;
 pub use view::View;
 pub use world::render_world;

@@ -95,44 +95,78 @@ pub fn sweep_table(trials: &[TrialResult]) -> String {
     out
 }
 
-/// Per-step curves: for each method and step, mean and sd over trials of the
-/// max-weight particle's scores and of the segmented-word count.
+/// Names of the curve metrics, in [`Curve::values`] order.
+pub const CURVE_METRICS: [&str; 8] = [
+    "nmi_c",
+    "nmi_i",
+    "ari_c",
+    "ari_i",
+    "ear_l",
+    "ear_k",
+    "words",
+    "names_found",
+];
+
+/// One step of a curve: the step, the number of trials, and `(mean, sd)` of each metric
+/// of [`CURVE_METRICS`].
+pub type CurvePoint = (usize, usize, [(f64, f64); 8]);
+
+/// One method's learning curves over trials.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    /// The method.
+    pub method: Method,
+    /// Per step: the step, the number of trials, and `(mean, sd)` of each metric of
+    /// [`CURVE_METRICS`] (max-weight particle).
+    pub values: Vec<CurvePoint>,
+}
+
+/// The learning curves of every method in `trials`.
+pub fn sweep_curves(trials: &[TrialResult]) -> Vec<Curve> {
+    methods(trials)
+        .into_iter()
+        .map(|m| {
+            let runs: Vec<&Vec<StepScores>> = trials
+                .iter()
+                .flat_map(|t| &t.methods)
+                .filter(|(c, _)| c.method == m)
+                .map(|(_, s)| s)
+                .collect();
+            let steps = runs.iter().map(|r| r.len()).max().unwrap_or(0);
+            let values = (0..steps)
+                .map(|k| {
+                    let at: Vec<&StepScores> = runs.iter().filter_map(|r| r.get(k)).collect();
+                    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); 8];
+                    for s in &at {
+                        for (c, v) in columns.iter_mut().zip(s.best.values()) {
+                            c.push(v);
+                        }
+                        columns[6].push(s.words.words as f64);
+                        columns[7].push(s.words.names_found as f64);
+                    }
+                    let mut stats = [(0.0, 0.0); 8];
+                    for (slot, c) in stats.iter_mut().zip(&columns) {
+                        *slot = mean_sd(c);
+                    }
+                    (at[0].step, at.len(), stats)
+                })
+                .collect();
+            Curve { method: m, values }
+        })
+        .collect()
+}
+
+/// The curves as CSV: method, step, trials, then mean and sd of each metric.
 pub fn sweep_curves_csv(trials: &[TrialResult]) -> String {
     let mut out = String::from("method,step,trials");
-    for n in [
-        "nmi_c",
-        "nmi_i",
-        "ari_c",
-        "ari_i",
-        "ear_l",
-        "ear_k",
-        "words",
-        "names_found",
-    ] {
+    for n in CURVE_METRICS {
         let _ = write!(out, ",{n}_mean,{n}_sd");
     }
     out.push('\n');
-    for m in methods(trials) {
-        let runs: Vec<&Vec<StepScores>> = trials
-            .iter()
-            .flat_map(|t| &t.methods)
-            .filter(|(c, _)| c.method == m)
-            .map(|(_, s)| s)
-            .collect();
-        let steps = runs.iter().map(|r| r.len()).max().unwrap_or(0);
-        for k in 0..steps {
-            let at: Vec<&StepScores> = runs.iter().filter_map(|r| r.get(k)).collect();
-            let _ = write!(out, "{},{},{}", m.name(), at[0].step, at.len());
-            let mut columns: Vec<Vec<f64>> = vec![Vec::new(); 8];
-            for s in &at {
-                for (c, v) in columns.iter_mut().zip(s.best.values()) {
-                    c.push(v);
-                }
-                columns[6].push(s.words.words as f64);
-                columns[7].push(s.words.names_found as f64);
-            }
-            for c in &columns {
-                let (mean, sd) = mean_sd(c);
+    for c in sweep_curves(trials) {
+        for (step, n, stats) in &c.values {
+            let _ = write!(out, "{},{step},{n}", c.method.name());
+            for (mean, sd) in stats {
                 let _ = write!(out, ",{mean:.6},{sd:.6}");
             }
             out.push('\n');

@@ -1,0 +1,158 @@
+//! Learning curves over teaching steps (the paper's Figs. 4–7): one panel per metric,
+//! one line per method (the mean over trials) with a band of ± one standard deviation.
+
+use super::canvas::{Canvas, Rgb};
+use super::world::PALETTE;
+use crate::report::Curve;
+
+const PANEL: [i64; 2] = [320, 230];
+/// Plot area inside a panel: left, top, right, bottom margins.
+const INSET: [i64; 4] = [44, 28, 12, 30];
+const AXIS: Rgb = [60, 60, 60];
+const GRID: Rgb = [225, 225, 225];
+const TEXT: Rgb = [0, 0, 0];
+
+/// The panels: title, index into [`crate::report::CURVE_METRICS`], fixed y range (or
+/// `None` to fit the data).
+const PANELS: [(&str, usize, Option<[f64; 2]>); 6] = [
+    ("NMI(C)", 0, Some([0.0, 1.0])),
+    ("NMI(i)", 1, Some([0.0, 1.0])),
+    ("EAR(L)", 4, Some([0.0, 1.0])),
+    ("EAR(K)", 5, Some([0.0, 1.0])),
+    ("segmented words", 6, None),
+    ("names discovered", 7, None),
+];
+
+/// The colour of the `i`-th method.
+pub fn method_colour(i: usize) -> Rgb {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// Draws the curves of every method, three panels per row.
+pub fn render_curves(curves: &[Curve]) -> Canvas {
+    let columns = 3;
+    let rows = PANELS.len().div_ceil(columns) as i64;
+    let mut c = Canvas::new(
+        (PANEL[0] * columns as i64) as usize,
+        (PANEL[1] * rows) as usize,
+        [255, 255, 255],
+    );
+    let steps = curves
+        .iter()
+        .flat_map(|cu| cu.values.iter().map(|v| v.0))
+        .max()
+        .unwrap_or(1)
+        .max(1);
+    for (p, &(title, metric, range)) in PANELS.iter().enumerate() {
+        let origin = [
+            (p % columns) as i64 * PANEL[0],
+            (p / columns) as i64 * PANEL[1],
+        ];
+        let [y_min, y_max] = range.unwrap_or_else(|| {
+            let top = curves
+                .iter()
+                .flat_map(|cu| cu.values.iter().map(|v| v.2[metric].0 + v.2[metric].1))
+                .fold(1.0f64, f64::max);
+            [0.0, (top * 1.1).ceil()]
+        });
+        let (x0, y0) = (origin[0] + INSET[0], origin[1] + INSET[1]);
+        let (x1, y1) = (
+            origin[0] + PANEL[0] - INSET[2],
+            origin[1] + PANEL[1] - INSET[3],
+        );
+        let px = |step: f64, v: f64| -> [f64; 2] {
+            [
+                x0 as f64 + (step / steps as f64) * (x1 - x0) as f64,
+                y1 as f64 - ((v - y_min) / (y_max - y_min)).clamp(0.0, 1.0) * (y1 - y0) as f64,
+            ]
+        };
+        for k in 0..=4 {
+            let v = y_min + (y_max - y_min) * f64::from(k) / 4.0;
+            let a = px(0.0, v);
+            c.line(a, px(steps as f64, v), GRID, 1.0);
+            c.text(
+                origin[0] + 2,
+                a[1] as i64 - 4,
+                &format!("{v:.4}").chars().take(5).collect::<String>(),
+                AXIS,
+                1,
+            );
+        }
+        c.line([x0 as f64, y1 as f64], [x1 as f64, y1 as f64], AXIS, 1.0);
+        c.line([x0 as f64, y0 as f64], [x0 as f64, y1 as f64], AXIS, 1.0);
+        for s in (0..=steps).step_by(10.max(steps / 5)) {
+            let a = px(s as f64, y_min);
+            c.text(a[0] as i64 - 4, y1 + 6, &s.to_string(), AXIS, 1);
+        }
+        c.text(x0, origin[1] + 8, title, TEXT, 1);
+        for (i, cu) in curves.iter().enumerate() {
+            let colour = method_colour(i);
+            for v in &cu.values {
+                let (mean, sd) = v.2[metric];
+                let (lo, hi) = (px(v.0 as f64, mean - sd), px(v.0 as f64, mean + sd));
+                c.fill_rect(
+                    lo[0] as i64 - 1,
+                    hi[1] as i64,
+                    lo[0] as i64 + 1,
+                    lo[1] as i64,
+                    colour,
+                    0.15,
+                );
+            }
+            for w in cu.values.windows(2) {
+                c.line(
+                    px(w[0].0 as f64, w[0].2[metric].0),
+                    px(w[1].0 as f64, w[1].2[metric].0),
+                    colour,
+                    2.0,
+                );
+            }
+            if let [only] = cu.values.as_slice() {
+                // A batch method has one point, at the end.
+                c.disc(px(only.0 as f64, only.2[metric].0), 4.0, colour);
+            }
+            if p == 0 {
+                let y = y1 - 14 * (curves.len() - i) as i64;
+                c.fill_rect(x1 - 60, y, x1 - 50, y + 6, colour, 1.0);
+                c.text(x1 - 46, y - 1, cu.method.name(), TEXT, 1);
+            }
+        }
+    }
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::Method;
+    use crate::report::CurvePoint;
+
+    #[test]
+    fn each_method_is_drawn_in_its_colour_at_its_mean() {
+        let flat =
+            |v: f64| -> Vec<CurvePoint> { (1..=20).map(|s| (s, 3, [(v, 0.0); 8])).collect() };
+        let curves = vec![
+            Curve {
+                method: Method::A,
+                values: flat(0.8),
+            },
+            Curve {
+                method: Method::B,
+                values: flat(0.3),
+            },
+        ];
+        let c = render_curves(&curves);
+        assert_eq!(
+            [c.width(), c.height()],
+            [3 * PANEL[0] as usize, 2 * PANEL[1] as usize]
+        );
+        // In the NMI(C) panel, at step 10, the lines sit at 0.8 and 0.3 of the plot height.
+        let (x0, y0) = (INSET[0] as f64, INSET[1] as f64);
+        let (x1, y1) = ((PANEL[0] - INSET[2]) as f64, (PANEL[1] - INSET[3]) as f64);
+        let x = (x0 + 0.5 * (x1 - x0)) as usize;
+        for (i, v) in [(0, 0.8), (1, 0.3)] {
+            let y = (y1 - v * (y1 - y0)) as usize;
+            assert_eq!(c.pixel(x, y), method_colour(i), "method {i}");
+        }
+    }
+}
