@@ -9,10 +9,13 @@ use spcoslam::engine::{learn, EngineParams, Learned, Method};
 use spcoslam::eval::learning::{score_learning, Scorecard, StepScores};
 use spcoslam::io::{write_atomic, StagedDir};
 use spcoslam::render::render_concepts;
-use spcoslam::report::{scorecard_table, steps_csv, write_model, ModelFile};
+use spcoslam::report::{
+    html_report, scorecard_table, steps_csv, write_model, MethodReport, ModelFile,
+};
 use spcoslam::session::{load_session, Session};
 use spcoslam::sim::simulate;
 use spcoslam::slam::map_server_grid;
+use spcoslam::speech::{to_romaji, Syllable};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -196,13 +199,15 @@ fn learn_all(
 ) -> Result<Vec<Scorecard>> {
     let params = engine_params(session, options);
     let mut cards = Vec::new();
+    let mut pages = Vec::new();
     for &method in methods {
         let (learned, card, steps) =
             learn_and_score(session, method, &params, options.output.shows_progress())?;
         let dir = out.join(method.name());
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         write_atomic(&dir.join("steps.csv"), steps_csv(&steps).as_bytes())?;
-        let model = ModelFile::new(&learned.learners[learned.best], method, &params.concepts);
+        let best = &learned.learners[learned.best];
+        let model = ModelFile::new(best, method, &params.concepts);
         write_model(&dir.join("model.json"), &model)?;
         let grid = map_server_grid(&learned.map, params.slam.occupied_threshold);
         let tour: Vec<[f64; 2]> = session
@@ -212,18 +217,48 @@ fn learn_all(
             .step_by(5)
             .map(|p| [p.x, p.y])
             .collect();
-        render_concepts(&grid, &model.estimates, &tour, MAP_SCALE)
-            .save_png(&dir.join("map.png"))?;
+        let picture = render_concepts(&grid, &model.estimates, &tour, MAP_SCALE);
+        picture.save_png(&dir.join("map.png"))?;
         let json = serde_json::to_string_pretty(&card)?;
         write_atomic(&dir.join("scorecard.json"), json.as_bytes())?;
         eprintln!(
             "{method}: learned in {:.1} s, NMI(C) {:.3} NMI(i) {:.3} PRR {:.2}",
             learned.seconds, card.best.nmi_c, card.best.nmi_i, card.prr
         );
+        let words = (0..best.segmenter.segmentations().len())
+            .map(|t| {
+                best.segmenter
+                    .words(t)
+                    .iter()
+                    .map(|w| romaji_of(w))
+                    .collect()
+            })
+            .collect();
+        pages.push((picture.to_png()?, words, best.concepts.assignments.clone()));
         cards.push(card);
     }
     let table = scorecard_table(&cards);
     println!("{table}");
     write_atomic(&out.join("scorecard.txt"), table.as_bytes())?;
+    let reports: Vec<MethodReport> = cards
+        .iter()
+        .zip(pages)
+        .map(|(card, (map_png, words, labels))| MethodReport {
+            card,
+            map_png,
+            words,
+            labels,
+        })
+        .collect();
+    write_atomic(
+        &out.join("report.html"),
+        html_report(session, &reports).as_bytes(),
+    )?;
     Ok(cards)
+}
+
+/// A word's romaji.
+fn romaji_of(w: &[u32]) -> String {
+    let s: Vec<Syllable> = w.iter().map(|&c| Syllable(c as u8)).collect();
+    to_romaji(&s)
 }

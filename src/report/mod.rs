@@ -1,12 +1,14 @@
-//! Reports for people and for programs: the scorecard table, per-step CSV, and the
-//! learned model as JSON.
+//! Reports for people and for programs: the scorecard table, per-step CSV, the learned
+//! model as JSON, and a self-contained HTML page of a run.
 
 mod estimates;
+mod html;
 mod model;
 mod sweep;
 mod tables;
 
 pub use estimates::{estimates, ConceptEstimate, Estimates, PositionEstimate};
+pub use html::{base64, html_report, MethodReport};
 pub use model::{
     read_model, write_model, ConceptEntry, ModelError, ModelFile, MODEL_FORMAT_VERSION,
 };
