@@ -105,6 +105,7 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
             "--particles",
             "3",
             "--quiet",
+            "--keep-session",
             "--scenario",
         ])
         .arg(&s)
@@ -124,11 +125,54 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
         info.width,
         info.height
     );
+    // The saved model re-scored from its file agrees with the run's scorecard.
+    let card: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("A/scorecard.json")).unwrap())
+            .unwrap();
+    let scored = ok(bin()
+        .args(["eval", "model", "--session"])
+        .arg(out.join("session"))
+        .arg("--model")
+        .arg(out.join("A")));
+    let nmi = format!("NMI(C) {:.3}", card["best"]["nmi_c"].as_f64().unwrap());
+    assert!(scored.contains(&nmi), "{scored} vs {nmi}");
+    // The HTML report holds the same scorecard values and the picture.
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let cell = format!("<td>{:.3}</td>", card["best"]["nmi_i"].as_f64().unwrap());
+    assert!(
+        html.contains(&cell) && html.contains("data:image/png;base64,iVBOR"),
+        "{cell}"
+    );
     let answer = ok(bin()
         .args(["ask", "--model"])
         .arg(out.join("A"))
         .arg("toireniiqte"));
     assert!(answer.contains("position: ("), "{answer}");
+    // A word of the lexicon that only one concept holds is answered with that concept.
+    let model: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("A/model.json")).unwrap()).unwrap();
+    let concepts = model["concepts"].as_array().unwrap();
+    let holders = |w: u64| {
+        concepts
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c["words"].as_array().unwrap().iter().any(|x| x[0] == w))
+            .map(|(l, _)| l)
+            .collect::<Vec<_>>()
+    };
+    let lexicon = model["lexicon"].as_array().unwrap();
+    let (w, l) = (0..lexicon.len() as u64)
+        .find_map(|w| match holders(w).as_slice() {
+            [l] if lexicon[w as usize][0].as_str().unwrap().len() >= 4 => Some((w, *l)),
+            _ => None,
+        })
+        .expect("a word held by one concept");
+    let word = lexicon[w as usize][0].as_str().unwrap();
+    let answer = ok(bin().args(["ask", "--model"]).arg(out.join("A")).arg(word));
+    assert!(
+        answer.contains(&format!("concept {l} (")),
+        "{word}: {answer}"
+    );
     let bad = bin()
         .args(["ask", "--model"])
         .arg(out.join("A"))

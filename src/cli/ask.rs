@@ -2,6 +2,7 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
+use spcoslam::concepts::{ln_words, ConceptState};
 use spcoslam::eval::place_recognition::recognize_place;
 use spcoslam::lexicon::{best_lattice, Scales};
 use spcoslam::report::{read_model, ModelFile};
@@ -36,15 +37,12 @@ pub fn run(args: &AskArgs) -> Result<()> {
         .with_context(|| format!("the utterance `{}`", args.utterance))?;
     let lm = model.language_model();
     let decoded = best_lattice(&lm, &lattice, Scales::default());
-    let ids: Vec<u32> = decoded
-        .words
-        .iter()
-        .filter_map(|w| lm.known(w).and_then(ModelFile::lexicon_index))
-        .map(|i| i as u32)
-        .collect();
+    // Word ids of the language model, which are the concept state's (see `concept_state`).
+    let ids: Vec<u32> = decoded.words.iter().filter_map(|w| lm.known(w)).collect();
     let words: Vec<&str> = ids
         .iter()
-        .map(|&i| model.lexicon[i as usize].0.as_str())
+        .filter_map(|&id| ModelFile::lexicon_index(id))
+        .map(|i| model.lexicon[i].0.as_str())
         .collect();
     let state = model.concept_state();
     let mut rng = stream(args.seed, Channel::Evaluation, 0);
@@ -57,7 +55,8 @@ pub fn run(args: &AskArgs) -> Result<()> {
     };
     println!("heard words: {}", words.join(" | "));
     println!("position: ({x:.2}, {y:.2})");
-    if let Some((l, c)) = best_concept(&model, &ids) {
+    if let Some(l) = best_concept(&state, &ids, model.lexicon.len(), model.params.beta) {
+        let c = &model.concepts[l];
         let mut top: Vec<(u32, &str)> = c
             .words
             .iter()
@@ -74,33 +73,24 @@ pub fn run(args: &AskArgs) -> Result<()> {
     Ok(())
 }
 
-/// The concept maximising `π_l p(S | W_l)`.
-fn best_concept<'m>(
-    model: &'m ModelFile,
+/// The concept maximising `π_l p(S | W_l)` (eq. 16), `π_l = n_l / n`.
+fn best_concept(
+    state: &ConceptState,
     words: &[u32],
-) -> Option<(usize, &'m spcoslam::report::ConceptEntry)> {
-    let g = model.lexicon.len() as f64;
-    let beta = model.params.beta;
-    let n: f64 = model.concepts.iter().map(|c| f64::from(c.n)).sum();
-    model
+    vocabulary: usize,
+    beta: f64,
+) -> Option<usize> {
+    let n = state.assignments.len() as f64;
+    state
         .concepts
         .iter()
         .enumerate()
         .map(|(l, c)| {
-            let total = f64::from(c.words.iter().map(|w| w.1).sum::<u32>()) + g * beta;
-            let count = |w: u32| {
-                c.words
-                    .iter()
-                    .find(|x| Some(x.0) == ModelFile::lexicon_index(w))
-                    .map_or(0.0, |x| f64::from(x.1))
-            };
-            let score = (f64::from(c.n) / n).ln()
-                + words
-                    .iter()
-                    .map(|&w| ((count(w) + beta) / total).ln())
-                    .sum::<f64>();
-            (l, c, score)
+            (
+                l,
+                (f64::from(c.n) / n).ln() + ln_words(&c.words, words, vocabulary, beta),
+            )
         })
-        .max_by(|a, b| a.2.total_cmp(&b.2))
-        .map(|(l, c, _)| (l, c))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(l, _)| l)
 }
