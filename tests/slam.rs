@@ -25,14 +25,6 @@ fn lidar() -> LidarConfig {
     }
 }
 
-fn geometry(l: &LidarConfig) -> LaserGeometry {
-    LaserGeometry {
-        start_angle: l.min_angle(),
-        increment: l.increment(),
-        max_range: l.max_range,
-    }
-}
-
 fn as_f32(r: &[f64]) -> Vec<f32> {
     r.iter().map(|&v| v as f32).collect()
 }
@@ -45,7 +37,7 @@ fn localization_in_a_known_map_converges_to_the_true_pose() {
     .unwrap();
     let l = lidar();
     let p = SlamParams::default();
-    let table = BeamTable::new(geometry(&l), l.beams);
+    let table = BeamTable::new(l.geometry(), l.beams);
     let model = BeamModel::new(&p);
     // Map the room from three known poses, then localize a fourth scan.
     let mut map = OccupancyMap::new(p.resolution, p.occupied_threshold);

@@ -15,7 +15,7 @@ use spcoslam::report::{
 use spcoslam::session::{load_session, Session};
 use spcoslam::sim::simulate;
 use spcoslam::slam::map_server_grid;
-use spcoslam::speech::{to_romaji, Syllable};
+use spcoslam::speech::ids_to_romaji;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -230,7 +230,7 @@ fn learn_all(
                 best.segmenter
                     .words(t)
                     .iter()
-                    .map(|w| romaji_of(w))
+                    .map(|w| ids_to_romaji(w))
                     .collect()
             })
             .collect();
@@ -255,10 +255,4 @@ fn learn_all(
         html_report(session, &reports).as_bytes(),
     )?;
     Ok(cards)
-}
-
-/// A word's romaji.
-fn romaji_of(w: &[u32]) -> String {
-    let s: Vec<Syllable> = w.iter().map(|&c| Syllable(c as u8)).collect();
-    to_romaji(&s)
 }

@@ -9,7 +9,7 @@ use spcoslam::io::write_atomic;
 use spcoslam::lexicon::{best_lattice, OnlineOptions, OnlineSegmenter, Scales};
 use spcoslam::rng::{stream, Channel};
 use spcoslam::session::load_session;
-use spcoslam::speech::{to_romaji, Lattice, Syllable};
+use spcoslam::speech::{ids_to_romaji, syllable_ids, Lattice};
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
@@ -55,12 +55,11 @@ pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
     let mut rows = Vec::with_capacity(teachings.len());
     for (t, teaching) in teachings.iter().enumerate() {
         let started = Instant::now();
-        let truth: Vec<Syllable> = truths[t].spoken.syllables.clone();
+        let truth = syllable_ids(&truths[t].spoken.syllables);
         let heard = teaching.lattice.best_path();
         let recognized = best_lattice(segmenter.model(), &teaching.lattice, options.scales)
             .words
             .concat();
-        let recognized: Vec<Syllable> = recognized.iter().map(|&s| Syllable(s as u8)).collect();
         let input = if args.no_lm_update {
             Lattice::from_sequence(&heard)
                 .with_context(|| format!("step {}: an empty lattice", t + 1))?
@@ -75,7 +74,7 @@ pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
         let model = segmenter.model();
         let scores = word_scores(t + 1, &predicted, truths, &|w| model.known(w).is_some());
         let row = Row {
-            par_heard: phoneme_accuracy(&heard, &truth),
+            par_heard: phoneme_accuracy(&syllable_ids(&heard), &truth),
             par_recognized: phoneme_accuracy(&recognized, &truth),
             seconds: started.elapsed().as_secs_f64(),
             scores,
@@ -90,7 +89,11 @@ pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
     eprintln!("last utterances (truth → words):");
     let first = teachings.len().saturating_sub(args.show);
     for (t, truth) in truths.iter().enumerate().skip(first) {
-        let words: Vec<String> = segmenter.words(t).iter().map(|w| spelled(w)).collect();
+        let words: Vec<String> = segmenter
+            .words(t)
+            .iter()
+            .map(|w| ids_to_romaji(w))
+            .collect();
         eprintln!(
             "  {:>3} {} → {}",
             t + 1,
@@ -130,15 +133,10 @@ fn summarize(rows: &[Row], segmenter: &OnlineSegmenter, steps: usize) {
         1e3 * seconds / steps as f64
     );
     let model = segmenter.model();
-    let mut lexicon: Vec<String> = model.known_words().map(|(_, w)| spelled(w)).collect();
+    let mut lexicon: Vec<String> = model.known_words().map(|(_, w)| ids_to_romaji(w)).collect();
     lexicon.sort_by_key(|w| std::cmp::Reverse(w.len()));
     lexicon.truncate(15);
     eprintln!("longest discovered words: {}", lexicon.join(" "));
-}
-
-fn spelled(w: &[u32]) -> String {
-    let s: Vec<Syllable> = w.iter().map(|&c| Syllable(c as u8)).collect();
-    to_romaji(&s)
 }
 
 /// Column names of the per-step table and CSV.

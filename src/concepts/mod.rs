@@ -11,5 +11,5 @@ pub mod student_t;
 
 pub use crp::{ln_prior, Choice, ConceptCounts};
 pub use niw::{NiwPosterior, NiwPrior, PositionStats};
-pub use state::{Concept, ConceptParams, ConceptState, Event, StepWeights};
+pub use state::{ln_words, Concept, ConceptParams, ConceptState, Event, StepWeights};
 pub use student_t::{StudentT2, StudentTError};

@@ -98,7 +98,7 @@ impl ConceptCounts for ConceptState {
 }
 
 /// Eq. 16 with `G` word types: `Σ_b ln((n_g + β) / (N + G β))`.
-fn ln_words(counts: &DetHashMap<u32, u32>, words: &[u32], vocabulary: usize, beta: f64) -> f64 {
+pub fn ln_words(counts: &DetHashMap<u32, u32>, words: &[u32], vocabulary: usize, beta: f64) -> f64 {
     let total: f64 = counts.values().map(|&n| f64::from(n)).sum::<f64>() + vocabulary as f64 * beta;
     words
         .iter()

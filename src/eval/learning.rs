@@ -16,6 +16,7 @@ use crate::lexicon::Scales;
 use crate::math::Pose2;
 use crate::rng::{stream, Channel};
 use crate::session::Session;
+use crate::speech::syllable_ids;
 use serde::{Deserialize, Serialize};
 
 /// Clustering scores of one labelling.
@@ -196,20 +197,8 @@ pub fn score_learning(
                 .map(|l| concept_scores(l, &tc, &ti))
                 .collect();
             let t = r.best_words.len();
-            let truth_syllables = |u: usize| -> Vec<u32> {
-                truths[u]
-                    .spoken
-                    .syllables
-                    .iter()
-                    .map(|s| u32::from(s.0))
-                    .collect()
-            };
-            let heard: Vec<u32> = teachings[t - 1]
-                .lattice
-                .best_path()
-                .iter()
-                .map(|s| u32::from(s.0))
-                .collect();
+            let truth_syllables = |u: usize| syllable_ids(&truths[u].spoken.syllables);
+            let heard = syllable_ids(&teachings[t - 1].lattice.best_path());
             let model = learned.learners[learned.best].segmenter.model();
             StepScores {
                 step: r.step,

@@ -10,7 +10,7 @@
 //! `ψ_lk = n_lk / n_l`, `W_l` as in eq. 16, `μ_k` the NIW posterior mean `m_k` and
 //! `Σ_k = V_k / (ν_k − 3)` (the inverse-Wishart mean in two dimensions).
 
-use crate::concepts::{ConceptParams, ConceptState};
+use crate::concepts::{ln_words, ConceptParams, ConceptState};
 use crate::lexicon::{best_lattice, Npylm, Scales, UNKNOWN};
 use crate::session::Session;
 use crate::speech::{log_sum_exp, Lattice};
@@ -56,16 +56,6 @@ impl Gaussian {
     }
 }
 
-/// `ln p(S | W_l)` of eq. 16 with `vocabulary` word types.
-fn ln_words(state: &ConceptState, l: usize, words: &[u32], vocabulary: usize, beta: f64) -> f64 {
-    let c = &state.concepts[l];
-    let total = f64::from(c.words.values().sum::<u32>()) + vocabulary as f64 * beta;
-    words
-        .iter()
-        .map(|w| ((f64::from(c.words.get(w).copied().unwrap_or(0)) + beta) / total).ln())
-        .sum()
-}
-
 /// The position `argmax_x p(x | S, Θ)` over candidates drawn with `rng`, for the word
 /// ids `words`; `None` without any position distribution.
 pub fn recognize_place<R: Rng + ?Sized>(
@@ -88,8 +78,7 @@ pub fn recognize_place<R: Rng + ?Sized>(
     let concept: Vec<(f64, Vec<(usize, f64)>)> = state
         .concepts
         .iter()
-        .enumerate()
-        .map(|(l, c)| {
+        .map(|c| {
             let nl = f64::from(c.n);
             let psi = c
                 .positions
@@ -97,7 +86,7 @@ pub fn recognize_place<R: Rng + ?Sized>(
                 .map(|(&k, &m)| (k, (f64::from(m) / nl).ln()))
                 .collect();
             (
-                (nl / n).ln() + ln_words(state, l, words, vocabulary, params.beta),
+                (nl / n).ln() + ln_words(&c.words, words, vocabulary, params.beta),
                 psi,
             )
         })

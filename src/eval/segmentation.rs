@@ -9,6 +9,7 @@
 //! this is exactly the text metric.
 
 use crate::lexicon::score::Prf;
+use crate::speech::syllable_ids;
 
 /// For each heard position `0..=heard.len()`, the `[first, last]` true positions a
 /// minimum-edit alignment of `heard` to `truth` passes through with it.
@@ -218,7 +219,7 @@ pub fn word_scores(
     let mut name_par = 0.0;
     for (words, truth) in predicted.iter().zip(truths).take(step) {
         let spoken = &truth.spoken;
-        let syllables: Vec<u32> = spoken.syllables.iter().map(|s| u32::from(s.0)).collect();
+        let syllables = syllable_ids(&spoken.syllables);
         let [a, b] = spoken.name_span;
         let lengths: Vec<usize> = [a, b - a, syllables.len() - b]
             .into_iter()

@@ -11,7 +11,7 @@ use crate::engine::{Learner, Method};
 use crate::io::{read_text, write_atomic, FileError};
 use crate::lexicon::{add_utterance, Npylm, OnlineOptions};
 use crate::rng::{stream, Channel};
-use crate::speech::{parse_romaji, to_romaji, Syllable};
+use crate::speech::{ids_to_romaji, parse_romaji, syllable_ids};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -81,11 +81,6 @@ pub enum ModelError {
     },
 }
 
-fn romaji(w: &[u32]) -> String {
-    let s: Vec<Syllable> = w.iter().map(|&c| Syllable(c as u8)).collect();
-    to_romaji(&s)
-}
-
 impl ModelFile {
     /// The file of one learner.
     pub fn new(learner: &Learner, method: Method, params: &ConceptParams) -> Self {
@@ -130,7 +125,7 @@ impl ModelFile {
             params: *params,
             lexicon: ids
                 .iter()
-                .map(|&w| (romaji(model.spelling(w)), frequency[&w]))
+                .map(|&w| (ids_to_romaji(model.spelling(w)), frequency[&w]))
                 .collect(),
             concepts,
             positions: learner.concepts.positions.clone(),
@@ -139,7 +134,7 @@ impl ModelFile {
                 &learner.concepts,
                 params,
                 model.known_words().count(),
-                &|w| romaji(model.spelling(w)),
+                &|w| ids_to_romaji(model.spelling(w)),
             ),
         }
     }
@@ -184,7 +179,7 @@ impl ModelFile {
             .iter()
             .map(|(w, _)| {
                 parse_romaji(w)
-                    .map(|s| s.iter().map(|c| u32::from(c.0)).collect())
+                    .map(|s| syllable_ids(&s))
                     .unwrap_or_default()
             })
             .collect();

@@ -21,6 +21,6 @@ pub use lattice::{log_sum_exp, Arc, Lattice, LatticeError};
 pub use phonetics::{distance, is_fragile};
 pub use phrases::{Part, Phrase, PhraseError, Spoken, DEFAULT_PHRASES, NAME, TEST_PHRASE};
 pub use syllabary::{
-    parse_kana, parse_romaji, parse_syllables, to_kana, to_romaji, Syllable, SyllableError, COUNT,
-    TABLE,
+    ids_to_romaji, parse_kana, parse_romaji, parse_syllables, syllable_ids, to_kana, to_romaji,
+    Syllable, SyllableError, COUNT, TABLE,
 };

@@ -266,6 +266,17 @@ fn parse_with(
     Ok(out)
 }
 
+/// The symbol ids (table indices) of syllables: how the lexicon spells words.
+pub fn syllable_ids(syllables: &[Syllable]) -> Vec<u32> {
+    syllables.iter().map(|s| u32::from(s.0)).collect()
+}
+
+/// The romaji of a word spelled in symbol ids (see [`syllable_ids`]).
+pub fn ids_to_romaji(ids: &[u32]) -> String {
+    let s: Vec<Syllable> = ids.iter().map(|&c| Syllable(c as u8)).collect();
+    to_romaji(&s)
+}
+
 /// Romaji of a syllable sequence, joined.
 pub fn to_romaji(syllables: &[Syllable]) -> String {
     syllables.iter().map(|s| s.romaji()).collect()
