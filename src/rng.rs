@@ -39,6 +39,22 @@ pub enum Channel {
 /// Words (32-bit) reserved per index inside a channel: 2³² words, 16 GiB of output.
 const WORDS_PER_INDEX: u128 = 1 << 32;
 
+/// An index drawn in proportion to `exp(scores)` (unnormalised log weights), given `u`
+/// uniform in [0, 1): the one categorical draw every sampler uses.
+pub fn draw_log(scores: &[f64], u: f64) -> usize {
+    let m = scores.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let total: f64 = scores.iter().map(|s| (s - m).exp()).sum();
+    let mut left = u * total;
+    for (i, s) in scores.iter().enumerate() {
+        let w = (s - m).exp();
+        if left < w {
+            return i;
+        }
+        left -= w;
+    }
+    scores.len() - 1
+}
+
 /// The stream for `channel` and `index` under `seed`.
 pub fn stream(seed: u64, channel: Channel, index: u64) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);

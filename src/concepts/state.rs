@@ -6,6 +6,7 @@ use super::multinomial::{ln_plug_in, ln_uniform};
 use super::niw::{NiwPrior, PositionStats};
 use super::student_t::StudentTError;
 use crate::det::DetHashMap;
+use crate::rng::draw_log;
 use crate::speech::log_sum_exp;
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
@@ -187,21 +188,8 @@ impl ConceptState {
     ) -> Result<(Choice, StepWeights), StudentTError> {
         let weights = self.weights(event, vocabulary, p);
         let options = self.options(event, vocabulary, p)?;
-        let max = options
-            .iter()
-            .map(|o| o.1)
-            .fold(f64::NEG_INFINITY, f64::max);
-        let total: f64 = options.iter().map(|o| (o.1 - max).exp()).sum();
-        let mut u = rng.random::<f64>() * total;
-        let mut choice = Choice::NewConcept;
-        for (c, lp) in &options {
-            let w = (lp - max).exp();
-            if u < w {
-                choice = *c;
-                break;
-            }
-            u -= w;
-        }
+        let scores: Vec<f64> = options.iter().map(|o| o.1).collect();
+        let choice = options[draw_log(&scores, rng.random::<f64>())].0;
         self.record(event, choice);
         Ok((choice, weights))
     }

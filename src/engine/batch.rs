@@ -14,7 +14,7 @@ use crate::concepts::multinomial::ln_dirichlet_multinomial;
 use crate::concepts::{ConceptParams, ConceptState, Event, PositionStats};
 use crate::det::DetHashMap;
 use crate::lexicon::{OnlineOptions, OnlineSegmenter};
-use crate::rng::{stream, Channel};
+use crate::rng::{draw_log, stream, Channel};
 use crate::session::Session;
 use crate::slam::{run_scans, session_scans, ParticleFilter};
 use crate::speech::Lattice;
@@ -119,17 +119,8 @@ fn draw<R: Rng + ?Sized>(
             scores.push(c + (f64::from(n) + g).ln() + x);
         }
     }
-    let max = scores.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let total: f64 = scores.iter().map(|s| (s - max).exp()).sum();
-    let mut u = rng.random::<f64>() * total;
-    for (i, s) in scores.iter().enumerate() {
-        let w = (s - max).exp();
-        if u < w {
-            return Ok((i / ks, i % ks));
-        }
-        u -= w;
-    }
-    Ok((ls - 1, ks - 1))
+    let i = draw_log(&scores, rng.random::<f64>());
+    Ok((i / ks, i % ks))
 }
 
 /// Collapsed Gibbs sampling of every event's `(l, k)`: a sequential first pass, then

@@ -12,6 +12,7 @@
 use super::npylm::{Npylm, BOS, EOS, EOS_BASE, UNKNOWN};
 use super::spans::{Scales, Semiring, Spans};
 use crate::det::DetHashMap;
+use crate::rng::draw_log;
 use crate::speech::Lattice;
 use rand::{Rng, RngExt};
 
@@ -32,7 +33,7 @@ pub fn sample_lattice<R: Rng + ?Sized>(
     scales: Scales,
     rng: &mut R,
 ) -> Decoded {
-    let mut choose = |scores: &[f64]| draw(scores, rng.random::<f64>());
+    let mut choose = |scores: &[f64]| draw_log(scores, rng.random::<f64>());
     decode(model, lattice, scales, Semiring::Log, &mut choose)
 }
 
@@ -50,21 +51,6 @@ fn argmax(scores: &[f64]) -> usize {
         }
     }
     best
-}
-
-/// An index drawn in proportion to `exp(scores)`, `u` uniform in [0, 1).
-pub(super) fn draw(scores: &[f64], u: f64) -> usize {
-    let m = scores.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let total: f64 = scores.iter().map(|s| (s - m).exp()).sum();
-    let mut left = u * total;
-    for (i, s) in scores.iter().enumerate() {
-        let w = (s - m).exp();
-        if left < w {
-            return i;
-        }
-        left -= w;
-    }
-    scores.len() - 1
 }
 
 /// One word ending at a node: from `start`, either a known span (its index in

@@ -3,8 +3,8 @@
 //! and backward sampling over (end position, word length, previous word length) in log
 //! space, and its words are added back (Mochihashi et al. 2009, §4).
 
-use super::decode::draw;
 use super::npylm::{Npylm, BOS, EOS, UNKNOWN};
+use crate::rng::draw_log;
 use crate::speech::log_sum_exp;
 use rand::{Rng, RngExt};
 
@@ -75,7 +75,7 @@ pub fn sample_segmentation<R: Rng + ?Sized>(
             alpha[e].push(a);
         }
     }
-    let pick = |scores: &[f64], rng: &mut R| draw(scores, rng.random::<f64>());
+    let pick = |scores: &[f64], rng: &mut R| draw_log(scores, rng.random::<f64>());
     let last: Vec<f64> = (1..=max.min(n))
         .map(|k| alpha[n][k - 1] + bigram(subs[n][k - 1].id, EOS, eos_unigram))
         .collect();
