@@ -199,12 +199,15 @@ pub fn score_learning(
             let t = r.best_words.len();
             let truth_syllables = |u: usize| syllable_ids(&truths[u].spoken.syllables);
             let heard = syllable_ids(&teachings[t - 1].lattice.best_path());
-            let model = learned.learners[learned.best].segmenter.model();
+            // The word types discovered by this step's best particle: the words of its
+            // segmentations are exactly the words its model holds customers of.
+            let types: std::collections::HashSet<&[u32]> =
+                r.best_words.iter().flatten().map(Vec::as_slice).collect();
             StepScores {
                 step: r.step,
                 best: per[r.best],
                 mean: ConceptScores::mean(&per, &r.weights),
-                words: word_scores(t, &r.best_words, truths, &|w| model.known(w).is_some()),
+                words: word_scores(t, &r.best_words, truths, &|w| types.contains(w)),
                 par_recognized: (learned.method != Method::D)
                     .then(|| phoneme_accuracy(&r.recognized, &truth_syllables(t - 1))),
                 par_heard: phoneme_accuracy(&heard, &truth_syllables(t - 1)),
