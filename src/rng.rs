@@ -34,6 +34,8 @@ pub enum Channel {
     Concepts = 10,
     /// Evaluation draws, such as place-recognition candidates (indexed by particle).
     Evaluation = 11,
+    /// Place-recognition candidates while learning (indexed by teaching step).
+    Answers = 12,
 }
 
 /// Words (32-bit) reserved per index inside a channel: 2³² words, 16 GiB of output.

@@ -106,6 +106,8 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
             "3",
             "--quiet",
             "--keep-session",
+            "--snapshots",
+            "3,5",
             "--scenario",
         ])
         .arg(&s)
@@ -125,6 +127,17 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
         info.width,
         info.height
     );
+    // Snapshots at the chosen steps: pictures of the same map frame.
+    for step in [3, 5] {
+        let png = std::fs::read(out.join(format!("A/map-step{step:03}.png"))).unwrap();
+        let snapshot = png::Decoder::new(std::io::Cursor::new(png))
+            .read_info()
+            .unwrap()
+            .info()
+            .clone();
+        assert!(snapshot.width > 100 && snapshot.height > 100, "step {step}");
+    }
+    assert!(!out.join("A/map-step004.png").exists());
     // The saved model re-scored from its file agrees with the run's scorecard.
     let card: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("A/scorecard.json")).unwrap())
@@ -138,6 +151,7 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
     assert!(scored.contains(&nmi), "{scored} vs {nmi}");
     // The HTML report holds the same scorecard values and the picture.
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("method A at step 3") && html.contains("method A at step 5"));
     let cell = format!("<td>{:.3}</td>", card["best"]["nmi_i"].as_f64().unwrap());
     assert!(
         html.contains(&cell) && html.contains("data:image/png;base64,iVBOR"),

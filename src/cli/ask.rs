@@ -2,8 +2,8 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
+use spcoslam::concepts::recognize_place;
 use spcoslam::concepts::{ln_words, ConceptState};
-use spcoslam::eval::place_recognition::recognize_place;
 use spcoslam::lexicon::{best_lattice, Scales};
 use spcoslam::report::{read_model, ModelFile};
 use spcoslam::rng::{stream, Channel};

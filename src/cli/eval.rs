@@ -6,7 +6,7 @@ use serde::Serialize;
 use spcoslam::eval::ate::ate_rmse;
 use spcoslam::eval::learning::score_labels;
 use spcoslam::eval::map_quality::{map_quality, MapQuality};
-use spcoslam::eval::place_recognition::place_recognition_rate;
+use spcoslam::eval::place_recognition::{answers, recognition_rates};
 use spcoslam::eval::relations::{parse_relations, score_relations};
 use spcoslam::io::{map_server, read_text, tum};
 use spcoslam::lexicon::Scales;
@@ -66,14 +66,18 @@ fn score_model(args: &ModelEvalArgs) -> Result<()> {
     let s = score_labels(&session, &model.assignments);
     let lm = model.language_model();
     let mut rng = stream(args.seed, Channel::Evaluation, 0);
-    let prr = place_recognition_rate(
+    let state = model.concept_state();
+    let answers = answers(
         &session,
         &lm,
-        &model.concept_state(),
+        &state,
         Scales::default(),
         &model.params,
         &mut rng,
     );
+    let prr = recognition_rates(&session, session.meta.steps, &answers)
+        .current
+        .unwrap_or(0.0);
     println!(
         "NMI(C) {:.3} NMI(i) {:.3} ARI(C) {:.3} ARI(i) {:.3} EAR(L) {:.3} EAR(K) {:.3} PRR {:.2} (unigram recognition)",
         s.nmi_c, s.nmi_i, s.ari_c, s.ari_i, s.ear_l, s.ear_k, prr

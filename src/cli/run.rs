@@ -8,13 +8,13 @@ use indicatif::{ProgressBar, ProgressStyle};
 use spcoslam::engine::{learn, EngineParams, Learned, Method};
 use spcoslam::eval::learning::{score_learning, Scorecard, StepScores};
 use spcoslam::io::{write_atomic, StagedDir};
-use spcoslam::render::render_concepts;
+use spcoslam::render::{render_concepts, Canvas};
 use spcoslam::report::{
     html_report, scorecard_table, steps_csv, write_model, MethodReport, ModelFile,
 };
 use spcoslam::session::{load_session, Session};
 use spcoslam::sim::simulate;
-use spcoslam::slam::map_server_grid;
+use spcoslam::slam::{map_server_grid, OccupancyMap};
 use spcoslam::speech::ids_to_romaji;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -22,7 +22,7 @@ use std::time::Instant;
 /// Options shared by `run` and `learn`.
 #[derive(Debug, Clone, Args)]
 pub struct LearnOptions {
-    /// Methods: A, B, C, D, A-no-images, A-no-lm-update, comma-separated, or `all`.
+    /// Methods: A, B, C, D, A-no-images, A-no-lm-update, A+, comma-separated, or `all`.
     #[arg(long, default_value = "A")]
     pub method: String,
     /// Particles R.
@@ -37,6 +37,10 @@ pub struct LearnOptions {
     /// Utterances the word segmenter rejuvenates at each step (fixed lag).
     #[arg(long, default_value_t = 10)]
     pub lag: usize,
+    /// Teaching steps at which to draw the map with its concepts too (`map-step015.png`
+    /// …, and in report.html), e.g. 15,30,50.
+    #[arg(long, value_delimiter = ',')]
+    pub snapshots: Vec<usize>,
     #[command(flatten)]
     pub output: OutputArgs,
 }
@@ -49,6 +53,7 @@ impl Default for LearnOptions {
             seed: None,
             acoustic_scale: 1.0,
             lag: 10,
+            snapshots: Vec::new(),
             output: OutputArgs::default(),
         }
     }
@@ -145,6 +150,7 @@ pub fn engine_params(session: &Session, options: &LearnOptions) -> EngineParams 
     params.slam.particles = options.particles;
     params.lexicon.scales.acoustic = options.acoustic_scale;
     params.lexicon.lag = options.lag.max(1);
+    params.snapshots = options.snapshots.clone();
     params
 }
 
@@ -190,6 +196,24 @@ pub fn learn_and_score(
 /// Pixels per metre of `map.png`.
 const MAP_SCALE: f64 = 25.0;
 
+/// The learned `map` with the position distributions of `model`, the true tour of the
+/// first `frames` frames faint underneath.
+fn draw_map(
+    session: &Session,
+    map: &OccupancyMap,
+    model: &ModelFile,
+    params: &EngineParams,
+    frames: usize,
+) -> Canvas {
+    let grid = map_server_grid(map, params.slam.occupied_threshold);
+    let tour: Vec<[f64; 2]> = session.truth.poses[..frames.min(session.truth.poses.len())]
+        .iter()
+        .step_by(5)
+        .map(|p| [p.x, p.y])
+        .collect();
+    render_concepts(&grid, &model.estimates, &tour, MAP_SCALE)
+}
+
 /// Learns with every method, prints the scorecard and writes every output under `out`.
 fn learn_all(
     session: &Session,
@@ -207,18 +231,25 @@ fn learn_all(
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         write_atomic(&dir.join("steps.csv"), steps_csv(&steps).as_bytes())?;
         let best = &learned.learners[learned.best];
-        let model = ModelFile::new(best, method, &params.concepts);
+        let concepts = params.concepts_for(method);
+        let model = ModelFile::new(best, method, &concepts);
         write_model(&dir.join("model.json"), &model)?;
-        let grid = map_server_grid(&learned.map, params.slam.occupied_threshold);
-        let tour: Vec<[f64; 2]> = session
-            .truth
-            .poses
-            .iter()
-            .step_by(5)
-            .map(|p| [p.x, p.y])
-            .collect();
-        let picture = render_concepts(&grid, &model.estimates, &tour, MAP_SCALE);
+        let picture = draw_map(
+            session,
+            &learned.map,
+            &model,
+            &params,
+            session.truth.poses.len(),
+        );
         picture.save_png(&dir.join("map.png"))?;
+        let mut snapshots = Vec::new();
+        for s in &learned.snapshots {
+            let model = ModelFile::new(&s.learner, method, &concepts);
+            let frame = session.truth.events.get(s.step - 1).map_or(0, |e| e.frame);
+            let picture = draw_map(session, &s.map, &model, &params, frame + 1);
+            picture.save_png(&dir.join(format!("map-step{:03}.png", s.step)))?;
+            snapshots.push((s.step, picture.to_png()?));
+        }
         let json = serde_json::to_string_pretty(&card)?;
         write_atomic(&dir.join("scorecard.json"), json.as_bytes())?;
         eprintln!(
@@ -234,7 +265,12 @@ fn learn_all(
                     .collect()
             })
             .collect();
-        pages.push((picture.to_png()?, words, best.concepts.assignments.clone()));
+        pages.push((
+            picture.to_png()?,
+            snapshots,
+            words,
+            best.concepts.assignments.clone(),
+        ));
         cards.push(card);
     }
     let table = scorecard_table(&cards);
@@ -243,9 +279,10 @@ fn learn_all(
     let reports: Vec<MethodReport> = cards
         .iter()
         .zip(pages)
-        .map(|(card, (map_png, words, labels))| MethodReport {
+        .map(|(card, (map_png, snapshots, words, labels))| MethodReport {
             card,
             map_png,
+            snapshots,
             words,
             labels,
         })

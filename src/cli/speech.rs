@@ -4,7 +4,7 @@ use super::simulate::load_scenario;
 use anyhow::{bail, Result};
 use clap::{Args, Subcommand};
 use serde::Serialize;
-use spcoslam::sim::utterance;
+use spcoslam::sim::{utterance, Occasion};
 use spcoslam::speech::{edit_distance, to_romaji};
 use std::path::PathBuf;
 
@@ -65,8 +65,12 @@ pub fn run(cmd: &SpeechCommand) -> Result<()> {
     let mut samples = Vec::with_capacity(args.count);
     for i in 0..args.count {
         let step = i + 1;
-        let (lattice, truth) =
-            utterance(&scenario, i % places, step.min(scenario.steps), Some(step))?;
+        let (lattice, truth) = utterance(
+            &scenario,
+            i % places,
+            step.min(scenario.steps),
+            Occasion::Teaching(step),
+        )?;
         let heard = lattice.best_path();
         let n_best = lattice
             .n_best(3)

@@ -10,16 +10,18 @@ use rayon::prelude::*;
 use spcoslam::io::{read_text, write_atomic};
 use spcoslam::render::render_curves;
 use spcoslam::report::{sweep_curves, sweep_curves_csv, sweep_table, TrialResult};
-use spcoslam::sim::simulate;
+use spcoslam::sim::{simulate, Scenario};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Arguments of `spcoslam sweep`.
 #[derive(Debug, Args)]
 pub struct SweepArgs {
-    /// Scenario file [default: the embedded scenarios/office.toml].
-    #[arg(long)]
-    pub scenario: Option<PathBuf>,
+    /// Scenario files, comma-separated or repeated; with several, each gets its own
+    /// subdirectory (named after the scenario) and table [default: the embedded
+    /// scenarios/office.toml].
+    #[arg(long, value_delimiter = ',')]
+    pub scenario: Vec<PathBuf>,
     /// Trials: trial j uses seed (scenario seed + j) for the session and the learners.
     #[arg(long, default_value_t = 10)]
     pub trials: usize,
@@ -76,12 +78,34 @@ fn parse_shard(s: &str) -> Result<(usize, usize), String> {
 
 /// Runs `spcoslam sweep`.
 pub fn run(args: &SweepArgs) -> Result<()> {
+    let scenarios = if args.scenario.is_empty() {
+        vec![load_scenario(None)?]
+    } else {
+        args.scenario
+            .iter()
+            .map(|p| load_scenario(Some(p)))
+            .collect::<Result<Vec<_>>>()?
+    };
+    let name = match scenarios.as_slice() {
+        [one] => one.name.clone(),
+        _ => "scenarios".to_string(),
+    };
+    let out = args.output.dir_or_fresh(&format!("runs/{name}-sweep"));
+    for scenario in &scenarios {
+        let dir = match scenarios.len() {
+            1 => out.clone(),
+            _ => out.join(&scenario.name),
+        };
+        sweep_scenario(scenario, args, &dir)?;
+    }
+    Ok(())
+}
+
+/// The trials of one scenario, into `out`.
+fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<()> {
     let started = Instant::now();
     let methods = parse_methods(&args.methods)?;
-    let scenario = load_scenario(args.scenario.as_deref())?;
-    let out = args
-        .output
-        .dir_or_fresh(&format!("runs/{}-sweep", scenario.name));
+    let out = out.to_path_buf();
     let trials_dir = out.join("trials");
     std::fs::create_dir_all(&trials_dir)
         .with_context(|| format!("creating {}", trials_dir.display()))?;

@@ -6,10 +6,12 @@
 pub mod crp;
 pub mod multinomial;
 pub mod niw;
+mod recognize;
 mod state;
 pub mod student_t;
 
 pub use crp::{ln_prior, Choice, ConceptCounts};
 pub use niw::{NiwPosterior, NiwPrior, PositionStats};
-pub use state::{ln_words, Concept, ConceptParams, ConceptState, Event, StepWeights};
+pub use recognize::{locate, recognize_place, recognized_word_ids, CANDIDATES_PER_POSITION};
+pub use state::{ln_words, Concept, ConceptParams, ConceptState, Event, Image, StepWeights};
 pub use student_t::{StudentT2, StudentTError};

@@ -59,6 +59,11 @@ impl PositionStats {
     /// Removes a position added before.
     pub fn remove(&mut self, x: [f64; 2]) {
         self.n = self.n.saturating_sub(1);
+        if self.n == 0 {
+            // Exactly empty, not the rounding left by subtracting.
+            *self = Self::default();
+            return;
+        }
         for a in 0..2 {
             self.sum[a] -= x[a];
             for b in 0..2 {

@@ -10,6 +10,10 @@ use crate::rng::draw_log;
 use crate::speech::log_sum_exp;
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// An image-feature histogram, shared by every particle that records it.
+pub type Image = Arc<[u32]>;
 
 /// Hyperparameters; defaults are the paper's (α = 20, γ = 10, β = 0.2, χ = 0.2 and the
 /// NIW prior m0 = 0, κ0 = 0.001, V0 = diag(2, 2), ν0 = 3).
@@ -26,6 +30,9 @@ pub struct ConceptParams {
     pub chi: f64,
     /// Prior of the position distributions.
     pub niw: NiwPrior,
+    /// Forgetting: each concept's word and image-feature counts hold only its `memory`
+    /// most recent events (`None`: every event, the paper's model).
+    pub memory: Option<usize>,
 }
 
 impl Default for ConceptParams {
@@ -36,6 +43,7 @@ impl Default for ConceptParams {
             beta: 0.2,
             chi: 0.2,
             niw: NiwPrior::default(),
+            memory: None,
         }
     }
 }
@@ -51,6 +59,8 @@ pub struct Concept {
     pub image: Vec<u32>,
     /// Events per position distribution used by this concept (`n^(l,k)`).
     pub positions: DetHashMap<usize, u32>,
+    /// Its events, in order (kept by states that learn online).
+    pub members: Vec<usize>,
 }
 
 /// One teaching event as the concepts see it.
@@ -61,7 +71,15 @@ pub struct Event<'a> {
     /// The words of the segmented utterance (word ids).
     pub words: &'a [u32],
     /// The image-feature histogram.
-    pub image: &'a [u32],
+    pub image: &'a Image,
+}
+
+/// What a state keeps of each event, to take it out again or forget its data.
+#[derive(Debug, Clone, PartialEq)]
+struct Recorded {
+    position: [f64; 2],
+    words: Vec<u32>,
+    image: Image,
 }
 
 /// Log weight factors of eq. 12 at one teaching step.
@@ -84,11 +102,15 @@ pub struct ConceptState {
     pub assignments: Vec<(usize, usize)>,
     /// Word counts over all concepts (for the denominator of ω_s).
     pub all_words: DetHashMap<u32, u32>,
+    /// Each event's data, by event.
+    recorded: Vec<Recorded>,
+    /// Events in the counts (an event being resampled is out).
+    events: u32,
 }
 
 impl ConceptCounts for ConceptState {
     fn total(&self) -> u32 {
-        self.assignments.len() as u32
+        self.events
     }
     fn concept(&self, l: usize) -> u32 {
         self.concepts[l].n
@@ -190,63 +212,211 @@ impl ConceptState {
         let options = self.options(event, vocabulary, p)?;
         let scores: Vec<f64> = options.iter().map(|o| o.1).collect();
         let choice = options[draw_log(&scores, rng.random::<f64>())].0;
-        self.record(event, choice);
+        self.record(event, choice, p.memory);
         Ok((choice, weights))
     }
 
-    /// Recounts every concept's words from `words[t]`, the current segmentation of event
-    /// `t` (the word segmenter may have revised earlier utterances since they were
-    /// recorded); events beyond `words` keep no words.
-    pub fn recount_words(&mut self, words: &[Vec<u32>]) {
-        for c in &mut self.concepts {
-            c.words.clear();
+    /// A state holding these counts (read from a saved model: its events' data are not
+    /// kept, so it can answer queries but not be taught further).
+    pub fn from_counts(
+        concepts: Vec<Concept>,
+        positions: Vec<PositionStats>,
+        assignments: Vec<(usize, usize)>,
+    ) -> Self {
+        let mut all_words: DetHashMap<u32, u32> = DetHashMap::default();
+        for c in &concepts {
+            for (&w, &n) in &c.words {
+                *all_words.entry(w).or_default() += n;
+            }
         }
-        self.all_words.clear();
-        for (&(l, _), ws) in self.assignments.iter().zip(words) {
-            for &w in ws {
-                *self.concepts[l].words.entry(w).or_default() += 1;
-                *self.all_words.entry(w).or_default() += 1;
+        Self {
+            events: concepts.iter().map(|c| c.n).sum(),
+            concepts,
+            positions,
+            assignments,
+            all_words,
+            recorded: Vec::new(),
+        }
+    }
+
+    /// Event `t`'s words are now `words` (the word segmenter revised its utterance).
+    pub fn revise_words(&mut self, t: usize, words: &[u32], memory: Option<usize>) {
+        if self.recorded[t].words == words {
+            return;
+        }
+        let l = self.assignments[t].0;
+        let counted = self.counted(l, t, memory);
+        if counted {
+            self.count_data(l, t, false);
+        }
+        self.recorded[t].words = words.to_vec();
+        if counted {
+            self.count_data(l, t, true);
+        }
+    }
+
+    /// Whether event `t` of concept `l` is among the `memory` most recent of its members.
+    fn counted(&self, l: usize, t: usize, memory: Option<usize>) -> bool {
+        let Some(m) = memory else { return true };
+        let members = &self.concepts[l].members;
+        members.iter().rev().take(m).any(|&u| u == t)
+    }
+
+    /// Adds (or, with `add = false`, takes away) event `t`'s words and image features
+    /// to concept `l`'s counts.
+    fn count_data(&mut self, l: usize, t: usize, add: bool) {
+        let Recorded { words, image, .. } = &self.recorded[t];
+        let c = &mut self.concepts[l];
+        let step = |counts: &mut DetHashMap<u32, u32>, w: u32| {
+            let n = counts.entry(w).or_default();
+            if add {
+                *n += 1;
+            } else {
+                *n -= 1;
+                if *n == 0 {
+                    counts.remove(&w);
+                }
+            }
+        };
+        for &w in words {
+            step(&mut c.words, w);
+            step(&mut self.all_words, w);
+        }
+        if c.image.len() < image.len() {
+            c.image.resize(image.len(), 0);
+        }
+        for (slot, &f) in c.image.iter_mut().zip(image.iter()) {
+            *slot = if add { *slot + f } else { *slot - f };
+        }
+    }
+
+    /// Adds (or takes away) the data of concept `l`'s member just behind its window of
+    /// `memory` latest events, if it has one.
+    fn count_member_behind(&mut self, l: usize, memory: Option<usize>, add: bool) {
+        let members = &self.concepts[l].members;
+        if let Some(m) = memory.filter(|&m| members.len() > m) {
+            let behind = members[members.len() - 1 - m];
+            self.count_data(l, behind, add);
+        }
+    }
+
+    /// Takes event `t` out of the counts (its data, its concept and position
+    /// distribution), keeping what it was recorded with; returns its `(l, k)`.
+    fn take_out(&mut self, t: usize, memory: Option<usize>) -> (usize, usize) {
+        let (l, k) = self.assignments[t];
+        if self.counted(l, t, memory) {
+            self.count_data(l, t, false);
+            // The member behind the window comes into it.
+            self.count_member_behind(l, memory, true);
+        }
+        let c = &mut self.concepts[l];
+        c.members.retain(|&u| u != t);
+        c.n -= 1;
+        let nlk = c.positions.entry(k).or_default();
+        *nlk -= 1;
+        if *nlk == 0 {
+            c.positions.remove(&k);
+        }
+        self.positions[k].remove(self.recorded[t].position);
+        self.events -= 1;
+        (l, k)
+    }
+
+    /// Puts event `t`, taken out before, back under concept `l` and position
+    /// distribution `k` (either may be new).
+    fn put_back(&mut self, t: usize, l: usize, k: usize, memory: Option<usize>) {
+        self.open(l, k, self.recorded[t].image.len());
+        let members = &mut self.concepts[l].members;
+        let at = members.partition_point(|&u| u < t);
+        members.insert(at, t);
+        if self.counted(l, t, memory) {
+            self.count_data(l, t, true);
+            // The member pushed out of the window leaves it.
+            self.count_member_behind(l, memory, false);
+        }
+        let c = &mut self.concepts[l];
+        c.n += 1;
+        *c.positions.entry(k).or_default() += 1;
+        self.positions[k].add(self.recorded[t].position);
+        self.assignments[t] = (l, k);
+        self.events += 1;
+    }
+
+    /// Rejuvenation of event `t`: `(i_t, C_t)` drawn again from eq. 24 given every other
+    /// event (a Gibbs step, which leaves the posterior, and so the particle's weight,
+    /// unchanged).
+    pub fn resample_event<R: Rng + ?Sized>(
+        &mut self,
+        t: usize,
+        vocabulary: usize,
+        p: &ConceptParams,
+        rng: &mut R,
+    ) -> Result<(), StudentTError> {
+        self.take_out(t, p.memory);
+        let Recorded {
+            position,
+            words,
+            image,
+        } = self.recorded[t].clone();
+        let event = Event {
+            position,
+            words: &words,
+            image: &image,
+        };
+        let options = self.options(&event, vocabulary, p)?;
+        let scores: Vec<f64> = options.iter().map(|o| o.1).collect();
+        let (l, k) = self.indices(options[draw_log(&scores, rng.random::<f64>())].0);
+        self.put_back(t, l, k, p.memory);
+        Ok(())
+    }
+
+    /// `(l, k)` of a choice; a new one gets the first index left empty (by
+    /// rejuvenation moving events away), or the next one.
+    fn indices(&self, choice: Choice) -> (usize, usize) {
+        let free_k = || {
+            let empty = self.positions.iter().position(|p| p.n == 0);
+            empty.unwrap_or(self.positions.len())
+        };
+        match choice {
+            Choice::Existing { l, k } => (l, k),
+            Choice::NewPosition { l } => (l, free_k()),
+            Choice::NewConcept => {
+                let empty = self.concepts.iter().position(|c| c.n == 0);
+                (empty.unwrap_or(self.concepts.len()), free_k())
             }
         }
     }
 
-    /// Adds `event` to the counts under `choice`.
-    pub fn record(&mut self, event: &Event, choice: Choice) {
-        let (l, k) = match choice {
-            Choice::Existing { l, k } => (l, k),
-            Choice::NewPosition { l } => (l, self.positions.len()),
-            Choice::NewConcept => (self.concepts.len(), self.positions.len()),
-        };
-        self.record_at(event, l, k);
-    }
-
-    /// Adds `event` to concept `l` and position distribution `k`; `l` may be
-    /// `concepts.len()` and `k` `positions.len()`, opening a new one.
-    pub fn record_at(&mut self, event: &Event, l: usize, k: usize) {
+    /// Makes concept `l` and position distribution `k` exist.
+    fn open(&mut self, l: usize, k: usize, dims: usize) {
         if l == self.concepts.len() {
             self.concepts.push(Concept {
-                image: vec![0; event.image.len()],
+                image: vec![0; dims],
                 ..Concept::default()
             });
         }
         if k == self.positions.len() {
             self.positions.push(PositionStats::default());
         }
-        let c = &mut self.concepts[l];
-        c.n += 1;
-        *c.positions.entry(k).or_default() += 1;
-        for &w in event.words {
-            *c.words.entry(w).or_default() += 1;
-            *self.all_words.entry(w).or_default() += 1;
-        }
-        if c.image.len() < event.image.len() {
-            c.image.resize(event.image.len(), 0);
-        }
-        for (slot, &f) in c.image.iter_mut().zip(event.image) {
-            *slot += f;
-        }
-        self.positions[k].add(event.position);
+    }
+
+    /// Adds `event` to the counts under `choice`.
+    pub fn record(&mut self, event: &Event, choice: Choice, memory: Option<usize>) {
+        let (l, k) = self.indices(choice);
+        self.record_at(event, l, k, memory);
+    }
+
+    /// Adds `event`, the next event, to concept `l` and position distribution `k`; `l`
+    /// may be `concepts.len()` and `k` `positions.len()`, opening a new one.
+    pub fn record_at(&mut self, event: &Event, l: usize, k: usize, memory: Option<usize>) {
+        let t = self.assignments.len();
         self.assignments.push((l, k));
+        self.recorded.push(Recorded {
+            position: event.position,
+            words: event.words.to_vec(),
+            image: event.image.clone(),
+        });
+        self.put_back(t, l, k, memory);
     }
 }
 
@@ -268,26 +438,100 @@ mod tests {
             Choice::NewConcept,
         ];
         for ((x, w, f), c) in events.iter().zip(choices) {
-            s.record(
-                &Event {
-                    position: *x,
-                    words: w,
-                    image: f,
-                },
-                c,
-            );
+            let image = Image::from(f.as_slice());
+            let e = Event {
+                position: *x,
+                words: w,
+                image: &image,
+            };
+            s.record(&e, c, None);
         }
         s
+    }
+
+    /// Events at two places with words and images, recorded under `labels`.
+    fn recorded(labels: &[(usize, usize)], memory: Option<usize>) -> ConceptState {
+        let mut s = ConceptState::default();
+        for (t, &(l, k)) in labels.iter().enumerate() {
+            let d = 0.1 * t as f64;
+            let x = if k == 0 { [d, -d] } else { [4.0 + d, 3.0 - d] };
+            let n = t as u32;
+            let words = [n % 3, 3 + n % 2];
+            let image = Image::from([n % 2, 1, (n + 1) % 3]);
+            let e = Event {
+                position: x,
+                words: &words,
+                image: &image,
+            };
+            s.record_at(&e, l, k, memory);
+        }
+        s
+    }
+
+    /// The counts a state should hold, computed from its events and assignments alone.
+    fn expected(s: &ConceptState, memory: Option<usize>) -> ConceptState {
+        let mut want = s.clone();
+        let events = 0..s.recorded.len();
+        for (l, c) in want.concepts.iter_mut().enumerate() {
+            let members: Vec<usize> = events
+                .clone()
+                .filter(|&t| s.assignments[t].0 == l)
+                .collect();
+            let forgotten = members.len().saturating_sub(memory.unwrap_or(usize::MAX));
+            c.n = members.len() as u32;
+            c.words.clear();
+            c.image.iter_mut().for_each(|v| *v = 0);
+            c.positions.clear();
+            for &t in &members {
+                *c.positions.entry(s.assignments[t].1).or_default() += 1;
+            }
+            for &t in &members[forgotten..] {
+                for &w in &s.recorded[t].words {
+                    *c.words.entry(w).or_default() += 1;
+                }
+                for (v, f) in c.image.iter_mut().zip(s.recorded[t].image.iter()) {
+                    *v += f;
+                }
+            }
+            c.members = members;
+        }
+        want.all_words.clear();
+        for c in &want.concepts {
+            for (&w, &n) in &c.words {
+                *want.all_words.entry(w).or_default() += n;
+            }
+        }
+        for (k, stats) in want.positions.iter_mut().enumerate() {
+            *stats = PositionStats::default();
+            for t in events.clone().filter(|&t| s.assignments[t].1 == k) {
+                stats.add(s.recorded[t].position);
+            }
+        }
+        want
+    }
+
+    fn assert_counts_match(s: &ConceptState, memory: Option<usize>) {
+        let want = expected(s, memory);
+        assert_eq!(s.concepts, want.concepts);
+        assert_eq!(s.all_words, want.all_words);
+        assert_eq!(s.total(), s.assignments.len() as u32);
+        for (a, b) in s.positions.iter().zip(&want.positions) {
+            assert_eq!(a.n, b.n);
+            for i in 0..2 {
+                assert!((a.sum[i] - b.sum[i]).abs() < 1e-9);
+            }
+        }
     }
 
     #[test]
     fn sampling_follows_the_normalised_options() {
         let state = seeded();
         let p = ConceptParams::default();
+        let image = Image::from([1, 1, 2]);
         let event = Event {
             position: [1.1, 1.0],
             words: &[1, 2],
-            image: &[1, 1, 2],
+            image: &image,
         };
         let options = state.options(&event, 4, &p).unwrap();
         assert_eq!(options.len(), 5); // (0,0), new k of 0, (1,1), new k of 1, new concept
@@ -318,10 +562,11 @@ mod tests {
     fn weights_match_a_hand_computation() {
         let state = seeded();
         let p = ConceptParams::default();
+        let image = Image::from([1, 0, 0]);
         let event = Event {
             position: [0.0, 0.0],
             words: &[1],
-            image: &[1, 0, 0],
+            image: &image,
         };
         let w = state.weights(&event, 4, &p);
         // n = 3: concept 0 has 2 events, concept 1 has 1; α = 20.
@@ -336,15 +581,90 @@ mod tests {
     }
 
     #[test]
-    fn recounting_with_the_recorded_words_changes_nothing() {
+    fn revising_words_follows_the_new_segmentation() {
         let mut s = seeded();
         let before = s.clone();
-        s.recount_words(&[vec![0, 1], vec![1], vec![2, 3]]);
+        s.revise_words(1, &[1], None);
         assert_eq!(s, before);
-        s.recount_words(&[vec![4], vec![4], vec![]]);
+        for (t, w) in [vec![4], vec![4], vec![]].iter().enumerate() {
+            s.revise_words(t, w, None);
+        }
         assert_eq!(s.concepts[0].words.get(&4), Some(&2));
         assert!(s.concepts[1].words.is_empty());
         assert_eq!(s.all_words.values().sum::<u32>(), 2);
+        assert_counts_match(&s, None);
+    }
+
+    #[test]
+    fn forgetting_counts_only_each_concepts_latest_events() {
+        let labels = [(0, 0), (1, 1), (0, 0), (0, 0), (1, 1), (0, 0), (1, 1)];
+        for memory in [None, Some(1), Some(2), Some(3)] {
+            let mut s = recorded(&labels, memory);
+            assert_counts_match(&s, memory);
+            s.revise_words(5, &[9, 9], memory);
+            s.revise_words(0, &[8], memory);
+            assert_counts_match(&s, memory);
+        }
+        // Concept 0 with memory 2 holds the words of events 3 and 5 only.
+        let s = recorded(&labels, Some(2));
+        assert_eq!(s.concepts[0].words.values().sum::<u32>(), 4);
+        assert_eq!(s.concepts[0].words.get(&0), Some(&1)); // event 3: 3 % 3 = 0
+        assert_eq!(s.concepts[0].words.get(&2), Some(&1)); // event 5: 5 % 3 = 2
+    }
+
+    #[test]
+    fn rejuvenation_keeps_the_counts_consistent_and_draws_the_conditional() {
+        let labels = [(0, 0), (1, 1), (0, 0), (0, 0), (1, 1), (0, 0)];
+        let p = ConceptParams {
+            memory: Some(2),
+            ..ConceptParams::default()
+        };
+        // Many Gibbs steps over every event: the counts always follow the assignments.
+        let mut s = recorded(&labels, p.memory);
+        let mut rng = stream(4, Channel::Concepts, 0);
+        for _ in 0..30 {
+            for t in 0..labels.len() {
+                s.resample_event(t, 6, &p, &mut rng).unwrap();
+                assert_counts_match(&s, p.memory);
+            }
+        }
+        // One step from a fixed state follows eq. 24 given the other events.
+        let start = recorded(&labels, p.memory);
+        let t = 2;
+        let mut without = start.clone();
+        without.take_out(t, p.memory);
+        let r = without.recorded[t].clone();
+        let event = Event {
+            position: r.position,
+            words: &r.words,
+            image: &r.image,
+        };
+        let options = without.options(&event, 6, &p).unwrap();
+        let scores: Vec<f64> = options.iter().map(|o| o.1).collect();
+        let max = scores.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let total: f64 = scores.iter().map(|v| (v - max).exp()).sum();
+        let draws = 20_000;
+        let mut counts = vec![0usize; options.len()];
+        for _ in 0..draws {
+            let mut s = start.clone();
+            s.resample_event(t, 6, &p, &mut rng).unwrap();
+            let got = s.assignments[t];
+            let i = options
+                .iter()
+                .position(|o| without.indices(o.0) == got)
+                .unwrap();
+            counts[i] += 1;
+        }
+        for (i, v) in scores.iter().enumerate() {
+            let want = (v - max).exp() / total;
+            let got = counts[i] as f64 / draws as f64;
+            let sd = (want * (1.0 - want) / draws as f64).sqrt();
+            let choice = options[i].0;
+            assert!(
+                (got - want).abs() < 5.0 * sd + 1e-3,
+                "{choice:?}: {got} vs {want}"
+            );
+        }
     }
 
     #[test]

@@ -14,6 +14,7 @@ use crate::concepts::multinomial::ln_dirichlet_multinomial;
 use crate::concepts::{ConceptParams, ConceptState, Event, PositionStats};
 use crate::det::DetHashMap;
 use crate::lexicon::{OnlineOptions, OnlineSegmenter};
+use crate::math::Pose2;
 use crate::rng::{draw_log, stream, Channel};
 use crate::session::Session;
 use crate::slam::{run_scans, session_scans, ParticleFilter};
@@ -217,10 +218,10 @@ pub fn learn_batch(
         let event = Event {
             position: e.position,
             words: ws,
-            image: &e.image,
+            image: &e.image.as_slice().into(),
         };
         let (l, k) = (compact(&mut ls, l), compact(&mut ks, k));
-        concepts.record_at(&event, l, k);
+        concepts.record_at(&event, l, k, None);
     }
     let positions = events.iter().map(|e| e.position).collect();
     let learner = Learner {
@@ -244,11 +245,19 @@ pub fn learn_batch(
         frame: last,
         weights: vec![1.0],
         best: 0,
+        pose: slam.scan_poses.last().map_or_else(Pose2::default, |p| p.1),
         labels: vec![learner.concepts.assignments.clone()],
         best_words: (0..teachings.len())
             .map(|u| learner.segmenter.words(u))
             .collect(),
         recognized: Vec::new(),
+        answers: learner.answer(
+            &session.queries,
+            params.lexicon.scales,
+            &params.concepts,
+            params.seed,
+            teachings.len(),
+        ),
         seconds: started.elapsed().as_secs_f64(),
     };
     Ok(Learned {
@@ -258,6 +267,7 @@ pub fn learn_batch(
         weights: vec![1.0],
         best: 0,
         path,
+        snapshots: Vec::new(),
         map: slam.map,
         resamplings: slam.stats.resamplings,
         seconds: started.elapsed().as_secs_f64(),

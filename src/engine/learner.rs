@@ -2,8 +2,10 @@
 //! model LM) and its spatial concepts.
 
 use super::method::Features;
-use crate::concepts::{ConceptParams, ConceptState, Event, StepWeights, StudentTError};
-use crate::lexicon::OnlineSegmenter;
+use crate::concepts::{
+    locate, ConceptParams, ConceptState, Event, Image, StepWeights, StudentTError,
+};
+use crate::lexicon::{OnlineSegmenter, Scales};
 use crate::rng::{stream, Channel};
 use crate::speech::Lattice;
 use rand::rngs::ChaCha8Rng;
@@ -16,8 +18,8 @@ pub struct Teaching<'a> {
     pub position: [f64; 2],
     /// The utterance (its lattice, or its 1-best path without the LM update).
     pub utterance: Arc<Lattice>,
-    /// The image-feature histogram.
-    pub image: &'a [u32],
+    /// The image-feature histogram (empty for methods without images).
+    pub image: &'a Image,
 }
 
 /// The random streams of one particle at one teaching step.
@@ -64,12 +66,17 @@ impl Learner {
     /// Algorithm 1, lines 17–21 for this particle at a teaching event: word
     /// segmentation of the utterance (`lexicon_rng`), then `(i_t, C_t)` drawn from eq. 24
     /// (`concept_rng`) after the weight factors ω_f, ω_s of eq. 12 are computed from
-    /// the concepts before it; returns those factors.
+    /// the concepts before it; returns those factors. With `features.rejuvenation`,
+    /// the `(i_τ, C_τ)` of the last `rejuvenation_lag` events are first drawn again
+    /// (one Gibbs step each), so the factors are those of the rejuvenated state; with
+    /// `params.memory`, concepts count the words and images of their latest events
+    /// only.
     pub fn teach(
         &mut self,
         teaching: Teaching<'_>,
         features: Features,
         params: &ConceptParams,
+        rejuvenation_lag: usize,
         streams: &mut StepStreams,
     ) -> Result<StepWeights, StudentTError> {
         let Teaching {
@@ -80,10 +87,23 @@ impl Learner {
         self.segmenter.observe(utterance, &mut streams.lexicon);
         let words = self.segmenter.segmentations();
         let t = words.len() - 1;
-        // The segmenter may have revised earlier utterances: counts follow S_{1:t}.
-        self.concepts.recount_words(&words[..t]);
+        // The segmenter may have revised its window's earlier utterances: counts follow
+        // S_{1:t} (older utterances are frozen, so this is O(LAG)).
+        for (u, ws) in words
+            .iter()
+            .enumerate()
+            .take(t)
+            .skip(self.segmenter.window_start())
+        {
+            self.concepts.revise_words(u, ws, params.memory);
+        }
         let vocabulary = self.segmenter.model().known_words().count();
-        let image = if features.images { image } else { &[] };
+        if features.rejuvenation {
+            for u in t.saturating_sub(rejuvenation_lag)..t {
+                self.concepts
+                    .resample_event(u, vocabulary, params, &mut streams.concepts)?;
+            }
+        }
         let event = Event {
             position,
             words: &words[t],
@@ -94,6 +114,24 @@ impl Learner {
                 .observe(&event, vocabulary, params, &mut streams.concepts)?;
         self.positions.push(position);
         Ok(weights)
+    }
+
+    /// The positions this learner names for the test utterances `queries` (see
+    /// [`crate::concepts::locate`]), candidates drawn from the stream of step `step`.
+    pub fn answer(
+        &self,
+        queries: &[Lattice],
+        scales: Scales,
+        params: &ConceptParams,
+        seed: u64,
+        step: usize,
+    ) -> Vec<Option<[f64; 2]>> {
+        let mut rng = stream(seed, Channel::Answers, step as u64);
+        let model = self.segmenter.model();
+        queries
+            .iter()
+            .map(|q| locate(model, &self.concepts, q, scales, params, &mut rng))
+            .collect()
     }
 
     /// The log factor this learner multiplies into its particle's weight.

@@ -22,6 +22,10 @@ pub enum Method {
     ANoImages,
     /// (A) without the LM update.
     ANoLmUpdate,
+    /// (A+) for worlds that change: (A) with fixed-lag rejuvenation of the last LAG
+    /// events' `(i, C)` and forgetting (each concept's words and image features count
+    /// only its latest events).
+    APlus,
 }
 
 /// What distinguishes the online methods.
@@ -34,17 +38,22 @@ pub struct Features {
     pub lm_update: bool,
     /// The concept factors ω_s (and ω_f, with images) multiply the particle weights.
     pub concept_weights: bool,
+    /// The `(i, C)` of the last events are drawn again at every step.
+    pub rejuvenation: bool,
+    /// Concepts forget the words and images of all but their latest events.
+    pub forgetting: bool,
 }
 
 impl Method {
     /// Every method, in scorecard order.
-    pub const ALL: [Method; 6] = [
+    pub const ALL: [Method; 7] = [
         Method::A,
         Method::B,
         Method::C,
         Method::D,
         Method::ANoImages,
         Method::ANoLmUpdate,
+        Method::APlus,
     ];
 
     /// The method's name on the command line and in reports.
@@ -56,23 +65,27 @@ impl Method {
             Method::D => "D",
             Method::ANoImages => "A-no-images",
             Method::ANoLmUpdate => "A-no-lm-update",
+            Method::APlus => "A+",
         }
     }
 
     /// What the method uses.
     pub fn features(self) -> Features {
         let (images, lm_update, concept_weights) = match self {
-            Method::A => (true, true, true),
+            Method::A | Method::APlus => (true, true, true),
             Method::B => (false, false, true),
             Method::C => (false, false, false),
             Method::D => (true, false, false),
             Method::ANoImages => (false, true, true),
             Method::ANoLmUpdate => (true, false, true),
         };
+        let changes = self == Method::APlus;
         Features {
             images,
             lm_update,
             concept_weights,
+            rejuvenation: changes,
+            forgetting: changes,
         }
     }
 }

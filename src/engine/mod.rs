@@ -27,7 +27,7 @@ use crate::speech::LatticeError;
 use serde::{Deserialize, Serialize};
 
 /// Everything a learner is configured by.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct EngineParams {
     /// The SLAM filter (R = `slam.particles`).
     pub slam: SlamParams,
@@ -37,6 +37,13 @@ pub struct EngineParams {
     pub lexicon: OnlineOptions,
     /// The batch baseline (D).
     pub batch: BatchParams,
+    /// Methods that rejuvenate (A+): events whose `(i, C)` are drawn again each step.
+    pub rejuvenation_lag: usize,
+    /// Methods that forget (A+): events per concept whose words and images count.
+    pub memory: usize,
+    /// Teaching steps at which the max-weight particle's learner and map are kept
+    /// ([`Learned::snapshots`]; online methods).
+    pub snapshots: Vec<usize>,
     /// Seed of the learner's streams.
     pub seed: u64,
 }
@@ -49,10 +56,32 @@ impl EngineParams {
             concepts: ConceptParams::default(),
             lexicon: OnlineOptions::syllables(),
             batch: BatchParams::default(),
+            rejuvenation_lag: DEFAULT_REJUVENATION_LAG,
+            memory: DEFAULT_MEMORY,
+            snapshots: Vec::new(),
             seed,
         }
     }
+
+    /// The concept parameters `method` learns with (its memory, if it forgets).
+    pub fn concepts_for(&self, method: Method) -> ConceptParams {
+        ConceptParams {
+            memory: method.features().forgetting.then_some(self.memory),
+            ..self.concepts
+        }
+    }
 }
+
+/// Default events rejuvenated per step (A+): the segmenter's LAG.
+pub const DEFAULT_REJUVENATION_LAG: usize = 10;
+
+/// Default events per concept whose words and images a forgetting learner (A+) counts:
+/// about four visits, so that after a rename the new name outweighs the old one by the
+/// third visit and the old one is gone by the fifth, while one mis-segmented utterance
+/// cannot make a concept lose its name. A per-concept window rather than a global one,
+/// so a place seldom visited keeps its name; integer counts rather than exponential
+/// decay, so eqs. 16–17 stay the Dirichlet-multinomial posterior of actual observations.
+pub const DEFAULT_MEMORY: usize = 4;
 
 /// What the learner records at one teaching step.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -65,12 +94,17 @@ pub struct StepRecord {
     pub weights: Vec<f64>,
     /// The max-weight particle.
     pub best: usize,
+    /// Its pose at this event (the online estimate).
+    pub pose: Pose2,
     /// Per particle, `(C, i)` of every event so far.
     pub labels: Vec<Vec<(usize, usize)>>,
     /// The max-weight particle's words of every utterance so far (syllable indices).
     pub best_words: Vec<Vec<Vec<u32>>>,
     /// This step's utterance recognised with LM_{t−1} (syllable indices).
     pub recognized: Vec<u32>,
+    /// The max-weight particle's answer to each of the session's test utterances after
+    /// this step ([`crate::concepts::locate`]; `None`: no position distribution yet).
+    pub answers: Vec<Option<[f64; 2]>>,
     /// Wall time since the start of learning (s).
     pub seconds: f64,
 }
@@ -92,10 +126,23 @@ pub struct Learned {
     pub path: Vec<(usize, Pose2)>,
     /// Its map.
     pub map: OccupancyMap,
+    /// The max-weight particle at the steps of [`EngineParams::snapshots`].
+    pub snapshots: Vec<Snapshot>,
     /// Resamplings of the filter.
     pub resamplings: usize,
     /// Wall time (s).
     pub seconds: f64,
+}
+
+/// The max-weight particle after one teaching step.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// The teaching step.
+    pub step: usize,
+    /// Its learner.
+    pub learner: Learner,
+    /// Its map.
+    pub map: OccupancyMap,
 }
 
 /// Why learning failed.

@@ -3,7 +3,8 @@
 
 use super::learner::{Learner, StepStreams, Teaching};
 use super::method::Method;
-use super::{EngineError, EngineParams, Learned, StepRecord};
+use super::{EngineError, EngineParams, Learned, Snapshot, StepRecord};
+use crate::concepts::Image;
 use crate::lexicon::{best_lattice, OnlineSegmenter};
 use crate::math::Pose2;
 use crate::session::{Observation, Session};
@@ -27,6 +28,7 @@ pub fn learn_online(
     let mut learners = vec![Learner::new(OnlineSegmenter::new(params.lexicon)); particles];
     let mut update_frames = Vec::new();
     let mut steps = Vec::new();
+    let mut snapshots = Vec::new();
     let total = session.observations.len();
     for (k, observation) in session.observations.iter().enumerate() {
         let teaching = observation.teaching.is_some();
@@ -35,7 +37,21 @@ pub fn learn_online(
             filter.update(observation.odometry, &observation.ranges)?;
             update_frames.push(observation.frame);
             if teaching {
-                let record = teach(&mut filter, &mut learners, observation, method, params)?;
+                let record = teach(
+                    &mut filter,
+                    &mut learners,
+                    observation,
+                    &session.queries,
+                    method,
+                    params,
+                )?;
+                if params.snapshots.contains(&record.step) {
+                    snapshots.push(Snapshot {
+                        step: record.step,
+                        learner: learners[record.best].clone(),
+                        map: filter.particles()[record.best].map.clone(),
+                    });
+                }
                 steps.push(StepRecord {
                     seconds: started.elapsed().as_secs_f64(),
                     ..record
@@ -66,6 +82,7 @@ pub fn learn_online(
         best,
         path,
         map,
+        snapshots,
         resamplings: filter.stats().resamplings,
         seconds: started.elapsed().as_secs_f64(),
     })
@@ -78,6 +95,7 @@ fn teach(
     filter: &mut ParticleFilter,
     learners: &mut [Learner],
     observation: &Observation,
+    queries: &[Lattice],
     method: Method,
     params: &EngineParams,
 ) -> Result<StepRecord, EngineError> {
@@ -95,6 +113,12 @@ fn teach(
         Lattice::from_sequence(&t.lattice.best_path())?
     });
     let step = t.step;
+    let image: Image = if features.images {
+        t.image.as_slice().into()
+    } else {
+        Image::from([])
+    };
+    let concept_params = params.concepts_for(method);
     let poses: Vec<Pose2> = filter.particles().iter().map(|p| p.pose).collect();
     let count = learners.len();
     let factors: Vec<f64> = learners
@@ -106,10 +130,16 @@ fn teach(
             let teaching = Teaching {
                 position: [pose.x, pose.y],
                 utterance: utterance.clone(),
-                image: &t.image,
+                image: &image,
             };
             learner
-                .teach(teaching, features, &params.concepts, &mut streams)
+                .teach(
+                    teaching,
+                    features,
+                    &concept_params,
+                    params.rejuvenation_lag,
+                    &mut streams,
+                )
                 .map(|w| Learner::log_factor(&w, features))
         })
         .collect::<Result<_, _>>()?;
@@ -120,6 +150,7 @@ fn teach(
         frame: observation.frame,
         weights: filter.weights(),
         best,
+        pose: filter.particles()[best].pose,
         labels: learners
             .iter()
             .map(|l| l.concepts.assignments.clone())
@@ -128,6 +159,13 @@ fn teach(
             .map(|u| learners[best].segmenter.words(u))
             .collect(),
         recognized,
+        answers: learners[best].answer(
+            queries,
+            params.lexicon.scales,
+            &concept_params,
+            params.seed,
+            step,
+        ),
         seconds: 0.0,
     })
 }

@@ -8,7 +8,7 @@
 
 use super::ate::ate_rmse;
 use super::clustering::{ari, ear, nmi};
-use super::place_recognition::place_recognition_rate;
+use super::place_recognition::{answers, recognition_rates, recognition_rates_of};
 use super::segmentation::{phoneme_accuracy, word_scores, WordScores};
 use crate::concepts::ConceptParams;
 use crate::engine::{Learned, Method};
@@ -145,9 +145,33 @@ pub struct StepScores {
     pub par_recognized: Option<f64>,
     /// PAR of this step's acoustic 1-best path.
     pub par_heard: f64,
+    /// PRR of the max-weight particle over the names in use at this step.
+    pub prr: Option<f64>,
+    /// Fraction of retired names still answered with their old place.
+    pub prr_retired: Option<f64>,
+    /// ATE RMSE (m, after SE(2) alignment) of the online pose estimates at the teaching
+    /// events so far (each the max-weight particle's pose at its event).
+    pub ate_online: f64,
+    /// Concepts L and position distributions K of the max-weight particle.
+    pub counts: [usize; 2],
+    /// Distinct names and places taught so far (the true L and K).
+    pub true_counts: [usize; 2],
     /// Wall time of learning so far (s).
     pub seconds: f64,
 }
+
+/// How fast the names given at one rename step were learned.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Recovery {
+    /// The step the names changed.
+    pub step: usize,
+    /// Steps after it until PRR over the renamed places' new names first reached
+    /// [`RECOVERED`] (`None`: never, in this session).
+    pub steps_needed: Option<usize>,
+}
+
+/// The PRR over renamed places that counts as recovered.
+pub const RECOVERED: f64 = 0.8;
 
 /// The final scorecard of one method on one session.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -160,6 +184,13 @@ pub struct Scorecard {
     pub mean: ConceptScores,
     /// PRR of the max-weight particle.
     pub prr: f64,
+    /// Its fraction of retired names still answered with their old place (`None`: no
+    /// renames).
+    #[serde(default)]
+    pub prr_retired: Option<f64>,
+    /// Per rename step, how fast the new names were learned.
+    #[serde(default)]
+    pub recovery: Vec<Recovery>,
     /// Weighted mean PRR over particles.
     pub prr_mean: f64,
     /// Final segmentation scores (max-weight particle).
@@ -185,6 +216,9 @@ pub fn score_learning(
     seed: u64,
 ) -> (Scorecard, Vec<StepScores>) {
     let (tc, ti) = truth_labels(session);
+    let distinct_so_far = |truth: &[usize], n: usize| distinct(&truth[..n]);
+    let truth_poses: Vec<Pose2> = session.truth.events.iter().map(|e| e.pose).collect();
+    let (mut online, mut truth_at): (Vec<Pose2>, Vec<Pose2>) = (Vec::new(), Vec::new());
     let teachings: Vec<_> = session.teachings().collect();
     let truths = &session.truth.utterances;
     let steps: Vec<StepScores> = learned
@@ -203,8 +237,25 @@ pub fn score_learning(
             // segmentations are exactly the words its model holds customers of.
             let types: std::collections::HashSet<&[u32]> =
                 r.best_words.iter().flatten().map(Vec::as_slice).collect();
+            let rates = recognition_rates(session, r.step, &r.answers);
+            if let Some(&truth) = truth_poses.get(r.step - 1) {
+                online.push(r.pose);
+                truth_at.push(truth);
+            }
+            let ate_online = ate_rmse(&online, &truth_at);
+            let best = &r.labels[r.best];
+            let ls: Vec<usize> = best.iter().map(|z| z.0).collect();
+            let ks: Vec<usize> = best.iter().map(|z| z.1).collect();
             StepScores {
                 step: r.step,
+                prr: rates.current,
+                prr_retired: rates.retired,
+                ate_online,
+                counts: [distinct(&ls), distinct(&ks)],
+                true_counts: [
+                    distinct_so_far(&tc, best.len()),
+                    distinct_so_far(&ti, best.len()),
+                ],
                 best: per[r.best],
                 mean: ConceptScores::mean(&per, &r.weights),
                 words: word_scores(t, &r.best_words, truths, &|w| types.contains(w)),
@@ -215,21 +266,24 @@ pub fn score_learning(
             }
         })
         .collect();
-    let prrs: Vec<f64> = learned
+    let last_step = session.meta.steps;
+    let final_answers: Vec<Vec<Option<[f64; 2]>>> = learned
         .learners
         .iter()
         .enumerate()
         .map(|(i, l)| {
             let mut rng = stream(seed, Channel::Evaluation, i as u64);
-            place_recognition_rate(
-                session,
-                l.segmenter.model(),
-                &l.concepts,
-                scales,
-                params,
-                &mut rng,
-            )
+            let model = l.segmenter.model();
+            answers(session, model, &l.concepts, scales, params, &mut rng)
         })
+        .collect();
+    let final_rates: Vec<_> = final_answers
+        .iter()
+        .map(|a| recognition_rates(session, last_step, a))
+        .collect();
+    let prrs: Vec<f64> = final_rates
+        .iter()
+        .map(|r| r.current.unwrap_or(0.0))
         .collect();
     let total: f64 = learned.weights.iter().sum();
     let prr_mean = prrs
@@ -264,6 +318,8 @@ pub fn score_learning(
             &learned.weights,
         ),
         prr: prrs[learned.best],
+        prr_retired: final_rates[learned.best].retired,
+        recovery: recoveries(session, learned),
         prr_mean,
         words: last
             .map(|s| s.words)
@@ -280,4 +336,36 @@ pub fn score_learning(
         seconds: learned.seconds,
     };
     (card, steps)
+}
+
+/// Per rename step s, the first step t ≥ s at which the max-weight particle's PRR over
+/// the queries of the names given at s (the places renamed then) reaches [`RECOVERED`];
+/// the steps needed are t − s.
+fn recoveries(session: &Session, learned: &Learned) -> Vec<Recovery> {
+    let mut rename_steps: Vec<usize> = session
+        .truth
+        .queries
+        .iter()
+        .filter_map(|q| q.held.map(|h| h[0]))
+        .filter(|&s| s > 1)
+        .collect();
+    rename_steps.sort_unstable();
+    rename_steps.dedup();
+    rename_steps
+        .into_iter()
+        .map(|step| {
+            let renamed = |q: usize| session.truth.queries[q].held.is_some_and(|h| h[0] == step);
+            let steps_needed = learned
+                .steps
+                .iter()
+                .filter(|r| r.step >= step)
+                .find(|r| {
+                    recognition_rates_of(session, r.step, &r.answers, &renamed)
+                        .current
+                        .is_some_and(|p| p >= RECOVERED)
+                })
+                .map(|r| r.step - step);
+            Recovery { step, steps_needed }
+        })
+        .collect()
 }

@@ -81,6 +81,11 @@ impl OnlineSegmenter {
         &self.model
     }
 
+    /// The first utterance of the window: only it and later ones may change their words.
+    pub fn window_start(&self) -> usize {
+        self.segmentations.len() - self.window.len()
+    }
+
     /// Word ids of every utterance so far, in order.
     pub fn segmentations(&self) -> &[Vec<u32>] {
         &self.segmentations

@@ -68,25 +68,52 @@ impl Canvas {
 
     /// A line `width` pixels thick from `a` to `b`.
     pub fn line(&mut self, a: [f64; 2], b: [f64; 2], c: Rgb, width: f64) {
+        let r = (width / 2.0).max(0.5);
+        // Only the part inside the canvas is stepped along (Liang–Barsky clipping), so a
+        // segment reaching far off the canvas costs no more than one across it.
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        let size = [self.width as f64, self.height as f64];
+        for axis in 0..2 {
+            let (p, d) = (a[axis], b[axis] - a[axis]);
+            let (lo, hi) = (-r - 1.0, size[axis] + r + 1.0);
+            if !(p.is_finite() && d.is_finite()) {
+                return;
+            }
+            if d == 0.0 {
+                if p < lo || p > hi {
+                    return;
+                }
+                continue;
+            }
+            let (u, v) = ((lo - p) / d, (hi - p) / d);
+            t0 = t0.max(u.min(v));
+            t1 = t1.min(u.max(v));
+        }
+        if t0 > t1 {
+            return;
+        }
+        let (a, b) = (at_between(a, b, t0), at_between(a, b, t1));
         let length = (b[0] - a[0]).hypot(b[1] - a[1]);
         let steps = (length * 2.0).ceil().max(1.0) as usize;
-        let r = (width / 2.0).max(0.5);
         for k in 0..=steps {
             let t = k as f64 / steps as f64;
-            let (x, y) = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]));
-            self.disc([x, y], r, c);
+            self.disc(at_between(a, b, t), r, c);
         }
     }
 
-    /// A filled disc.
+    /// A filled disc (nothing if its centre is not finite).
     pub fn disc(&mut self, center: [f64; 2], radius: f64, c: Rgb) {
+        if !(center[0].is_finite() && center[1].is_finite() && radius.is_finite()) {
+            return;
+        }
+        let clip = |v: f64, n: usize| v.clamp(-1.0, n as f64) as i64;
         let (x0, x1) = (
-            (center[0] - radius).floor() as i64,
-            (center[0] + radius).ceil() as i64,
+            clip((center[0] - radius).floor(), self.width),
+            clip((center[0] + radius).ceil(), self.width),
         );
         let (y0, y1) = (
-            (center[1] - radius).floor() as i64,
-            (center[1] + radius).ceil() as i64,
+            clip((center[1] - radius).floor(), self.height),
+            clip((center[1] + radius).ceil(), self.height),
         );
         for y in y0..=y1 {
             for x in x0..=x1 {
@@ -140,5 +167,27 @@ impl Canvas {
             .to_png()
             .map_err(|e| FileError::io(path, std::io::Error::other(e)))?;
         write_atomic(path, &bytes)
+    }
+}
+
+fn at_between(a: [f64; 2], b: [f64; 2], t: f64) -> [f64; 2] {
+    [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lines_far_off_the_canvas_are_clipped_and_non_finite_ones_skipped() {
+        let mut c = Canvas::new(20, 10, [255; 3]);
+        // From inside to a point 10¹² pixels away: only the visible part is drawn.
+        c.line([5.5, 5.5], [1e12, 5.5], [0; 3], 1.0);
+        assert_eq!(c.pixel(15, 5), [0; 3]);
+        assert_eq!(c.pixel(2, 5), [255; 3]);
+        c.line([0.0, 0.0], [f64::INFINITY, 3.0], [9; 3], 1.0);
+        c.line([f64::NAN, 0.0], [3.0, 3.0], [9; 3], 1.0);
+        c.disc([f64::INFINITY, 1.0], 3.0, [9; 3]);
+        assert!((0..20).all(|x| (0..10).all(|y| c.pixel(x, y) != [9; 3])));
     }
 }

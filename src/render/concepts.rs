@@ -83,7 +83,9 @@ pub fn render_concepts(
             .map(|(l, _)| l)
     };
     for (k, p) in estimates.positions.iter().enumerate() {
-        let l = owner(k);
+        // A distribution no concept uses any more (its events were moved) is not drawn.
+        let Some(l) = owner(k) else { continue };
+        let l = Some(l);
         let colour = l.map_or(TEXT, concept_colour);
         let points: Vec<[f64; 2]> = ellipse(p.mean, p.covariance, 72)
             .into_iter()

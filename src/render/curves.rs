@@ -3,7 +3,7 @@
 
 use super::canvas::{Canvas, Rgb};
 use super::world::PALETTE;
-use crate::report::Curve;
+use crate::report::{Curve, CurvePoint};
 
 const PANEL: [i64; 2] = [320, 230];
 /// Plot area inside a panel: left, top, right, bottom margins.
@@ -13,15 +13,21 @@ const GRID: Rgb = [225, 225, 225];
 const TEXT: Rgb = [0, 0, 0];
 
 /// The panels: title, index into [`crate::report::CURVE_METRICS`], fixed y range (or
-/// `None` to fit the data).
-const PANELS: [(&str, usize, Option<[f64; 2]>); 6] = [
-    ("NMI(C)", 0, Some([0.0, 1.0])),
-    ("NMI(i)", 1, Some([0.0, 1.0])),
-    ("EAR(L)", 4, Some([0.0, 1.0])),
-    ("EAR(K)", 5, Some([0.0, 1.0])),
-    ("segmented words", 6, None),
-    ("names discovered", 7, None),
+/// `None` to fit the data), and the metrics drawn as grey reference lines (the truth,
+/// the same for every method: taken from the first curve).
+type Panel = (&'static str, usize, Option<[f64; 2]>, &'static [usize]);
+const PANELS: [Panel; 9] = [
+    ("NMI(C)", 0, Some([0.0, 1.0]), &[]),
+    ("NMI(i)", 1, Some([0.0, 1.0]), &[]),
+    ("EAR(L)", 4, Some([0.0, 1.0]), &[]),
+    ("EAR(K)", 5, Some([0.0, 1.0]), &[]),
+    ("PRR", 8, Some([0.0, 1.0]), &[]),
+    ("PRR of retired names", 9, Some([0.0, 1.0]), &[]),
+    ("words (grey: morphemes, phrases)", 6, None, &[11, 12]),
+    ("names discovered", 7, None, &[]),
+    ("online ATE (m)", 10, None, &[]),
 ];
+const REFERENCE: Rgb = [150, 150, 150];
 
 /// The colour of the `i`-th method.
 pub fn method_colour(i: usize) -> Rgb {
@@ -43,7 +49,7 @@ pub fn render_curves(curves: &[Curve]) -> Canvas {
         .max()
         .unwrap_or(1)
         .max(1);
-    for (p, &(title, metric, range)) in PANELS.iter().enumerate() {
+    for (p, &(title, metric, range, references)) in PANELS.iter().enumerate() {
         let origin = [
             (p % columns) as i64 * PANEL[0],
             (p / columns) as i64 * PANEL[1],
@@ -51,9 +57,19 @@ pub fn render_curves(curves: &[Curve]) -> Canvas {
         let [y_min, y_max] = range.unwrap_or_else(|| {
             let top = curves
                 .iter()
-                .flat_map(|cu| cu.values.iter().map(|v| v.2[metric].0 + v.2[metric].1))
-                .fold(1.0f64, f64::max);
-            [0.0, (top * 1.1).ceil()]
+                .flat_map(|cu| cu.values.iter())
+                .flat_map(|v| {
+                    std::iter::once(metric)
+                        .chain(references.iter().copied())
+                        .map(|m| v.2[m].0 + v.2[m].1)
+                })
+                .filter(|v| v.is_finite())
+                .fold(0.0f64, f64::max);
+            if top <= 1.0 {
+                [0.0, (top * 1.1).max(0.01)]
+            } else {
+                [0.0, (top * 1.1).ceil()]
+            }
         });
         let (x0, y0) = (origin[0] + INSET[0], origin[1] + INSET[1]);
         let (x1, y1) = (
@@ -85,9 +101,22 @@ pub fn render_curves(curves: &[Curve]) -> Canvas {
             c.text(a[0] as i64 - 4, y1 + 6, &s.to_string(), AXIS, 1);
         }
         c.text(x0, origin[1] + 8, title, TEXT, 1);
+        for &m in references {
+            let line = curves.first().map_or(&[][..], |cu| cu.values.as_slice());
+            for w in line.windows(2) {
+                c.line(
+                    px(w[0].0 as f64, w[0].2[m].0),
+                    px(w[1].0 as f64, w[1].2[m].0),
+                    REFERENCE,
+                    1.0,
+                );
+            }
+        }
         for (i, cu) in curves.iter().enumerate() {
             let colour = method_colour(i);
-            for v in &cu.values {
+            // Steps where no trial defines the metric (NaN) are left out.
+            let defined = |v: &&CurvePoint| v.2[metric].0.is_finite();
+            for v in cu.values.iter().filter(defined) {
                 let (mean, sd) = v.2[metric];
                 let (lo, hi) = (px(v.0 as f64, mean - sd), px(v.0 as f64, mean + sd));
                 c.fill_rect(
@@ -100,6 +129,9 @@ pub fn render_curves(curves: &[Curve]) -> Canvas {
                 );
             }
             for w in cu.values.windows(2) {
+                if !(defined(&&w[0]) && defined(&&w[1])) {
+                    continue;
+                }
                 c.line(
                     px(w[0].0 as f64, w[0].2[metric].0),
                     px(w[1].0 as f64, w[1].2[metric].0),
@@ -107,7 +139,13 @@ pub fn render_curves(curves: &[Curve]) -> Canvas {
                     2.0,
                 );
             }
-            if let [only] = cu.values.as_slice() {
+            if let [only] = cu
+                .values
+                .as_slice()
+                .iter()
+                .filter(defined)
+                .collect::<Vec<_>>()[..]
+            {
                 // A batch method has one point, at the end.
                 c.disc(px(only.0 as f64, only.2[metric].0), 4.0, colour);
             }
@@ -125,12 +163,11 @@ pub fn render_curves(curves: &[Curve]) -> Canvas {
 mod tests {
     use super::*;
     use crate::engine::Method;
-    use crate::report::CurvePoint;
 
     #[test]
     fn each_method_is_drawn_in_its_colour_at_its_mean() {
         let flat =
-            |v: f64| -> Vec<CurvePoint> { (1..=20).map(|s| (s, 3, [(v, 0.0); 8])).collect() };
+            |v: f64| -> Vec<CurvePoint> { (1..=20).map(|s| (s, 3, [(v, 0.0); 13])).collect() };
         let curves = vec![
             Curve {
                 method: Method::A,
@@ -144,7 +181,7 @@ mod tests {
         let c = render_curves(&curves);
         assert_eq!(
             [c.width(), c.height()],
-            [3 * PANEL[0] as usize, 2 * PANEL[1] as usize]
+            [3 * PANEL[0] as usize, 3 * PANEL[1] as usize]
         );
         // In the NMI(C) panel, at step 10, the lines sit at 0.8 and 0.3 of the plot height.
         let (x0, y0) = (INSET[0] as f64, INSET[1] as f64);

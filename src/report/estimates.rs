@@ -119,10 +119,11 @@ mod tests {
                 &Event {
                     position: *x,
                     words: w,
-                    image: f,
+                    image: &crate::concepts::Image::from(f.as_slice()),
                 },
                 0,
                 0,
+                None,
             );
         }
         let p = ConceptParams::default();

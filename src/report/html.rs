@@ -15,6 +15,8 @@ pub struct MethodReport<'a> {
     pub card: &'a Scorecard,
     /// Its `map.png`.
     pub map_png: Vec<u8>,
+    /// The same picture at chosen teaching steps: `(step, PNG)`.
+    pub snapshots: Vec<(usize, Vec<u8>)>,
     /// Per teaching step, the segmented words (romaji).
     pub words: Vec<Vec<String>>,
     /// Per teaching step, `(C_t, i_t)`.
@@ -105,6 +107,18 @@ pub fn html_report(session: &Session, methods: &[MethodReport]) -> String {
              <th>segmented</th><th>C, i</th></tr>",
             base64(&r.map_png)
         );
+        if !r.snapshots.is_empty() {
+            h.push_str("<p>");
+            for (step, png) in &r.snapshots {
+                let _ = write!(
+                    h,
+                    "<figure style=\"display:inline-block\"><img alt=\"method {name} at step {step}\" \
+                     width=\"400\" src=\"data:image/png;base64,{}\"><figcaption>step {step}</figcaption></figure>",
+                    base64(png)
+                );
+            }
+            h.push_str("</p>");
+        }
         for (t, e) in session.truth.events.iter().enumerate() {
             let said = truths
                 .get(t)

@@ -141,9 +141,8 @@ impl ModelFile {
 
     /// The concept state, with the word ids of [`ModelFile::language_model`].
     pub fn concept_state(&self) -> ConceptState {
-        let mut state = ConceptState {
-            concepts: self
-                .concepts
+        ConceptState::from_counts(
+            self.concepts
                 .iter()
                 .map(|c| Concept {
                     n: c.n,
@@ -154,18 +153,12 @@ impl ModelFile {
                         .collect(),
                     image: c.image.clone(),
                     positions: c.positions.iter().copied().collect(),
+                    members: Vec::new(),
                 })
                 .collect(),
-            positions: self.positions.clone(),
-            assignments: self.assignments.clone(),
-            all_words: DetHashMap::default(),
-        };
-        for c in &state.concepts {
-            for (&w, &n) in &c.words {
-                *state.all_words.entry(w).or_default() += n;
-            }
-        }
-        state
+            self.positions.clone(),
+            self.assignments.clone(),
+        )
     }
 
     /// A language model over the lexicon with its unigram frequencies; lexicon entry `i`

@@ -32,16 +32,31 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
     (m, var.sqrt())
 }
 
-/// The scorecard values aggregated, with their column names.
-fn card_values(c: &Scorecard) -> Vec<(&'static str, f64)> {
+/// The scorecard values aggregated, with their column names; with `renames`, also the
+/// retired-name rate and the steps needed to recover after a rename (a rename never
+/// recovered from counts as the steps left in the session).
+fn card_values(c: &Scorecard, renames: bool, steps: usize) -> Vec<(&'static str, f64)> {
     let mut v: Vec<(&'static str, f64)> = ConceptScores::NAMES
         .iter()
         .copied()
         .zip(c.best.values())
         .collect();
+    v.extend([("PRR", c.prr), ("PRR mean", c.prr_mean)]);
+    if renames {
+        let needed: Vec<f64> = c
+            .recovery
+            .iter()
+            .map(|r| r.steps_needed.unwrap_or(steps + 1 - r.step) as f64)
+            .collect();
+        v.extend([
+            ("PRR retired", c.prr_retired.unwrap_or(f64::NAN)),
+            (
+                "recovery",
+                needed.iter().sum::<f64>() / needed.len().max(1) as f64,
+            ),
+        ]);
+    }
     v.extend([
-        ("PRR", c.prr),
-        ("PRR mean", c.prr_mean),
         ("words", c.words.words as f64),
         ("names", c.words.names_found as f64),
         ("token F", c.words.token.f),
@@ -71,7 +86,13 @@ pub fn sweep_table(trials: &[TrialResult]) -> String {
     let Some(first) = trials.iter().flat_map(|t| &t.methods).next() else {
         return "no trials\n".to_string();
     };
-    let names: Vec<&str> = card_values(&first.0).iter().map(|v| v.0).collect();
+    let renames = trials
+        .iter()
+        .flat_map(|t| &t.methods)
+        .any(|(c, _)| !c.recovery.is_empty() || c.prr_retired.is_some());
+    let steps = first.1.last().map_or(0, |s| s.step);
+    let values = |c: &Scorecard| card_values(c, renames, steps);
+    let names: Vec<&str> = values(&first.0).iter().map(|v| v.0).collect();
     let _ = write!(out, "{:<15} {:>3}", "method", "n");
     for n in &names {
         let _ = write!(out, " {n:>13}");
@@ -86,7 +107,7 @@ pub fn sweep_table(trials: &[TrialResult]) -> String {
             .collect();
         let _ = write!(out, "{:<15} {:>3}", m.name(), cards.len());
         for (i, _) in names.iter().enumerate() {
-            let v: Vec<f64> = cards.iter().map(|c| card_values(c)[i].1).collect();
+            let v: Vec<f64> = cards.iter().map(|c| values(c)[i].1).collect();
             let (mean, sd) = mean_sd(&v);
             let _ = write!(out, " {:>13}", format!("{mean:.3}±{sd:.3}"));
         }
@@ -96,7 +117,7 @@ pub fn sweep_table(trials: &[TrialResult]) -> String {
 }
 
 /// Names of the curve metrics, in [`Curve::values`] order.
-pub const CURVE_METRICS: [&str; 8] = [
+pub const CURVE_METRICS: [&str; 13] = [
     "nmi_c",
     "nmi_i",
     "ari_c",
@@ -105,11 +126,36 @@ pub const CURVE_METRICS: [&str; 8] = [
     "ear_k",
     "words",
     "names_found",
+    "prr",
+    "prr_retired",
+    "ate_online",
+    "morphemes",
+    "phrase_words",
 ];
 
+/// The curve metrics of one step (`None`: not defined at this step).
+fn curve_values(s: &StepScores) -> [Option<f64>; CURVE_METRICS.len()] {
+    let [nmi_c, nmi_i, ari_c, ari_i, ear_l, ear_k] = s.best.values();
+    [
+        Some(nmi_c),
+        Some(nmi_i),
+        Some(ari_c),
+        Some(ari_i),
+        Some(ear_l),
+        Some(ear_k),
+        Some(s.words.words as f64),
+        Some(s.words.names_found as f64),
+        s.prr,
+        s.prr_retired,
+        Some(s.ate_online),
+        Some(s.words.morphemes as f64),
+        Some(s.words.phrase_words as f64),
+    ]
+}
+
 /// One step of a curve: the step, the number of trials, and `(mean, sd)` of each metric
-/// of [`CURVE_METRICS`].
-pub type CurvePoint = (usize, usize, [(f64, f64); 8]);
+/// of [`CURVE_METRICS`] (NaN where no trial defines it).
+pub type CurvePoint = (usize, usize, [(f64, f64); CURVE_METRICS.len()]);
 
 /// One method's learning curves over trials.
 #[derive(Debug, Clone, PartialEq)]
@@ -136,15 +182,13 @@ pub fn sweep_curves(trials: &[TrialResult]) -> Vec<Curve> {
             let values = (0..steps)
                 .map(|k| {
                     let at: Vec<&StepScores> = runs.iter().filter_map(|r| r.get(k)).collect();
-                    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); 8];
+                    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); CURVE_METRICS.len()];
                     for s in &at {
-                        for (c, v) in columns.iter_mut().zip(s.best.values()) {
-                            c.push(v);
+                        for (c, v) in columns.iter_mut().zip(curve_values(s)) {
+                            c.extend(v);
                         }
-                        columns[6].push(s.words.words as f64);
-                        columns[7].push(s.words.names_found as f64);
                     }
-                    let mut stats = [(0.0, 0.0); 8];
+                    let mut stats = [(0.0, 0.0); CURVE_METRICS.len()];
                     for (slot, c) in stats.iter_mut().zip(&columns) {
                         *slot = mean_sd(c);
                     }

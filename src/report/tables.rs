@@ -1,7 +1,7 @@
 //! The scorecard (the paper's Table II plus PRR, segmentation, ATE and time) and the
 //! per-step learning curves.
 
-use crate::eval::learning::{ConceptScores, Scorecard, StepScores};
+use crate::eval::learning::{ConceptScores, Scorecard, StepScores, RECOVERED};
 use std::fmt::Write as _;
 
 /// The scorecard as an aligned text table, one row per method (max-weight particle).
@@ -12,8 +12,8 @@ pub fn scorecard_table(cards: &[Scorecard]) -> String {
     }
     let _ = writeln!(
         out,
-        " {:>5} {:>5} {:>12} {:>5} {:>6} {:>6} {:>6}",
-        "PRR", "PRRm", "words/phrase", "names", "PAR", "ATE m", "time s"
+        " {:>5} {:>5} {:>5} {:>12} {:>5} {:>6} {:>6} {:>6}",
+        "PRR", "PRRm", "PRRr", "words/phrase", "names", "PAR", "ATE m", "time s"
     );
     for c in cards {
         let _ = write!(out, "{:<15}", c.method.name());
@@ -22,9 +22,11 @@ pub fn scorecard_table(cards: &[Scorecard]) -> String {
         }
         let _ = writeln!(
             out,
-            " {:>5.2} {:>5.2} {:>12} {:>5} {:>6} {:>6.3} {:>6.1}",
+            " {:>5.2} {:>5.2} {:>5} {:>12} {:>5} {:>6} {:>6.3} {:>6.1}",
             c.prr,
             c.prr_mean,
+            c.prr_retired
+                .map_or_else(|| "-".to_string(), |p| format!("{p:.2}")),
             format!("{}/{}", c.words.words, c.words.phrase_words),
             format!("{}/{}", c.words.names_found, c.words.names_taught),
             c.par_recognized
@@ -32,6 +34,21 @@ pub fn scorecard_table(cards: &[Scorecard]) -> String {
             c.ate,
             c.seconds
         );
+    }
+    for c in cards.iter().filter(|c| !c.recovery.is_empty()) {
+        let _ = write!(
+            out,
+            "{}: PRR of renamed places ≥ {}",
+            c.method.name(),
+            RECOVERED
+        );
+        for r in &c.recovery {
+            let _ = match r.steps_needed {
+                Some(n) => write!(out, "; renamed at step {}: {n} steps later", r.step),
+                None => write!(out, "; renamed at step {}: not by the end", r.step),
+            };
+        }
+        out.push('\n');
     }
     out
 }
@@ -46,7 +63,7 @@ pub fn steps_csv(steps: &[StepScores]) -> String {
     out.push_str(&column("best").join(","));
     out.push(',');
     out.push_str(&column("mean").join(","));
-    out.push_str(",words,morphemes,phrase_words,token_f,names_found,names_taught,name_par,par_heard,par_recognized,seconds\n");
+    out.push_str(",words,morphemes,phrase_words,token_f,names_found,names_taught,name_par,par_heard,par_recognized,prr,prr_retired,concepts,positions,true_concepts,true_positions,seconds\n");
     for s in steps {
         let w = &s.words;
         let _ = write!(out, "{}", s.step);
@@ -55,7 +72,7 @@ pub fn steps_csv(steps: &[StepScores]) -> String {
         }
         let _ = writeln!(
             out,
-            ",{},{},{},{:.6},{},{},{:.6},{:.6},{},{:.3}",
+            ",{},{},{},{:.6},{},{},{:.6},{:.6},{},{},{},{},{},{},{},{:.3}",
             w.words,
             w.morphemes,
             w.phrase_words,
@@ -64,10 +81,20 @@ pub fn steps_csv(steps: &[StepScores]) -> String {
             w.names_taught,
             w.name_par,
             s.par_heard,
-            s.par_recognized
-                .map_or_else(String::new, |p| format!("{p:.6}")),
+            optional(s.par_recognized),
+            optional(s.prr),
+            optional(s.prr_retired),
+            s.counts[0],
+            s.counts[1],
+            s.true_counts[0],
+            s.true_counts[1],
             s.seconds
         );
     }
     out
+}
+
+/// A CSV field: the value, or empty.
+fn optional(v: Option<f64>) -> String {
+    v.map_or_else(String::new, |p| format!("{p:.6}"))
 }

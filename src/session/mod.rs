@@ -145,6 +145,10 @@ pub struct UtteranceTruth {
     pub name: String,
     /// The carrier phrase template.
     pub phrase: String,
+    /// Test utterances: the first and last teaching step at which the place bears this
+    /// name (a place renamed at step s has one query per name it held).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub held: Option<[usize; 2]>,
     /// Syllables, morphemes, phrase segmentation and the name's span.
     #[serde(flatten)]
     pub spoken: Spoken,

@@ -30,6 +30,22 @@ pub const FILES: &[(&str, &str)] = &[
         "scenarios/sparse-lidar.toml",
         include_str!("../../scenarios/sparse-lidar.toml"),
     ),
+    (
+        "scenarios/rename.toml",
+        include_str!("../../scenarios/rename.toml"),
+    ),
+    (
+        "scenarios/swap.toml",
+        include_str!("../../scenarios/swap.toml"),
+    ),
+    (
+        "scenarios/new-room.toml",
+        include_str!("../../scenarios/new-room.toml"),
+    ),
+    (
+        "scenarios/long.toml",
+        include_str!("../../scenarios/long.toml"),
+    ),
 ];
 
 /// The shipped file at `path` (e.g. `worlds/office.toml`).

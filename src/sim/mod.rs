@@ -30,11 +30,11 @@ pub use odometry::{integrate_odometry, noisy_motion};
 pub use planner::{plan_path, reachable};
 pub use raster::{occupancy, FreeSpace, Terrain, GOAL_INSET, RASTER_RESOLUTION};
 pub use scenario::{
-    LidarConfig, OdometryConfig, Rename, RobotConfig, Scenario, SpeechConfig, Tour, VisionConfig,
-    BALANCED, DEFAULT_SCENARIO,
+    LidarConfig, OdometryConfig, Phase, Rename, RobotConfig, Scenario, SpeechConfig, Tour,
+    VisionConfig, BALANCED, DEFAULT_SCENARIO,
 };
 pub use scene::Scene;
-pub use simulate::{plan_tour, simulate, utterance, Leg, Progress};
+pub use simulate::{plan_tour, simulate, utterance, Leg, Occasion, Progress};
 pub use vision::{multinomial, prototype, view};
 pub use world::{Place, World, DEFAULT_WALL_THICKNESS};
 

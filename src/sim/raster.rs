@@ -8,11 +8,13 @@ use crate::grid::{distance_transform, Grid, GridGeometry};
 pub const RASTER_RESOLUTION: f64 = 0.05;
 
 /// Cells of `world.bounds` at `resolution`; a cell is occupied iff its square shares
-/// interior points with a wall or box.
-pub fn occupancy(world: &World, resolution: f64) -> Grid<bool> {
+/// interior points with a wall or box standing in `layout` (per obstacle, whether it
+/// stands).
+pub fn occupancy(world: &World, layout: &[bool], resolution: f64) -> Grid<bool> {
     let geometry = GridGeometry::covering(world.bounds.min, world.bounds.max, resolution);
     let mut grid = Grid::filled(geometry, false);
-    for obstacle in &world.obstacles {
+    let standing = world.obstacles.iter().zip(layout).filter(|(_, &on)| on);
+    for (obstacle, _) in standing {
         let corners = obstacle.corners();
         let lo = corners
             .iter()
@@ -105,52 +107,39 @@ pub struct Terrain {
     /// Where the robot's centre may go.
     pub free: FreeSpace,
     /// Per place, the centres of the free cells inside its rectangle (inset by
-    /// [`GOAL_INSET`]) that are reachable from the start.
+    /// [`GOAL_INSET`]) that are reachable from `from`; empty if it cannot be reached.
     pub goals: Vec<Vec<[f64; 2]>>,
 }
 
 impl Terrain {
-    /// Rasterises `world` for `robot`; fails if the robot cannot stand at the start or
-    /// reach some place, with the error pointing into the world file.
+    /// Rasterises `world` with the obstacles standing in `layout` for `robot`, whose
+    /// centre is at `from`; `None` if the robot does not fit there.
     pub fn new(
         world: &World,
-        world_source: &crate::config::SourceFile,
+        layout: &[bool],
         robot: &crate::sim::RobotConfig,
-    ) -> Result<Self, crate::config::ConfigError> {
-        let occupancy = occupancy(world, RASTER_RESOLUTION);
+        from: [f64; 2],
+    ) -> Option<Self> {
+        let occupancy = occupancy(world, layout, RASTER_RESOLUTION);
         let free = FreeSpace::new(&occupancy, robot.radius + robot.margin);
-        let start = [world.start.x, world.start.y];
         let g = free.clearance.geometry;
-        if !g.cell_of(start).is_some_and(|(i, j)| free.is_free(i, j)) {
-            return Err(world_source.error(
-                "start.position",
-                format!(
-                    "a robot of radius {} m with margin {} m does not fit at the start",
-                    robot.radius, robot.margin
-                ),
-            ));
+        if !g.cell_of(from).is_some_and(|(i, j)| free.is_free(i, j)) {
+            return None;
         }
-        let reachable = super::planner::reachable(&free, start);
-        let mut goals = Vec::with_capacity(world.places.len());
-        for (k, place) in world.places.iter().enumerate() {
-            let inner = place.rect.inflated(-GOAL_INSET);
-            let cells: Vec<[f64; 2]> = (0..g.height)
-                .flat_map(|j| (0..g.width).map(move |i| (i, j)))
-                .filter(|&(i, j)| reachable[g.index(i, j)] && inner.contains(g.center_of(i, j)))
-                .map(|(i, j)| g.center_of(i, j))
-                .collect();
-            if cells.is_empty() {
-                return Err(world_source.error(
-                    &format!("places[{k}]"),
-                    format!(
-                        "place `{}` cannot be reached from the start by a robot of radius {} m with margin {} m",
-                        place.id, robot.radius, robot.margin
-                    ),
-                ));
-            }
-            goals.push(cells);
-        }
-        Ok(Self {
+        let reachable = super::planner::reachable(&free, from);
+        let goals = world
+            .places
+            .iter()
+            .map(|place| {
+                let inner = place.rect.inflated(-GOAL_INSET);
+                (0..g.height)
+                    .flat_map(|j| (0..g.width).map(move |i| (i, j)))
+                    .filter(|&(i, j)| reachable[g.index(i, j)] && inner.contains(g.center_of(i, j)))
+                    .map(|(i, j)| g.center_of(i, j))
+                    .collect()
+            })
+            .collect();
+        Some(Self {
             occupancy,
             free,
             goals,

@@ -3,7 +3,7 @@
 
 use super::embedded;
 use super::raster::Terrain;
-use super::world::{check_positive, World};
+use super::world::{check_positive, BoxFile, WallFile, World};
 use crate::config::{ConfigError, SourceFile};
 use crate::math::MotionNoise;
 use crate::speech::{parse_romaji, ChannelConfig, Phrase, DEFAULT_PHRASES};
@@ -32,6 +32,22 @@ struct ScenarioFile {
     speech: SpeechFile,
     #[serde(default)]
     rename: Vec<RenameFile>,
+    #[serde(default)]
+    walls: Vec<WallFile>,
+    #[serde(default)]
+    boxes: Vec<BoxFile>,
+    #[serde(default)]
+    change: Vec<ChangeFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ChangeFile {
+    step: usize,
+    #[serde(default)]
+    remove: Vec<String>,
+    #[serde(default)]
+    add: Vec<String>,
 }
 
 fn default_steps() -> usize {
@@ -267,6 +283,18 @@ pub struct Rename {
     pub name: String,
 }
 
+/// The world from one teaching step on: which walls and boxes stand, and the terrain
+/// they leave.
+#[derive(Debug, Clone)]
+pub struct Phase {
+    /// First teaching step (1-based) whose drive happens in this layout.
+    pub from_step: usize,
+    /// Per obstacle of the world, whether it stands.
+    pub layout: Vec<bool>,
+    /// The world rasterised with this layout.
+    pub terrain: Terrain,
+}
+
 /// A validated scenario with its world.
 #[derive(Debug, Clone)]
 pub struct Scenario {
@@ -298,8 +326,9 @@ pub struct Scenario {
     pub phrases: Vec<Phrase>,
     /// Name changes, sorted by step.
     pub renames: Vec<Rename>,
-    /// The world rasterised for this robot: occupancy, free space, goal cells.
-    pub terrain: Terrain,
+    /// The world's layouts over the session, by first step: one without `[[change]]`s,
+    /// then one more per step with a change. Each is rasterised for this robot.
+    pub phases: Vec<Phase>,
 }
 
 /// Path of the default scenario, which is embedded in the binary.
@@ -388,7 +417,24 @@ impl Scenario {
         }
         renames.sort_by_key(|r| r.step);
         let (speech, phrases) = validate_speech(src, &file.speech)?;
-        let terrain = Terrain::new(&world, &world_source, &file.robot)?;
+        let mut world = world;
+        world.add_obstacles(src, &file.walls, &file.boxes)?;
+        let phases = phases(src, &world_source, &world, &file)?;
+        if let Tour::Places(list) = &tour {
+            for (k, &place) in list.iter().cycle().take(file.steps).enumerate() {
+                let phase = phase_at(&phases, k + 1);
+                if phase.terrain.goals[place].is_empty() {
+                    return Err(src.error(
+                        &format!("tour[{}]", k % list.len()),
+                        format!(
+                            "step {}: place `{}` cannot be reached then",
+                            k + 1,
+                            world.places[place].id
+                        ),
+                    ));
+                }
+            }
+        }
         let name = file.name.clone().unwrap_or_else(|| {
             source
                 .path()
@@ -410,8 +456,23 @@ impl Scenario {
             speech,
             phrases,
             renames,
-            terrain,
+            phases,
         })
+    }
+
+    /// The world's layout during the drive to teaching step `step` (1-based).
+    pub fn phase_at(&self, step: usize) -> &Phase {
+        phase_at(&self.phases, step)
+    }
+
+    /// Index in [`Scenario::phases`] of [`Scenario::phase_at`].
+    pub fn phase_index(&self, step: usize) -> usize {
+        phase_index(&self.phases, step)
+    }
+
+    /// The layout at the end of the session: what the ground-truth map shows.
+    pub fn final_phase(&self) -> &Phase {
+        self.phase_at(self.steps)
     }
 
     /// The same scenario with another seed.
@@ -434,6 +495,87 @@ impl Scenario {
     pub fn error(&self, field: &str, message: impl Into<String>) -> ConfigError {
         self.source.error(field, message)
     }
+}
+
+fn phase_at(phases: &[Phase], step: usize) -> &Phase {
+    &phases[phase_index(phases, step)]
+}
+
+fn phase_index(phases: &[Phase], step: usize) -> usize {
+    phases
+        .iter()
+        .rposition(|p| p.from_step <= step)
+        .unwrap_or(0)
+}
+
+/// The layouts of the world over the session, checked: the robot fits at the start in
+/// the first, and every place can be reached from the start in at least one.
+fn phases(
+    src: &SourceFile,
+    world_source: &SourceFile,
+    world: &World,
+    file: &ScenarioFile,
+) -> Result<Vec<Phase>, ConfigError> {
+    let start = [world.start.x, world.start.y];
+    let robot = &file.robot;
+    let rasterise = |layout: Vec<bool>, from_step: usize| {
+        Terrain::new(world, &layout, robot, start).map(|terrain| Phase {
+            from_step,
+            layout,
+            terrain,
+        })
+    };
+    let no_fit = format!(
+        "a robot of radius {} m with margin {} m does not fit at the start",
+        robot.radius, robot.margin
+    );
+    let first = rasterise(world.present.clone(), 1)
+        .ok_or_else(|| world_source.error("start.position", no_fit.clone()))?;
+    let mut phases = vec![first];
+    let mut order: Vec<(usize, &ChangeFile)> = file.change.iter().enumerate().collect();
+    order.sort_by_key(|(_, c)| c.step);
+    for (i, change) in order {
+        let field = format!("change[{i}]");
+        if change.step == 0 || change.step > file.steps {
+            return Err(src.error(
+                &format!("{field}.step"),
+                format!("step {} is outside 1..={}", change.step, file.steps),
+            ));
+        }
+        let mut layout = phases.last().map(|p| p.layout.clone()).unwrap_or_default();
+        for (key, ids, stands) in [
+            ("remove", &change.remove, false),
+            ("add", &change.add, true),
+        ] {
+            for (j, id) in ids.iter().enumerate() {
+                let index = world.obstacle_index(id).ok_or_else(|| {
+                    src.error(
+                        &format!("{field}.{key}[{j}]"),
+                        format!("no wall or box has id `{id}`"),
+                    )
+                })?;
+                layout[index] = stands;
+            }
+        }
+        let phase = rasterise(layout, change.step)
+            .ok_or_else(|| src.error(&field, format!("after this change {no_fit}")))?;
+        if phases.last().is_some_and(|p| p.from_step == change.step) {
+            phases.pop();
+        }
+        phases.push(phase);
+    }
+    for (k, place) in world.places.iter().enumerate() {
+        if phases.iter().all(|p| p.terrain.goals[k].is_empty()) {
+            return Err(world_source.error(
+                &format!("places[{k}]"),
+                format!(
+                    "place `{}` cannot be reached from the start by a robot of radius {} m with margin {} m",
+                    place.id, robot.radius, robot.margin
+                ),
+            ));
+        }
+    }
+    Ok(phases)
 }
 
 fn place_index(

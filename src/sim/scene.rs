@@ -8,32 +8,57 @@ use rapier2d::prelude::*;
 /// Walls, boxes and the robot in a rapier [`PhysicsWorld`].
 pub struct Scene {
     physics: PhysicsWorld,
+    ground: RigidBodyHandle,
     robot: RigidBodyHandle,
     robot_radius: f64,
+    obstacles: Vec<Obstacle>,
+    /// Per obstacle, its collider while it stands.
+    colliders: Vec<Option<ColliderHandle>>,
 }
 
 impl Scene {
-    /// Builds the scene and updates rapier's broad phase so that queries see every collider.
+    /// Builds the scene with every obstacle standing and updates rapier's broad phase so
+    /// that queries see every collider.
     pub fn new(obstacles: &[Obstacle], robot_radius: f64, robot_pose: Pose2) -> Self {
         let mut physics = PhysicsWorld::new();
         physics.gravity = Vector::ZERO;
         let ground = physics.insert_body(RigidBodyBuilder::fixed());
-        for o in obstacles {
-            let collider = ColliderBuilder::cuboid(o.half[0] as Real, o.half[1] as Real)
-                .translation(Vector::new(o.center[0] as Real, o.center[1] as Real))
-                .rotation(o.angle as Real);
-            physics.insert_collider(collider, Some(ground));
-        }
         let (robot, _) = physics.insert(
             RigidBodyBuilder::kinematic_position_based().pose(to_rapier(&robot_pose)),
             ColliderBuilder::ball(robot_radius as Real),
         );
-        physics.detect_collisions(&(), &());
-        Self {
+        let mut scene = Self {
             physics,
+            ground,
             robot,
             robot_radius,
+            obstacles: obstacles.to_vec(),
+            colliders: vec![None; obstacles.len()],
+        };
+        scene.set_layout(&vec![true; obstacles.len()]);
+        scene
+    }
+
+    /// Makes exactly the obstacles with `layout[i]` stand (removing or inserting their
+    /// colliders), then updates the broad phase.
+    pub fn set_layout(&mut self, layout: &[bool]) {
+        for (i, (&stands, o)) in layout.iter().zip(&self.obstacles).enumerate() {
+            match (stands, self.colliders[i]) {
+                (true, None) => {
+                    let collider = ColliderBuilder::cuboid(o.half[0] as Real, o.half[1] as Real)
+                        .translation(Vector::new(o.center[0] as Real, o.center[1] as Real))
+                        .rotation(o.angle as Real);
+                    self.colliders[i] =
+                        Some(self.physics.insert_collider(collider, Some(self.ground)));
+                }
+                (false, Some(handle)) => {
+                    self.physics.remove_collider(handle);
+                    self.colliders[i] = None;
+                }
+                _ => {}
+            }
         }
+        self.physics.detect_collisions(&(), &());
     }
 
     /// Moves the robot's disc to `pose` (its broad-phase entry follows at the next update).

@@ -37,21 +37,31 @@ pub struct Leg {
 
 /// Stage 1: the place index taught at each step.
 fn tour(scenario: &Scenario) -> Vec<usize> {
-    let n = scenario.world.places.len();
     match &scenario.tour {
         Tour::Places(list) => list.iter().copied().cycle().take(scenario.steps).collect(),
         Tour::Balanced => {
             let mut rng = stream(scenario.seed, Channel::Tour, 0);
-            let mut order: Vec<usize> = Vec::with_capacity(scenario.steps + n);
+            let reachable = |step: usize, place: usize| {
+                !scenario.phase_at(step).terrain.goals[place].is_empty()
+            };
+            let mut order: Vec<usize> = Vec::with_capacity(scenario.steps);
             while order.len() < scenario.steps {
-                let mut round: Vec<usize> = (0..n).collect();
+                // A random order of the places the world lets the robot reach now.
+                let first_step = order.len() + 1;
+                let mut round: Vec<usize> = (0..scenario.world.places.len())
+                    .filter(|&p| reachable(first_step, p))
+                    .collect();
                 round.shuffle(&mut rng);
+                let n = round.len();
                 if n > 1 && order.last() == round.first() {
                     round.swap(0, n - 1);
                 }
-                order.extend(round);
+                for place in round {
+                    if order.len() < scenario.steps && reachable(order.len() + 1, place) {
+                        order.push(place);
+                    }
+                }
             }
-            order.truncate(scenario.steps);
             order
         }
     }
@@ -66,7 +76,7 @@ pub fn plan_tour(scenario: &Scenario) -> Result<Vec<Leg>, SimError> {
         .iter()
         .enumerate()
         .map(|(k, &place)| {
-            let candidates = &scenario.terrain.goals[place];
+            let candidates = &scenario.phase_at(k + 1).terrain.goals[place];
             let mut rng = stream(scenario.seed, Channel::Goals, k as u64 + 1);
             candidates[rng.random_range(0..candidates.len())]
         })
@@ -76,11 +86,10 @@ pub fn plan_tour(scenario: &Scenario) -> Result<Vec<Leg>, SimError> {
         .enumerate()
         .map(|(k, &place)| {
             let from = if k == 0 { start } else { goals[k - 1] };
-            let waypoints = plan_path(&scenario.terrain.free, from, goals[k]).ok_or_else(|| {
-                SimError::NoPath {
-                    step: k + 1,
-                    place: scenario.world.places[place].id.clone(),
-                }
+            let free = &scenario.phase_at(k + 1).terrain.free;
+            let waypoints = plan_path(free, from, goals[k]).ok_or_else(|| SimError::NoPath {
+                step: k + 1,
+                place: scenario.world.places[place].id.clone(),
             })?;
             Ok(Leg {
                 step: k + 1,
@@ -102,10 +111,19 @@ pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, 
         scenario.world.start,
     );
 
-    // Stage 3: drive each leg; the last frame of a leg is its teaching event.
+    // Stage 3: drive each leg; the last frame of a leg is its teaching event. The world
+    // changes (if the scenario says so) as the drive to a step begins.
     let mut poses = vec![scenario.world.start];
     let mut teaching_frames = Vec::with_capacity(legs.len());
+    // (first frame, phase index) of each layout the frames were driven in.
+    let mut layouts: Vec<(usize, usize)> = Vec::new();
     for leg in &legs {
+        let phase = scenario.phase_index(leg.step);
+        if layouts.last().map(|l| l.1) != Some(phase) {
+            scene.set_layout(&scenario.phases[phase].layout);
+            let first_frame = if layouts.is_empty() { 0 } else { poses.len() };
+            layouts.push((first_frame, phase));
+        }
         progress("driving", leg.step - 1, legs.len());
         let length: f64 = leg
             .waypoints
@@ -150,21 +168,27 @@ pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, 
     // Stage 4: odometry.
     let odometry = integrate_odometry(&poses, &scenario.odometry, scenario.seed);
 
-    // Stage 5: lidar, in parallel; frame k always draws from its own stream.
+    // Stage 5: lidar, in parallel, in the layout each frame was driven in; frame k
+    // always draws from its own stream.
     let lidar = &scenario.lidar;
     let mut ranges: Vec<Vec<f32>> = Vec::with_capacity(poses.len());
-    for (c, chunk) in poses.chunks(SCAN_CHUNK).enumerate() {
-        progress("scanning", c * SCAN_CHUNK, poses.len());
-        let first = c * SCAN_CHUNK;
-        let scans: Vec<Vec<f32>> = chunk
-            .par_iter()
-            .enumerate()
-            .map(|(k, pose)| {
-                let mut rng = stream(scenario.seed, Channel::Lidar, (first + k) as u64);
-                noisy_scan(&exact_scan(&scene, pose, lidar), lidar, &mut rng)
-            })
-            .collect();
-        ranges.extend(scans);
+    for (n, &(begin, phase)) in layouts.iter().enumerate() {
+        let end = layouts.get(n + 1).map_or(poses.len(), |l| l.0);
+        scene.set_layout(&scenario.phases[phase].layout);
+        for chunk_start in (begin..end).step_by(SCAN_CHUNK) {
+            progress("scanning", chunk_start, poses.len());
+            let chunk = &poses[chunk_start..end.min(chunk_start + SCAN_CHUNK)];
+            let scans: Vec<Vec<f32>> = chunk
+                .par_iter()
+                .enumerate()
+                .map(|(k, pose)| {
+                    let frame = (chunk_start + k) as u64;
+                    let mut rng = stream(scenario.seed, Channel::Lidar, frame);
+                    noisy_scan(&exact_scan(&scene, pose, lidar), lidar, &mut rng)
+                })
+                .collect();
+            ranges.extend(scans);
+        }
     }
     progress("scanning", poses.len(), poses.len());
 
@@ -207,7 +231,8 @@ pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, 
             leg.step,
         )?;
         let name = scenario.name_at(leg.place, leg.step);
-        let (lattice, truth) = utterance(scenario, leg.place, leg.step, Some(leg.step))?;
+        let (lattice, truth) =
+            utterance(scenario, leg.place, leg.step, Occasion::Teaching(leg.step))?;
         utterances.push(truth);
         observations[frame].teaching = Some(Teaching {
             step: leg.step,
@@ -223,10 +248,16 @@ pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, 
             pose: poses[frame],
         });
     }
-    // Stage 7: one place-recognition test utterance per place, with its final name.
-    let (queries, query_truth): (Vec<_>, Vec<_>) = (0..scenario.world.places.len())
-        .map(|k| utterance(scenario, k, scenario.steps, None))
-        .collect::<Result<Vec<_>, _>>()?
+    // Stage 7: place-recognition test utterances: one per place with its final name,
+    // then one per name a place bore before a rename.
+    let (queries, query_truth): (Vec<_>, Vec<_>) = test_names(scenario)
+        .into_iter()
+        .map(|(place, held, index)| {
+            let (lattice, mut truth) = utterance(scenario, place, held[1], Occasion::Test(index))?;
+            truth.held = Some(held);
+            Ok((lattice, truth))
+        })
+        .collect::<Result<Vec<_>, SimError>>()?
         .into_iter()
         .unzip();
     let meta = SessionMeta {
@@ -251,7 +282,7 @@ pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, 
         truth: GroundTruth {
             poses,
             events,
-            map: scenario.terrain.occupancy.clone(),
+            map: scenario.final_phase().terrain.occupancy.clone(),
             utterances,
             queries: query_truth,
         },
@@ -265,20 +296,65 @@ pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, 
 /// Stream index of the first test utterance; teaching steps use indices below it.
 const QUERY_STREAM_BASE: u64 = 1 << 32;
 
-/// What is said about place `place` with its name at `step`, and what is heard: at a
-/// teaching step (`teaching = Some(step)`) a carrier phrase drawn from the scenario's
-/// set; otherwise the test phrase "{name} ni iqte".
+/// The names to test: per place, `(place, [first, last] step it bears the name, query
+/// number)`; the final names first (query number 0), then every earlier name (1, 2, …).
+fn test_names(scenario: &Scenario) -> Vec<(usize, [usize; 2], u64)> {
+    let places = scenario.world.places.len();
+    let mut finals = Vec::with_capacity(places);
+    let mut earlier = Vec::new();
+    for place in 0..places {
+        let mut spans: Vec<[usize; 2]> = Vec::new();
+        for step in 1..=scenario.steps {
+            match spans.last_mut() {
+                Some(span) if scenario.name_at(place, step) == scenario.name_at(place, span[0]) => {
+                    span[1] = step
+                }
+                _ => spans.push([step, step]),
+            }
+        }
+        if let Some(last) = spans.pop() {
+            finals.push((place, last, 0));
+        }
+        earlier.extend(
+            spans
+                .into_iter()
+                .enumerate()
+                .map(|(j, span)| (place, span, j as u64 + 1)),
+        );
+    }
+    finals.extend(earlier);
+    finals
+}
+
+/// When something is said about a place.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Occasion {
+    /// At this teaching step (1-based): a carrier phrase from the scenario's set.
+    Teaching(usize),
+    /// A test utterance "{name} ni iqte"; the number tells a place's test utterances
+    /// (one per name it bore) apart, each with its own stream.
+    Test(u64),
+}
+
+/// What is said about place `place` with its name at `step`, and what is heard.
 pub fn utterance(
     scenario: &Scenario,
     place: usize,
     step: usize,
-    teaching: Option<usize>,
+    occasion: Occasion,
 ) -> Result<(Lattice, UtteranceTruth), SimError> {
-    let index = teaching.map_or(QUERY_STREAM_BASE + place as u64, |s| s as u64);
+    let places = scenario.world.places.len() as u64;
+    let index = match occasion {
+        Occasion::Teaching(step) => step as u64,
+        Occasion::Test(query) => QUERY_STREAM_BASE + place as u64 + query * places,
+    };
     let mut rng = stream(scenario.seed, Channel::Speech, index);
-    let phrase = match teaching {
-        Some(_) => scenario.phrases[rng.random_range(0..scenario.phrases.len())].clone(),
-        None => Phrase::parse(TEST_PHRASE)?,
+    let (phrase, teaching) = match occasion {
+        Occasion::Teaching(step) => (
+            scenario.phrases[rng.random_range(0..scenario.phrases.len())].clone(),
+            Some(step),
+        ),
+        Occasion::Test(_) => (Phrase::parse(TEST_PHRASE)?, None),
     };
     let name = scenario.name_at(place, step);
     let syllables =
@@ -290,6 +366,7 @@ pub fn utterance(
         place: scenario.world.places[place].id.clone(),
         name: name.to_string(),
         phrase: phrase.template.clone(),
+        held: None,
         spoken,
     };
     Ok((lattice, truth))

@@ -41,11 +41,18 @@ struct StartFile {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct WallFile {
+pub(crate) struct WallFile {
+    id: Option<String>,
+    #[serde(default = "present_by_default")]
+    present: bool,
     from: [f64; 2],
     to: [f64; 2],
     #[serde(default = "default_thickness")]
     thickness: f64,
+}
+
+fn present_by_default() -> bool {
+    true
 }
 
 fn default_thickness() -> f64 {
@@ -54,7 +61,10 @@ fn default_thickness() -> f64 {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct BoxFile {
+pub(crate) struct BoxFile {
+    id: Option<String>,
+    #[serde(default = "present_by_default")]
+    present: bool,
     center: [f64; 2],
     size: [f64; 2],
     #[serde(default)]
@@ -93,8 +103,14 @@ pub struct World {
     pub bounds: Rect,
     /// The robot's pose when a session starts.
     pub start: Pose2,
-    /// Walls (first, in file order) and boxes, as solid oriented boxes.
+    /// Walls (first, in file order) and boxes, as solid oriented boxes; then the
+    /// scenario's own walls and boxes, if it adds any.
     pub obstacles: Vec<Obstacle>,
+    /// Per obstacle, its `id` (how a scenario's `[[change]]` refers to it).
+    pub obstacle_ids: Vec<Option<String>>,
+    /// Per obstacle, whether it stands when a session starts (`present = false`: only
+    /// after a `[[change]]` adds it).
+    pub present: Vec<bool>,
     /// Teaching places, in file order.
     pub places: Vec<Place>,
 }
@@ -112,8 +128,53 @@ impl World {
         if bounds.min[0] >= bounds.max[0] || bounds.min[1] >= bounds.max[1] {
             return Err(src.error("bounds", "`min` must be below and left of `max`"));
         }
-        let mut obstacles = Vec::new();
-        for (i, w) in file.walls.iter().enumerate() {
+        let places = validate_places(src, &file.places, &bounds)?;
+        let start = match &file.start {
+            Some(s) => Pose2::new(s.position[0], s.position[1], s.heading_deg.to_radians()),
+            None => {
+                let [x, y] = places[0].rect.center();
+                Pose2::new(x, y, 0.0)
+            }
+        };
+        let mut world = World {
+            name: file.name,
+            bounds,
+            start,
+            obstacles: Vec::new(),
+            obstacle_ids: Vec::new(),
+            present: Vec::new(),
+            places,
+        };
+        world.add_obstacles(src, &file.walls, &file.boxes)?;
+        Ok(world)
+    }
+
+    /// Adds walls and boxes read from `src` (the world file, or a scenario that brings
+    /// its own), checking them and that places and the start stay clear of them.
+    pub(crate) fn add_obstacles(
+        &mut self,
+        src: &SourceFile,
+        walls: &[WallFile],
+        boxes: &[BoxFile],
+    ) -> Result<(), ConfigError> {
+        let add = |world: &mut World, field: &str, id: &Option<String>, present, o| {
+            if let Some(id) = id {
+                if id.trim().is_empty() {
+                    return Err(src.error(&format!("{field}.id"), "must not be empty"));
+                }
+                if world.obstacle_ids.iter().flatten().any(|other| other == id) {
+                    return Err(src.error(
+                        &format!("{field}.id"),
+                        format!("duplicate wall or box id `{id}`"),
+                    ));
+                }
+            }
+            world.obstacles.push(o);
+            world.obstacle_ids.push(id.clone());
+            world.present.push(present);
+            Ok(())
+        };
+        for (i, w) in walls.iter().enumerate() {
             let field = format!("walls[{i}]");
             check_finite(src, &field, &[w.from[0], w.from[1], w.to[0], w.to[1]])?;
             check_positive(src, &format!("{field}.thickness"), w.thickness)?;
@@ -123,35 +184,28 @@ impl World {
                     "a wall needs distinct `from` and `to`",
                 ));
             }
-            obstacles.push(Obstacle::wall(w.from, w.to, w.thickness));
+            let wall = Obstacle::wall(w.from, w.to, w.thickness);
+            add(self, &field, &w.id, w.present, wall)?;
         }
-        for (i, b) in file.boxes.iter().enumerate() {
+        for (i, b) in boxes.iter().enumerate() {
             let field = format!("boxes[{i}]");
             check_finite(src, &format!("{field}.center"), &b.center)?;
             check_positive(src, &format!("{field}.size"), b.size[0].min(b.size[1]))?;
-            obstacles.push(Obstacle {
+            let solid = Obstacle {
                 center: b.center,
                 half: [b.size[0] / 2.0, b.size[1] / 2.0],
                 angle: b.angle_deg.to_radians(),
-            });
+            };
+            add(self, &field, &b.id, b.present, solid)?;
         }
-        let places = validate_places(src, &file.places, &bounds)?;
-        let start = match &file.start {
-            Some(s) => Pose2::new(s.position[0], s.position[1], s.heading_deg.to_radians()),
-            None => {
-                let [x, y] = places[0].rect.center();
-                Pose2::new(x, y, 0.0)
-            }
-        };
-        let world = World {
-            name: file.name,
-            bounds,
-            start,
-            obstacles,
-            places,
-        };
-        world.check_free_space(src)?;
-        Ok(world)
+        self.check_free_space(src)
+    }
+
+    /// Index of the wall or box with identifier `id`.
+    pub fn obstacle_index(&self, id: &str) -> Option<usize> {
+        self.obstacle_ids
+            .iter()
+            .position(|o| o.as_deref() == Some(id))
     }
 
     /// The place with identifier `id`.

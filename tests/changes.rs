@@ -1,0 +1,105 @@
+//! Issue 7: worlds that change during a session.
+
+use spcoslam::rng::{stream, Channel};
+use spcoslam::sim::{exact_scan, noisy_scan, plan_path, simulate, Scenario, Scene};
+
+fn quiet(_: &str, _: usize, _: usize) {}
+
+/// `scenarios/new-room.toml`: the lobby's door is a wall until step 30.
+fn new_room() -> Scenario {
+    Scenario::embedded("scenarios/new-room.toml").unwrap()
+}
+
+#[test]
+fn a_removed_wall_is_gone_for_planning_and_the_truth_map_from_its_step_on() {
+    let scenario = new_room();
+    let door = scenario.world.obstacle_index("lobby-door").unwrap();
+    let lobby = scenario.world.place_index("lobby").unwrap();
+    let (before, after) = (scenario.phase_at(29), scenario.phase_at(30));
+    assert!(before.layout[door] && !after.layout[door]);
+    assert_eq!(scenario.phase_at(60).layout, after.layout);
+    // The lobby can be planned to only once the door is open.
+    assert!(before.terrain.goals[lobby].is_empty());
+    let goal = after.terrain.goals[lobby][0];
+    let corridor = [27.6, 9.5];
+    assert!(plan_path(&before.terrain.free, corridor, goal).is_none());
+    assert!(plan_path(&after.terrain.free, corridor, goal).is_some());
+    // The door's cells are occupied before and free after (the truth map is the final).
+    let g = before.terrain.occupancy.geometry;
+    let (i, j) = g.cell_of([27.6, 8.0]).unwrap();
+    assert!(*before.terrain.occupancy.get(i, j) && !*after.terrain.occupancy.get(i, j));
+    let session = simulate(&scenario, &quiet).unwrap();
+    assert_eq!(session.truth.map.cells, after.terrain.occupancy.cells);
+    // The lobby is taught, and only after the door opens.
+    let lobby_steps: Vec<usize> = session
+        .truth
+        .events
+        .iter()
+        .filter(|e| e.place == "lobby")
+        .map(|e| e.step)
+        .collect();
+    assert!(!lobby_steps.is_empty() && lobby_steps.iter().all(|&s| s >= 30));
+}
+
+#[test]
+fn the_lidar_sees_the_layout_of_each_frame() {
+    let scenario = new_room();
+    let session = simulate(&scenario, &quiet).unwrap();
+    // The first frame driven towards step 30 is the first in the new layout.
+    let change_frame = session.truth.events[28].frame + 1;
+    let lidar = &scenario.lidar;
+    let mut scenes: Vec<Scene> = [29, 30]
+        .iter()
+        .map(|&step| {
+            let mut scene = Scene::new(&scenario.world.obstacles, 0.2, scenario.world.start);
+            scene.set_layout(&scenario.phase_at(step).layout);
+            scene
+        })
+        .collect();
+    let scan = |scene: &mut Scene, frame: usize| {
+        let pose = session.truth.poses[frame];
+        scene.set_robot_pose(&pose);
+        let mut rng = stream(scenario.seed, Channel::Lidar, frame as u64);
+        noisy_scan(&exact_scan(scene, &pose, lidar), lidar, &mut rng)
+    };
+    // Every frame's scan is the one of its own layout.
+    let frames = session.observations.len();
+    let mut differ = 0;
+    for frame in (0..frames)
+        .step_by(97)
+        .chain([change_frame - 1, change_frame])
+    {
+        let own = usize::from(frame >= change_frame);
+        let ranges = &session.observations[frame].ranges;
+        assert_eq!(&scan(&mut scenes[own], frame), ranges, "frame {frame}");
+        differ += usize::from(&scan(&mut scenes[1 - own], frame) != ranges);
+    }
+    // ... and not the other's, wherever the door is in view.
+    assert!(differ > 0);
+}
+
+#[test]
+fn a_plus_learns_the_new_names_of_renamed_places_reproducibly() {
+    use spcoslam::engine::{learn, EngineParams, Method};
+    use spcoslam::eval::place_recognition::recognition_rates_of;
+    let scenario = Scenario::embedded("scenarios/rename.toml").unwrap();
+    let session = simulate(&scenario, &quiet).unwrap();
+    let mut params = EngineParams::with_seed(scenario.seed);
+    params.slam.particles = 8;
+    let run = || learn(&session, Method::APlus, &params, &|_, _| {}).unwrap();
+    let (a, b) = (run(), run());
+    let last = session.meta.steps;
+    let (ra, rb) = (&a.steps[last - 1], &b.steps[last - 1]);
+    assert_eq!(ra.labels, rb.labels);
+    assert_eq!(ra.answers, rb.answers);
+    // The queries of the names given at step 30 (the renamed places' new names).
+    let renamed = |q: usize| session.truth.queries[q].held.is_some_and(|h| h[0] == 30);
+    assert_eq!(
+        (0..session.queries.len()).filter(|&q| renamed(q)).count(),
+        2
+    );
+    let rates = recognition_rates_of(&session, last, &ra.answers, &renamed);
+    let prr = rates.current.unwrap();
+    // Loose: at least one of the two renamed places is found by its new name.
+    assert!(prr >= 0.5, "PRR of the renamed places' new names {prr}");
+}
