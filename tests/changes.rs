@@ -90,7 +90,11 @@ fn a_plus_learns_the_new_names_of_renamed_places_reproducibly() {
     let (a, b) = (run(), run());
     let last = session.meta.steps;
     let (ra, rb) = (&a.steps[last - 1], &b.steps[last - 1]);
-    assert_eq!(ra.labels, rb.labels);
+    assert_eq!(ra.window, rb.window);
+    assert_eq!(
+        spcoslam::engine::labels_at(&a.steps, last - 1, ra.best),
+        spcoslam::engine::labels_at(&b.steps, last - 1, rb.best)
+    );
     assert_eq!(ra.answers, rb.answers);
     // The queries of the names given at step 30 (the renamed places' new names).
     let renamed = |q: usize| session.truth.queries[q].held.is_some_and(|h| h[0] == 30);

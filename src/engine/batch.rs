@@ -246,7 +246,9 @@ pub fn learn_batch(
         weights: vec![1.0],
         best: 0,
         pose: slam.scan_poses.last().map_or_else(Pose2::default, |p| p.1),
-        labels: vec![learner.concepts.assignments.clone()],
+        parents: vec![0],
+        window_start: 0,
+        window: vec![learner.concepts.assignments.clone()],
         best_words: (0..teachings.len())
             .map(|u| learner.segmenter.words(u))
             .collect(),

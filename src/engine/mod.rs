@@ -96,8 +96,16 @@ pub struct StepRecord {
     pub best: usize,
     /// Its pose at this event (the online estimate).
     pub pose: Pose2,
-    /// Per particle, `(C, i)` of every event so far.
-    pub labels: Vec<Vec<(usize, usize)>>,
+    /// Per particle, the slot at the previous record it descends from (through the
+    /// resamplings since).
+    pub parents: Vec<usize>,
+    /// The first event whose `(C, i)` this step may have set: this event, or the first
+    /// one rejuvenated.
+    pub window_start: usize,
+    /// Per particle, `(C, i)` of the events from `window_start` on; earlier events keep
+    /// the labels their ancestors had ([`labels_at`]), so records grow with particles ×
+    /// steps × the window, not with particles × steps².
+    pub window: Vec<Vec<(usize, usize)>>,
     /// The max-weight particle's words of every utterance so far (syllable indices).
     pub best_words: Vec<Vec<Vec<u32>>>,
     /// This step's utterance recognised with LM_{t−1} (syllable indices).
@@ -107,6 +115,29 @@ pub struct StepRecord {
     pub answers: Vec<Option<[f64; 2]>>,
     /// Wall time since the start of learning (s).
     pub seconds: f64,
+}
+
+/// The `(C, i)` of every event so far held by particle `particle` at `records[step]`:
+/// the window of that record, then, walking back through the particle's ancestors, each
+/// earlier record's window for the events before.
+pub fn labels_at(records: &[StepRecord], step: usize, particle: usize) -> Vec<(usize, usize)> {
+    let (mut step, mut particle) = (step, particle);
+    let mut pieces: Vec<&[(usize, usize)]> = Vec::new();
+    let mut need = records[step].window_start + records[step].window[particle].len();
+    loop {
+        let r = &records[step];
+        let take = need
+            .saturating_sub(r.window_start)
+            .min(r.window[particle].len());
+        pieces.push(&r.window[particle][..take]);
+        need = need.min(r.window_start);
+        if need == 0 || step == 0 {
+            break;
+        }
+        particle = r.parents[particle];
+        step -= 1;
+    }
+    pieces.into_iter().rev().flatten().copied().collect()
 }
 
 /// A learned model and its history.
@@ -178,5 +209,51 @@ pub fn learn(
     match method {
         Method::D => learn_batch(session, params, progress),
         _ => learn_online(session, method, params, progress),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(
+        parents: Vec<usize>,
+        window_start: usize,
+        window: Vec<Vec<(usize, usize)>>,
+    ) -> StepRecord {
+        StepRecord {
+            step: window_start + window[0].len(),
+            frame: 0,
+            weights: vec![0.5; window.len()],
+            best: 0,
+            pose: Pose2::default(),
+            parents,
+            window_start,
+            window,
+            best_words: Vec::new(),
+            recognized: Vec::new(),
+            answers: Vec::new(),
+            seconds: 0.0,
+        }
+    }
+
+    #[test]
+    fn labels_follow_each_particles_ancestors_and_their_windows() {
+        // Two particles. Step 1: event 0. Step 2: particle 1 descends from 0. Step 3:
+        // the window reaches back to event 1 (rejuvenated), both from particle 1.
+        let records = vec![
+            record(vec![], 0, vec![vec![(0, 0)], vec![(1, 1)]]),
+            record(vec![0, 0], 1, vec![vec![(0, 2)], vec![(2, 3)]]),
+            record(
+                vec![1, 1],
+                1,
+                vec![vec![(5, 5), (6, 6)], vec![(7, 7), (8, 8)]],
+            ),
+        ];
+        assert_eq!(labels_at(&records, 0, 1), vec![(1, 1)]);
+        assert_eq!(labels_at(&records, 1, 1), vec![(0, 0), (2, 3)]);
+        // Event 0 from particle 1's ancestors: slot 1 at step 2, slot 0 at step 1.
+        assert_eq!(labels_at(&records, 2, 0), vec![(0, 0), (5, 5), (6, 6)]);
+        assert_eq!(labels_at(&records, 2, 1), vec![(0, 0), (7, 7), (8, 8)]);
     }
 }

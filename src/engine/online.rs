@@ -29,6 +29,8 @@ pub fn learn_online(
     let mut update_frames = Vec::new();
     let mut steps = Vec::new();
     let mut snapshots = Vec::new();
+    // Per particle, the slot at the last teaching record it descends from.
+    let mut lineage: Vec<usize> = (0..particles).collect();
     let total = session.observations.len();
     for (k, observation) in session.observations.iter().enumerate() {
         let teaching = observation.teaching.is_some();
@@ -37,7 +39,7 @@ pub fn learn_online(
             filter.update(observation.odometry, &observation.ranges)?;
             update_frames.push(observation.frame);
             if teaching {
-                let record = teach(
+                let mut record = teach(
                     &mut filter,
                     &mut learners,
                     observation,
@@ -45,6 +47,7 @@ pub fn learn_online(
                     method,
                     params,
                 )?;
+                record.parents = std::mem::replace(&mut lineage, (0..particles).collect());
                 if params.snapshots.contains(&record.step) {
                     snapshots.push(Snapshot {
                         step: record.step,
@@ -60,6 +63,7 @@ pub fn learn_online(
             // Lines 22–25: resampling carries each particle's learner with it.
             if let Some(ancestors) = filter.resample_if_needed() {
                 learners = ancestors.iter().map(|&a| learners[a].clone()).collect();
+                lineage = ancestors.iter().map(|&a| lineage[a]).collect();
             }
         }
         if k % 256 == 0 || k + 1 == total {
@@ -145,15 +149,24 @@ fn teach(
         .collect::<Result<_, _>>()?;
     filter.add_log_weights(&factors)?;
     let best = filter.best_index();
+    let rejuvenated = if features.rejuvenation {
+        params.rejuvenation_lag
+    } else {
+        0
+    };
+    let events = learners[best].concepts.assignments.len();
+    let window_start = (events - 1).saturating_sub(rejuvenated);
     Ok(StepRecord {
         step,
         frame: observation.frame,
         weights: filter.weights(),
         best,
         pose: filter.particles()[best].pose,
-        labels: learners
+        parents: Vec::new(),
+        window_start,
+        window: learners
             .iter()
-            .map(|l| l.concepts.assignments.clone())
+            .map(|l| l.concepts.assignments[window_start..].to_vec())
             .collect(),
         best_words: (0..learners[best].segmenter.segmentations().len())
             .map(|u| learners[best].segmenter.words(u))

@@ -11,7 +11,7 @@ use super::clustering::{ari, ear, nmi};
 use super::place_recognition::{answers, recognition_rates, recognition_rates_of};
 use super::segmentation::{phoneme_accuracy, word_scores, WordScores};
 use crate::concepts::ConceptParams;
-use crate::engine::{Learned, Method};
+use crate::engine::{labels_at, Learned, Method};
 use crate::lexicon::Scales;
 use crate::math::Pose2;
 use crate::rng::{stream, Channel};
@@ -224,12 +224,13 @@ pub fn score_learning(
     let steps: Vec<StepScores> = learned
         .steps
         .iter()
-        .map(|r| {
-            let per: Vec<ConceptScores> = r
-                .labels
-                .iter()
-                .map(|l| concept_scores(l, &tc, &ti))
+        .enumerate()
+        .map(|(s, r)| {
+            let labels: Vec<Vec<(usize, usize)>> = (0..r.window.len())
+                .map(|i| labels_at(&learned.steps, s, i))
                 .collect();
+            let per: Vec<ConceptScores> =
+                labels.iter().map(|l| concept_scores(l, &tc, &ti)).collect();
             let t = r.best_words.len();
             let truth_syllables = |u: usize| syllable_ids(&truths[u].spoken.syllables);
             let heard = syllable_ids(&teachings[t - 1].lattice.best_path());
@@ -243,7 +244,7 @@ pub fn score_learning(
                 truth_at.push(truth);
             }
             let ate_online = ate_rmse(&online, &truth_at);
-            let best = &r.labels[r.best];
+            let best = &labels[r.best];
             let ls: Vec<usize> = best.iter().map(|z| z.0).collect();
             let ks: Vec<usize> = best.iter().map(|z| z.1).collect();
             StepScores {
