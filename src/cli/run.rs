@@ -37,6 +37,10 @@ pub struct LearnOptions {
     /// Utterances the word segmenter rejuvenates at each step (fixed lag).
     #[arg(long, default_value_t = 10)]
     pub lag: usize,
+    /// Methods that forget (A+): the latest events per concept whose words and image
+    /// features count.
+    #[arg(long, default_value_t = spcoslam::engine::DEFAULT_MEMORY)]
+    pub memory: usize,
     /// Teaching steps at which to draw the map with its concepts too (`map-step015.png`
     /// …, and in report.html), e.g. 15,30,50.
     #[arg(long, value_delimiter = ',')]
@@ -53,6 +57,7 @@ impl Default for LearnOptions {
             seed: None,
             acoustic_scale: 1.0,
             lag: 10,
+            memory: spcoslam::engine::DEFAULT_MEMORY,
             snapshots: Vec::new(),
             output: OutputArgs::default(),
         }
@@ -151,6 +156,7 @@ pub fn engine_params(session: &Session, options: &LearnOptions) -> EngineParams 
     params.lexicon.scales.acoustic = options.acoustic_scale;
     params.lexicon.lag = options.lag.max(1);
     params.snapshots = options.snapshots.clone();
+    params.memory = options.memory.max(1);
     params
 }
 

@@ -37,6 +37,10 @@ pub struct SweepArgs {
     /// Utterances the word segmenter rejuvenates at each step (fixed lag).
     #[arg(long, default_value_t = 10)]
     pub lag: usize,
+    /// Methods that forget (A+): the latest events per concept whose words and image
+    /// features count.
+    #[arg(long, default_value_t = spcoslam::engine::DEFAULT_MEMORY)]
+    pub memory: usize,
     /// Run only shard i of n (1-based): trials j with j mod n = i − 1.
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<(usize, usize)>,
@@ -141,6 +145,7 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
                 seed: Some(seed),
                 acoustic_scale: args.acoustic_scale,
                 lag: args.lag,
+                memory: args.memory,
                 ..LearnOptions::default()
             };
             let params = engine_params(&session, &options);

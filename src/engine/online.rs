@@ -25,7 +25,11 @@ pub fn learn_online(
     let started = Instant::now();
     let mut filter = ParticleFilter::for_lidar(params.slam, &session.meta.lidar, params.seed)?;
     let particles = params.slam.particles;
-    let mut learners = vec![Learner::new(OnlineSegmenter::new(params.lexicon)); particles];
+    // Shared until taught: resampling copies pointers, and a learner that several
+    // particles descend from is copied only when one of them is taught (copy-on-write),
+    // so the many resamplings between teaching events cost nothing per learner.
+    let first = Arc::new(Learner::new(OnlineSegmenter::new(params.lexicon)));
+    let mut learners: Vec<Arc<Learner>> = vec![first; particles];
     let mut update_frames = Vec::new();
     let mut steps = Vec::new();
     let mut snapshots = Vec::new();
@@ -51,7 +55,7 @@ pub fn learn_online(
                 if params.snapshots.contains(&record.step) {
                     snapshots.push(Snapshot {
                         step: record.step,
-                        learner: learners[record.best].clone(),
+                        learner: Learner::clone(&learners[record.best]),
                         map: filter.particles()[record.best].map.clone(),
                     });
                 }
@@ -81,7 +85,7 @@ pub fn learn_online(
     Ok(Learned {
         method,
         steps,
-        learners,
+        learners: learners.into_iter().map(Arc::unwrap_or_clone).collect(),
         weights,
         best,
         path,
@@ -97,7 +101,7 @@ pub fn learn_online(
 /// `(i_t, C_t)` and ω_f, ω_s (lines 11, 17–21), multiplied into the weights (line 12).
 fn teach(
     filter: &mut ParticleFilter,
-    learners: &mut [Learner],
+    learners: &mut [Arc<Learner>],
     observation: &Observation,
     queries: &[Lattice],
     method: Method,
@@ -136,7 +140,7 @@ fn teach(
                 utterance: utterance.clone(),
                 image: &image,
             };
-            learner
+            Arc::make_mut(learner)
                 .teach(
                     teaching,
                     features,
