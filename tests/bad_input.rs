@@ -447,3 +447,46 @@ fn sessions_and_models_of_another_format_version_are_refused_by_name() {
         .to_string();
     assert!(e.contains("model.json:1"), "{e}");
 }
+
+#[test]
+fn world_changes_are_checked() {
+    let change = |keys: &str| format!("{SCENARIO}{keys}");
+    expect_error(
+        WORLD,
+        &change("[[change]]\nstep = 2\nremove = [\"nope\"]\n"),
+        "scenario.toml:",
+        "change[0].remove[0]: no wall or box has id `nope`",
+    );
+    expect_error(
+        WORLD,
+        &change("[[change]]\nstep = 9\n"),
+        "scenario.toml:",
+        "change[0].step: step 9 is outside 1..=4",
+    );
+    let gated = WORLD.replace(
+        "from = [5.0, 0.0]\nto = [5.0, 4.0]",
+        "id = \"gate\"\nfrom = [5.0, 0.0]\nto = [5.0, 6.0]",
+    );
+    expect_error(
+        &gated,
+        &change("[[walls]]\nid = \"gate\"\nfrom = [1.0, 5.5]\nto = [2.0, 5.5]\n"),
+        "scenario.toml:",
+        "walls[0].id: duplicate wall or box id `gate`",
+    );
+    // Place b lies behind the gate until step 3: a tour asking for it at step 2 is
+    // refused, one asking for it from step 3 on is fine.
+    let opens = "[[change]]\nstep = 3\nremove = [\"gate\"]\n";
+    expect_error(
+        &gated,
+        &change(&format!("tour = [\"a\", \"b\"]\n{opens}")),
+        "scenario.toml:",
+        "step 2: place `b` cannot be reached then",
+    );
+    let fine = SCENARIO.replace(
+        "steps = 4\n",
+        "steps = 4\ntour = [\"a\", \"a\", \"b\", \"a\"]\n",
+    );
+    assert!(load(&gated, &format!("{fine}{opens}")).is_ok());
+    // Without the change, b can never be reached.
+    expect_error(&gated, SCENARIO, "world.toml:", "cannot be reached");
+}
