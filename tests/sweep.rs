@@ -19,6 +19,9 @@ fn scenario(dir: &Path) -> std::path::PathBuf {
     path
 }
 
+/// `run` of method A with 3 particles, quietly.
+const SMALL_RUN: [&str; 6] = ["run", "--method", "A", "--particles", "3", "--quiet"];
+
 fn ok(cmd: &mut Command) -> String {
     let out = cmd.output().unwrap();
     assert!(
@@ -98,18 +101,8 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
     let s = scenario(tmp.path());
     let out = tmp.path().join("run");
     let table = ok(bin()
-        .args([
-            "run",
-            "--method",
-            "A",
-            "--particles",
-            "3",
-            "--quiet",
-            "--keep-session",
-            "--snapshots",
-            "3,5",
-            "--scenario",
-        ])
+        .args(SMALL_RUN)
+        .args(["--keep-session", "--snapshots", "3,5", "--scenario"])
         .arg(&s)
         .arg("--out")
         .arg(&out));
@@ -199,4 +192,35 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
     let bad = bin().args(["run", "--method", "E"]).output().unwrap();
     let e = String::from_utf8_lossy(&bad.stderr);
     assert!(!bad.status.success() && e.contains("A, B, C, D"), "{e}");
+}
+
+/// Issue 8: with the `rerun` feature, a short run writes a stream holding every entity.
+#[cfg(feature = "rerun")]
+#[test]
+fn a_short_run_streams_the_world_particles_maps_and_utterances_to_rerun() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = scenario(tmp.path());
+    let rrd = tmp.path().join("run.rrd");
+    ok(bin()
+        .args(SMALL_RUN)
+        .arg("--scenario")
+        .arg(&s)
+        .arg("--rerun")
+        .arg(&rrd)
+        .arg("--out")
+        .arg(tmp.path().join("run")));
+    let bytes = std::fs::read(&rrd).unwrap();
+    assert!(bytes.starts_with(b"RRF2"), "not a rerun file");
+    let text = String::from_utf8_lossy(&bytes);
+    for entity in [
+        "world/map",
+        "world/robot",
+        "world/scan",
+        "A/particles",
+        "A/map",
+        "A/ellipses",
+        "A/utterances",
+    ] {
+        assert!(text.contains(entity), "{entity} is not in the stream");
+    }
 }

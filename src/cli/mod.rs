@@ -3,6 +3,8 @@
 
 mod ask;
 mod eval;
+#[cfg(feature = "rerun")]
+mod live;
 mod output;
 mod run;
 mod segment;

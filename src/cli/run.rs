@@ -5,7 +5,7 @@ use super::simulate::load_scenario;
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use spcoslam::engine::{learn, EngineParams, Learned, Method};
+use spcoslam::engine::{learn_watched, EngineParams, Learned, Method, UpdateView};
 use spcoslam::eval::learning::{score_learning, Scorecard, StepScores};
 use spcoslam::io::{write_atomic, StagedDir};
 use spcoslam::render::{render_concepts, Canvas};
@@ -73,6 +73,14 @@ pub struct RunArgs {
     /// Also write the simulated session into the output directory (`session/`).
     #[arg(long)]
     pub keep_session: bool,
+    /// Stream the run to this rerun file (`.rrd`).
+    #[cfg(feature = "rerun")]
+    #[arg(long)]
+    pub rerun: Option<PathBuf>,
+    /// Stream the run to a running rerun viewer.
+    #[cfg(feature = "rerun")]
+    #[arg(long)]
+    pub rerun_connect: bool,
     #[command(flatten)]
     pub learn: LearnOptions,
 }
@@ -124,7 +132,34 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if args.keep_session {
         spcoslam::session::write_session(&session, &staged.path().join("session"), false)?;
     }
-    learn_all(&session, &methods, &args.learn, staged.path())?;
+    #[cfg(feature = "rerun")]
+    {
+        let stream = if args.rerun.is_some() || args.rerun_connect {
+            let rec = super::live::open(args.rerun.as_deref(), args.rerun_connect)?;
+            super::live::log_world(&rec, &session)?;
+            Some(rec)
+        } else {
+            None
+        };
+        let failed = std::sync::OnceLock::new();
+        let watch = |method: Method, params: &EngineParams, view: &UpdateView<'_>| {
+            if let Some(rec) = &stream {
+                if let Err(e) = super::live::log_update(rec, &session, method, params, view) {
+                    let _ = failed.set(e);
+                }
+            }
+        };
+        learn_all(&session, &methods, &args.learn, staged.path(), &watch)?;
+        if let Some(e) = failed.into_inner() {
+            eprintln!("warning: the rerun stream stopped: {e:#}");
+        }
+        if let Some(rec) = stream {
+            rec.flush_blocking()
+                .map_err(|e| anyhow::anyhow!("flushing the rerun stream: {e}"))?;
+        }
+    }
+    #[cfg(not(feature = "rerun"))]
+    learn_all(&session, &methods, &args.learn, staged.path(), &unwatched)?;
     let dir = staged.commit()?;
     eprintln!(
         "whole run {:.1} s -> {}",
@@ -143,11 +178,14 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
         session.meta.scenario, session.meta.seed
     ));
     let staged = StagedDir::new(&out, args.learn.output.force)?;
-    learn_all(&session, &methods, &args.learn, staged.path())?;
+    learn_all(&session, &methods, &args.learn, staged.path(), &unwatched)?;
     let dir = staged.commit()?;
     eprintln!("-> {}", dir.display());
     Ok(())
 }
+
+/// No one watches the filter updates.
+fn unwatched(_: Method, _: &EngineParams, _: &UpdateView<'_>) {}
 
 /// The engine's parameters for `options` on `session`.
 pub fn engine_params(session: &Session, options: &LearnOptions) -> EngineParams {
@@ -160,12 +198,14 @@ pub fn engine_params(session: &Session, options: &LearnOptions) -> EngineParams 
     params
 }
 
-/// Learns `session` with `method` (a progress bar if `show`) and scores it.
+/// Learns `session` with `method` (a progress bar if `show`; every filter update shown
+/// to `watch`) and scores it.
 pub fn learn_and_score(
     session: &Session,
     method: Method,
     params: &EngineParams,
     show: bool,
+    watch: &dyn Fn(&UpdateView<'_>),
 ) -> Result<(Learned, Scorecard, Vec<StepScores>)> {
     let bar = show.then(|| {
         let b = ProgressBar::new(session.observations.len() as u64);
@@ -184,7 +224,7 @@ pub fn learn_and_score(
             b.set_position(done as u64);
         }
     };
-    let learned = learn(session, method, params, &progress)
+    let learned = learn_watched(session, method, params, &progress, watch)
         .with_context(|| format!("learning with method {method}"))?;
     if let Some(b) = bar {
         b.finish_and_clear();
@@ -226,13 +266,19 @@ fn learn_all(
     methods: &[Method],
     options: &LearnOptions,
     out: &Path,
+    watch: &dyn Fn(Method, &EngineParams, &UpdateView<'_>),
 ) -> Result<Vec<Scorecard>> {
     let params = engine_params(session, options);
     let mut cards = Vec::new();
     let mut pages = Vec::new();
     for &method in methods {
-        let (learned, card, steps) =
-            learn_and_score(session, method, &params, options.output.shows_progress())?;
+        let (learned, card, steps) = learn_and_score(
+            session,
+            method,
+            &params,
+            options.output.shows_progress(),
+            &|v| watch(method, &params, v),
+        )?;
         let dir = out.join(method.name());
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         write_atomic(&dir.join("steps.csv"), steps_csv(&steps).as_bytes())?;

@@ -151,7 +151,7 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
             let params = engine_params(&session, &options);
             let mut results = Vec::new();
             for &m in &methods {
-                let (_, card, steps) = learn_and_score(&session, m, &params, false)?;
+                let (_, card, steps) = learn_and_score(&session, m, &params, false, &|_| {})?;
                 eprintln!(
                     "trial {j} (seed {seed}) {m}: NMI(C) {:.3} NMI(i) {:.3} PRR {:.2} in {:.1} s",
                     card.best.nmi_c, card.best.nmi_i, card.prr, card.seconds

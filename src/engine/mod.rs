@@ -22,7 +22,7 @@ use crate::concepts::{ConceptParams, StudentTError};
 use crate::lexicon::OnlineOptions;
 use crate::math::Pose2;
 use crate::session::Session;
-use crate::slam::{OccupancyMap, SlamError, SlamParams};
+use crate::slam::{OccupancyMap, ParticleFilter, SlamError, SlamParams};
 use crate::speech::LatticeError;
 use serde::{Deserialize, Serialize};
 
@@ -196,6 +196,18 @@ pub enum EngineError {
     NoTeaching,
 }
 
+/// One filter update of an online learner, as a viewer sees it.
+pub struct UpdateView<'a> {
+    /// The frame of the update.
+    pub frame: usize,
+    /// The filter after the update (and after the teaching step, before resampling).
+    pub filter: &'a ParticleFilter,
+    /// The max-weight particle's learner.
+    pub best_learner: &'a Learner,
+    /// The teaching step's record, if this update was a teaching event.
+    pub step: Option<&'a StepRecord>,
+}
+
 /// Learns from `session` with `method`.
 pub fn learn(
     session: &Session,
@@ -203,12 +215,23 @@ pub fn learn(
     params: &EngineParams,
     progress: &dyn Fn(usize, usize),
 ) -> Result<Learned, EngineError> {
+    learn_watched(session, method, params, progress, &|_| {})
+}
+
+/// [`learn`], showing every filter update of an online method to `watch`.
+pub fn learn_watched(
+    session: &Session,
+    method: Method,
+    params: &EngineParams,
+    progress: &dyn Fn(usize, usize),
+    watch: &dyn Fn(&UpdateView<'_>),
+) -> Result<Learned, EngineError> {
     if session.observations.iter().all(|o| o.teaching.is_none()) {
         return Err(EngineError::NoTeaching);
     }
     match method {
         Method::D => learn_batch(session, params, progress),
-        _ => learn_online(session, method, params, progress),
+        _ => learn_online(session, method, params, progress, watch),
     }
 }
 

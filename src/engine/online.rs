@@ -3,7 +3,7 @@
 
 use super::learner::{Learner, StepStreams, Teaching};
 use super::method::Method;
-use super::{EngineError, EngineParams, Learned, Snapshot, StepRecord};
+use super::{EngineError, EngineParams, Learned, Snapshot, StepRecord, UpdateView};
 use crate::concepts::Image;
 use crate::lexicon::{best_lattice, OnlineSegmenter};
 use crate::math::Pose2;
@@ -15,12 +15,13 @@ use std::sync::Arc;
 use std::time::Instant;
 
 /// Learns online from `session` with `method` (not [`Method::D`]); `progress(done,
-/// total)` is told of the frames processed.
+/// total)` is told of the frames processed and `watch` shown every filter update.
 pub fn learn_online(
     session: &Session,
     method: Method,
     params: &EngineParams,
     progress: &dyn Fn(usize, usize),
+    watch: &dyn Fn(&UpdateView<'_>),
 ) -> Result<Learned, EngineError> {
     let started = Instant::now();
     let mut filter = ParticleFilter::for_lidar(params.slam, &session.meta.lidar, params.seed)?;
@@ -64,6 +65,12 @@ pub fn learn_online(
                     ..record
                 });
             }
+            watch(&UpdateView {
+                frame: observation.frame,
+                filter: &filter,
+                best_learner: &learners[filter.best_index()],
+                step: steps.last().filter(|_| teaching),
+            });
             // Lines 22–25: resampling carries each particle's learner with it.
             if let Some(ancestors) = filter.resample_if_needed() {
                 learners = ancestors.iter().map(|&a| learners[a].clone()).collect();

@@ -22,7 +22,7 @@ pub fn concept_colour(l: usize) -> Rgb {
 }
 
 /// The points of the 2σ ellipse of covariance `cov` around `mean`.
-fn ellipse(mean: [f64; 2], cov: [[f64; 2]; 2], points: usize) -> Vec<[f64; 2]> {
+pub fn ellipse(mean: [f64; 2], cov: [[f64; 2]; 2], points: usize) -> Vec<[f64; 2]> {
     // Σ = L Lᵀ; the 2σ contour is mean + 2 L (cos t, sin t).
     let l00 = cov[0][0].max(0.0).sqrt();
     let l10 = if l00 > 0.0 { cov[1][0] / l00 } else { 0.0 };

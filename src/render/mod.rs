@@ -8,7 +8,7 @@ mod view;
 mod world;
 
 pub use canvas::{Canvas, Rgb};
-pub use concepts::render_concepts;
+pub use concepts::{ellipse, render_concepts};
 pub use curves::render_curves;
 pub use view::View;
 pub use world::render_world;
