@@ -1,8 +1,9 @@
 //! `run --rerun FILE.rrd` / `--rerun-connect` (cargo feature `rerun`): a live stream of a
-//! run to the rerun viewer. Per filter update, on the `frame` timeline: the true pose and
-//! the lidar scan (world/…), every particle's pose; at each teaching event the max-weight
-//! particle's map, its position distributions' 2σ ellipses and the utterance as said,
-//! heard and segmented (`{method}/…`). The true map is logged once, as static data.
+//! run to the rerun viewer, on the `frame` timeline: the true pose at every frame; per
+//! filter update the lidar scan (world/…) and every particle's pose; at each teaching
+//! event the max-weight particle's map, its position distributions' 2σ ellipses and the
+//! utterance as said, heard and segmented (`{method}/…`). The true map is logged once,
+//! as static data.
 
 use anyhow::{Context, Result};
 use spcoslam::engine::{EngineParams, Method, UpdateView};
@@ -45,23 +46,28 @@ pub fn log_world(rec: &rerun::RecordingStream, session: &Session) -> Result<()> 
     Ok(())
 }
 
-/// One filter update of `method`.
+/// One filter update of `method`; `from` is the first frame not logged yet, whose true
+/// poses are logged up to this update's frame.
 pub fn log_update(
     rec: &rerun::RecordingStream,
     session: &Session,
     method: Method,
     params: &EngineParams,
     view: &UpdateView<'_>,
+    from: usize,
 ) -> Result<()> {
     let concepts = &params.concepts_for(method);
-    rec.set_time_sequence("frame", view.frame as i64);
+    for frame in from..=view.frame {
+        rec.set_time_sequence("frame", frame as i64);
+        let p = session.truth.poses[frame];
+        rec.log(
+            "world/robot",
+            &rerun::Points2D::new([(p.x as f32, p.y as f32)])
+                .with_radii([0.2])
+                .with_colors([rerun::Color::from_rgb(0, 0, 0)]),
+        )?;
+    }
     let truth = session.truth.poses[view.frame];
-    rec.log(
-        "world/robot",
-        &rerun::Points2D::new([(truth.x as f32, truth.y as f32)])
-            .with_radii([0.2])
-            .with_colors([rerun::Color::from_rgb(0, 0, 0)]),
-    )?;
     let o = &session.observations[view.frame];
     let lidar = session.meta.lidar;
     let hits = o.ranges.iter().enumerate().filter_map(|(k, &r)| {

@@ -142,11 +142,16 @@ pub fn run(args: &RunArgs) -> Result<()> {
             None
         };
         let failed = std::sync::OnceLock::new();
+        // Per method, the first frame whose true pose is not logged yet.
+        let next = std::sync::Mutex::new((Method::A, 0usize));
         let watch = |method: Method, params: &EngineParams, view: &UpdateView<'_>| {
-            if let Some(rec) = &stream {
-                if let Err(e) = super::live::log_update(rec, &session, method, params, view) {
-                    let _ = failed.set(e);
-                }
+            let Some(rec) = &stream else { return };
+            let mut next = next.lock().unwrap_or_else(|e| e.into_inner());
+            let from = if next.0 == method { next.1 } else { 0 };
+            *next = (method, view.frame + 1);
+            let logged = super::live::log_update(rec, &session, method, params, view, from);
+            if let Err(e) = logged {
+                let _ = failed.set(e);
             }
         };
         learn_all(&session, &methods, &args.learn, staged.path(), &watch)?;
