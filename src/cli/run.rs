@@ -19,18 +19,12 @@ use spcoslam::speech::ids_to_romaji;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Options shared by `run` and `learn`.
+/// The learner's settings, shared by `run`, `learn` and `sweep`.
 #[derive(Debug, Clone, Args)]
-pub struct LearnOptions {
-    /// Methods: A, B, C, D, A-no-images, A-no-lm-update, A+, comma-separated, or `all`.
-    #[arg(long, default_value = "A")]
-    pub method: String,
+pub struct ModelOptions {
     /// Particles R.
     #[arg(long, default_value_t = 30)]
     pub particles: usize,
-    /// Seed of the learner [default: the session's].
-    #[arg(long)]
-    pub seed: Option<u64>,
     /// Exponent of the lattices' acoustic probabilities in word segmentation.
     #[arg(long, default_value_t = 1.0)]
     pub acoustic_scale: f64,
@@ -41,6 +35,30 @@ pub struct LearnOptions {
     /// features count.
     #[arg(long, default_value_t = spcoslam::engine::DEFAULT_MEMORY)]
     pub memory: usize,
+}
+
+impl Default for ModelOptions {
+    fn default() -> Self {
+        Self {
+            particles: 30,
+            acoustic_scale: 1.0,
+            lag: 10,
+            memory: spcoslam::engine::DEFAULT_MEMORY,
+        }
+    }
+}
+
+/// Options shared by `run` and `learn`.
+#[derive(Debug, Clone, Args)]
+pub struct LearnOptions {
+    /// Methods: A, B, C, D, A-no-images, A-no-lm-update, A+, comma-separated, or `all`.
+    #[arg(long, default_value = "A")]
+    pub method: String,
+    /// Seed of the learner [default: the session's].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    #[command(flatten)]
+    pub model: ModelOptions,
     /// Teaching steps at which to draw the map with its concepts too (`map-step015.png`
     /// …, and in report.html), e.g. 15,30,50.
     #[arg(long, value_delimiter = ',')]
@@ -53,11 +71,8 @@ impl Default for LearnOptions {
     fn default() -> Self {
         Self {
             method: "A".into(),
-            particles: 30,
             seed: None,
-            acoustic_scale: 1.0,
-            lag: 10,
-            memory: spcoslam::engine::DEFAULT_MEMORY,
+            model: ModelOptions::default(),
             snapshots: Vec::new(),
             output: OutputArgs::default(),
         }
@@ -195,11 +210,12 @@ fn unwatched(_: Method, _: &EngineParams, _: &UpdateView<'_>) {}
 /// The engine's parameters for `options` on `session`.
 pub fn engine_params(session: &Session, options: &LearnOptions) -> EngineParams {
     let mut params = EngineParams::with_seed(options.seed.unwrap_or(session.meta.seed));
-    params.slam.particles = options.particles;
-    params.lexicon.scales.acoustic = options.acoustic_scale;
-    params.lexicon.lag = options.lag.max(1);
+    let model = &options.model;
+    params.slam.particles = model.particles;
+    params.lexicon.scales.acoustic = model.acoustic_scale;
+    params.lexicon.lag = model.lag.max(1);
     params.snapshots = options.snapshots.clone();
-    params.memory = options.memory.max(1);
+    params.memory = model.memory.max(1);
     params
 }
 

@@ -2,7 +2,7 @@
 //! `spcoslam merge` (the table of trials gathered from several sweep directories).
 
 use super::output::OutputArgs;
-use super::run::{engine_params, learn_and_score, parse_methods, LearnOptions};
+use super::run::{engine_params, learn_and_score, parse_methods, LearnOptions, ModelOptions};
 use super::simulate::load_scenario;
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -28,19 +28,8 @@ pub struct SweepArgs {
     /// Methods, comma-separated, or `all`.
     #[arg(long, default_value = "all")]
     pub methods: String,
-    /// Particles R.
-    #[arg(long, default_value_t = 30)]
-    pub particles: usize,
-    /// Exponent of the lattices' acoustic probabilities in word segmentation.
-    #[arg(long, default_value_t = 1.0)]
-    pub acoustic_scale: f64,
-    /// Utterances the word segmenter rejuvenates at each step (fixed lag).
-    #[arg(long, default_value_t = 10)]
-    pub lag: usize,
-    /// Methods that forget (A+): the latest events per concept whose words and image
-    /// features count.
-    #[arg(long, default_value_t = spcoslam::engine::DEFAULT_MEMORY)]
-    pub memory: usize,
+    #[command(flatten)]
+    pub model: ModelOptions,
     /// Run only shard i of n (1-based): trials j with j mod n = i − 1.
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<(usize, usize)>,
@@ -141,11 +130,8 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
             let seed = scenario.seed + j as u64;
             let session = simulate(&scenario.clone().with_seed(seed), &|_, _, _| {})?;
             let options = LearnOptions {
-                particles: args.particles,
                 seed: Some(seed),
-                acoustic_scale: args.acoustic_scale,
-                lag: args.lag,
-                memory: args.memory,
+                model: args.model.clone(),
                 ..LearnOptions::default()
             };
             let params = engine_params(&session, &options);
