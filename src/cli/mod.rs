@@ -75,8 +75,42 @@ pub fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", message(&e));
             ExitCode::FAILURE
         }
+    }
+}
+
+/// An error and its causes, `: `-separated, leaving out a cause whose text the message
+/// before it already shows (library errors print their source themselves).
+fn message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if !out.ends_with(&text) {
+            if !out.is_empty() {
+                out.push_str(": ");
+            }
+            out.push_str(&text);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::message;
+    use anyhow::Context;
+
+    #[test]
+    fn a_cause_already_shown_is_not_repeated() {
+        let io = std::io::Error::other("disk full");
+        let shown = anyhow::Error::new(spcoslam::io::FileError::io("out/a.csv".as_ref(), io))
+            .context("writing the report");
+        assert_eq!(message(&shown), "writing the report: out/a.csv: disk full");
+        let plain = Err::<(), _>(std::io::Error::other("no such file"))
+            .context("reading w.toml")
+            .unwrap_err();
+        assert_eq!(message(&plain), "reading w.toml: no such file");
     }
 }

@@ -361,10 +361,9 @@ fn update_particle<R: Rng + ?Sized>(
 /// `updated_occupancy_grid`: every usable beam of `scan` traced from the laser at `pose`.
 pub fn integrate_scan(map: &mut OccupancyMap, pose: &Pose2, scan: &PreparedScan) {
     let origin = pose.transform_point(scan.origin);
-    let mut cells = Vec::new();
     for (&q, direction) in scan.points.iter().zip(&scan.directions) {
         let world = direction.map(|d| d + pose.theta);
-        map.integrate_beam_with(origin, pose.transform_point(q), true, world, &mut cells);
+        map.integrate_beam(origin, pose.transform_point(q), true, world);
     }
 }
 

@@ -131,6 +131,27 @@ impl Patch {
         }
     }
 
+    /// Squared distance from `e` to the nearest surface among the 3 × 3 cells around
+    /// cell (x, y), which are all inside this patch (infinite if none). All nine
+    /// distances are computed and the non-surface ones masked out: no data-dependent
+    /// branches for the processor to mispredict.
+    #[inline]
+    fn nearest_surface(&self, x: usize, y: usize, e: [f32; 2]) -> f32 {
+        let mut best = f32::INFINITY;
+        for row in y - 1..=y + 1 {
+            let bits = self.rows[row] >> (x - 1);
+            for (b, surface) in self.surfaces[row * PATCH + x - 1..][..3].iter().enumerate() {
+                let d = surface.distance2(e);
+                best = if bits & (1 << b) != 0 {
+                    best.min(d)
+                } else {
+                    best
+                };
+            }
+        }
+        best
+    }
+
     /// Recomputes the surface flag of cell `k`.
     #[inline]
     fn refresh(&mut self, k: usize, threshold: f32) {
@@ -222,41 +243,32 @@ impl OccupancyMap {
 
     /// Squared distance from `e` to the nearest surface among the 3 × 3 cells around the
     /// cell of `e` (gmapping's windowed likelihood field, evaluated where needed, with
-    /// point-to-line distances), if a surface is there.
+    /// point-to-line distances); infinite if no surface is there.
     #[inline]
-    pub fn nearest_surface(&self, ef: [f32; 2]) -> Option<f64> {
+    pub fn nearest_surface(&self, ef: [f32; 2]) -> f32 {
         let inv = self.inv_resolution as f32;
         let c = [floor_f32(ef[0] * inv), floor_f32(ef[1] * inv)];
+        let (lx, ly) = ((c[0] & MASK) as usize, (c[1] & MASK) as usize);
+        if lx > 0 && lx < PATCH - 1 && ly > 0 && ly < PATCH - 1 {
+            // The window lies inside one patch: one look-up.
+            return match self.patch_index(c).and_then(|k| self.patches[k].as_ref()) {
+                Some(patch) => patch.nearest_surface(lx, ly, ef),
+                None => f32::INFINITY,
+            };
+        }
         let mut best = f32::INFINITY;
-        let (lx, ly) = (c[0] & MASK, c[1] & MASK);
-        if lx > 0 && lx < MASK && ly > 0 && ly < MASK {
-            // The window lies inside one patch: one look-up, and only its surface cells
-            // (found from the row bit masks) are read.
-            let patch = self.patch_index(c).and_then(|k| self.patches[k].as_ref())?;
-            let (x, y) = (lx as usize, ly as usize);
-            for row in y - 1..=y + 1 {
-                let mut bits = (patch.rows[row] >> (x - 1)) & 0b111;
-                while bits != 0 {
-                    let b = bits.trailing_zeros() as usize;
-                    bits &= bits - 1;
-                    best = best.min(patch.surfaces[row * PATCH + x - 1 + b].distance2(ef));
-                }
-            }
-        } else {
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    let n = [c[0] + dx, c[1] + dy];
-                    if let Some(patch) = self.patch_index(n).and_then(|k| self.patches[k].as_ref())
-                    {
-                        let o = Self::offset(n);
-                        if patch.rows[o / PATCH] & (1 << (o % PATCH)) != 0 {
-                            best = best.min(patch.surfaces[o].distance2(ef));
-                        }
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let n = [c[0] + dx, c[1] + dy];
+                if let Some(patch) = self.patch_index(n).and_then(|k| self.patches[k].as_ref()) {
+                    let o = Self::offset(n);
+                    if patch.rows[o / PATCH] & (1 << (o % PATCH)) != 0 {
+                        best = best.min(patch.surfaces[o].distance2(ef));
                     }
                 }
             }
         }
-        best.is_finite().then_some(f64::from(best))
+        best
     }
 
     /// Grows the patch array to cover patch coordinates `lo..=hi`.
@@ -324,36 +336,24 @@ impl OccupancyMap {
     /// needed.
     pub fn modify(&mut self, c: [i64; 2], f: impl FnOnce(&mut Cell)) {
         self.reserve(c, c);
-        let k = self.patch_index(c).unwrap_or(0);
-        let patch = Arc::make_mut(self.patches[k].get_or_insert_with(|| Arc::new(Patch::new())));
+        let threshold = self.threshold;
+        let patch = self.patch_mut(c);
         let o = Self::offset(c);
         f(&mut patch.cells[o]);
-        patch.refresh(o, self.threshold);
+        patch.refresh(o, threshold);
     }
 
     /// Updates the map with one beam from `from` to `to` (world coordinates): every cell
     /// the segment crosses is visited, and if `hit`, the end cell counts a hit at `to` on
     /// a surface of world direction `direction` (rad, modulo π) if known.
-    /// Cells are traced with Bresenham's line between the two end cells.
+    /// Cells are traced with Bresenham's line between the two end cells, in one pass that
+    /// unshares a patch once per run of cells inside it, not once per cell.
     pub fn integrate_beam(
         &mut self,
         from: [f64; 2],
         to: [f64; 2],
         hit: bool,
         direction: Option<f64>,
-    ) {
-        self.integrate_beam_with(from, to, hit, direction, &mut Vec::new());
-    }
-
-    /// [`OccupancyMap::integrate_beam`] with a scratch buffer for the traced cells, so
-    /// that a scan's beams reuse one allocation.
-    pub fn integrate_beam_with(
-        &mut self,
-        from: [f64; 2],
-        to: [f64; 2],
-        hit: bool,
-        direction: Option<f64>,
-        cells: &mut Vec<[i64; 2]>,
     ) {
         let (a, b) = (self.cell_of(from), self.cell_of(to));
         self.reserve(
@@ -362,12 +362,23 @@ impl OccupancyMap {
         );
         let (dx, dy) = ((b[0] - a[0]).abs(), -(b[1] - a[1]).abs());
         let (sx, sy) = ((b[0] - a[0]).signum(), (b[1] - a[1]).signum());
+        let threshold = self.threshold;
         let mut err = dx + dy;
         let mut c = a;
-        cells.clear();
+        let mut run = [c[0] >> PATCH_BITS, c[1] >> PATCH_BITS];
+        let mut patch = self.patch_mut(c);
         loop {
-            cells.push(c);
-            if c == b {
+            let o = Self::offset(c);
+            patch.cells[o].visits += 1;
+            let end = c == b;
+            if end && hit {
+                patch.cells[o].add_hit(&mut patch.surfaces[o], to, direction);
+            }
+            // A cell never hit is no surface before or after: nothing to refresh.
+            if patch.cells[o].hits > 0 {
+                patch.refresh(o, threshold);
+            }
+            if end {
                 break;
             }
             let e2 = 2 * err;
@@ -379,31 +390,20 @@ impl OccupancyMap {
                 err += dx;
                 c[1] += sy;
             }
-        }
-        // Consecutive cells mostly share a patch: unshare it once per run, not per cell.
-        let mut start = 0;
-        while start < cells.len() {
-            let k = self.patch_index(cells[start]).unwrap_or(0);
-            let mut end = start + 1;
-            while end < cells.len() && self.patch_index(cells[end]) == Some(k) {
-                end += 1;
+            let here = [c[0] >> PATCH_BITS, c[1] >> PATCH_BITS];
+            if here != run {
+                run = here;
+                patch = self.patch_mut(c);
             }
-            let threshold = self.threshold;
-            let patch =
-                Arc::make_mut(self.patches[k].get_or_insert_with(|| Arc::new(Patch::new())));
-            for &c in &cells[start..end] {
-                let o = Self::offset(c);
-                patch.cells[o].visits += 1;
-                if end == cells.len() && hit && c == b {
-                    patch.cells[o].add_hit(&mut patch.surfaces[o], to, direction);
-                }
-                // A cell never hit is no surface before or after: nothing to refresh.
-                if patch.cells[o].hits > 0 {
-                    patch.refresh(o, threshold);
-                }
-            }
-            start = end;
         }
+    }
+
+    /// The patch holding cell `c` (which [`OccupancyMap::reserve`] has covered), created
+    /// or unshared for writing.
+    #[inline]
+    fn patch_mut(&mut self, c: [i64; 2]) -> &mut Patch {
+        let k = self.patch_index(c).unwrap_or(0);
+        Arc::make_mut(self.patches[k].get_or_insert_with(|| Arc::new(Patch::new())))
     }
 
     /// Cell bounds `(lo, hi)` of everything written, if anything was.

@@ -20,6 +20,10 @@ use super::scan::PreparedScan;
 use crate::math::{normalize_angle, Pose2};
 use crate::speech::log_sum_exp;
 
+/// Any finite squared distance is clamped to this before the table look-up (the table
+/// ends far below it), so that the look-up needs no branch.
+const D2_CLAMP: f32 = 1.0e6;
+
 /// Entries of the tabulated beam log-likelihood.
 const TABLE_SIZE: usize = 2048;
 
@@ -52,14 +56,12 @@ impl BeamModel {
         }
     }
 
-    /// `log p(e)` for squared distance `d2` to the surface.
+    /// `log p(e)` for squared distance `d2` to the surface (beyond the table, its last
+    /// entry).
     #[inline]
     pub fn log_hit(&self, d2: f64) -> f64 {
-        let x = d2 * self.inv_step;
-        let k = x as usize;
-        if k + 1 >= TABLE_SIZE {
-            return self.table[TABLE_SIZE - 1];
-        }
+        let x = (d2 * self.inv_step).min((TABLE_SIZE - 1) as f64);
+        let k = (x as usize).min(TABLE_SIZE - 2);
         let f = x - k as f64;
         self.table[k] + f * (self.table[k + 1] - self.table[k])
     }
@@ -97,13 +99,12 @@ impl<'a> Likelihood<'a> {
         let mut matched = 0usize;
         for p in &self.scan.likelihood_points {
             let e = [tx + c * p[0] - s * p[1], ty + s * p[0] + c * p[1]];
-            total += match self.map.nearest_surface(e) {
-                Some(d2) => {
-                    matched += 1;
-                    self.model.log_hit(d2)
-                }
-                None => self.model.log_random,
-            };
+            // Branch-free: whether a surface was found is unpredictable.
+            let d2 = self.map.nearest_surface(e);
+            let found = d2 < f32::INFINITY;
+            matched += usize::from(found);
+            let hit = self.model.log_hit(f64::from(d2.min(D2_CLAMP)));
+            total += if found { hit } else { self.model.log_random };
         }
         let n = self.scan.likelihood_points.len().max(1);
         (total, matched as f64 / n as f64)
