@@ -159,7 +159,9 @@ impl Hpylm {
             let (mut a, mut b) = DISCOUNT_PRIOR;
             let (mut shape, mut rate) = STRENGTH_PRIOR;
             for (key, r) in &self.restaurants {
-                if key.len() != m || r.tables() < 2 {
+                // A restaurant of one customer has no auxiliary variable; one of a single
+                // table still has x (and z), only no y.
+                if key.len() != m || r.customers() < 2 {
                     continue;
                 }
                 let x: f64 = Beta::new(theta + 1.0, f64::from(r.customers()) - 1.0)
@@ -213,6 +215,84 @@ mod tests {
             let sum: f64 = (0..6).map(|w| m.prob(h, w, base)).sum();
             assert!((sum - 1.0).abs() < 1e-12, "context {h:?}: {sum}");
         }
+    }
+
+    /// `ln p(d, θ | seating)` of one depth, up to a constant: the hyperpriors times, per
+    /// restaurant, `Γ(θ+1)/Γ(θ+c) · Π_{i<t} (θ + d·i) · Π_tables Γ(n_k − d)/Γ(1 − d)`.
+    fn log_posterior(seatings: &[(u32, Vec<u32>)], d: f64, theta: f64) -> f64 {
+        use statrs::function::gamma::ln_gamma;
+        let (a, b) = DISCOUNT_PRIOR;
+        let (shape, rate) = STRENGTH_PRIOR;
+        let mut l = (a - 1.0) * d.ln() + (b - 1.0) * (1.0 - d).ln() + (shape - 1.0) * theta.ln()
+            - rate * theta;
+        for (c, tables) in seatings {
+            l += ln_gamma(theta + 1.0) - ln_gamma(theta + f64::from(*c));
+            l += (1..tables.len()).map(|i| (theta + d * i as f64).ln()).sum::<f64>();
+            l += tables
+                .iter()
+                .map(|&n| ln_gamma(f64::from(n) - d) - ln_gamma(1.0 - d))
+                .sum::<f64>();
+        }
+        l
+    }
+
+    #[test]
+    fn hyperparameter_draws_follow_the_exact_posterior() {
+        // A bigram model whose contexts hold from one to many customers, some at a single
+        // table; the seating stays fixed while (d, θ) are redrawn.
+        let mut m = Hpylm::new(2);
+        let mut rng = stream(5, Channel::Lexicon, 0);
+        let mut text: Vec<u32> = (0..120u32).map(|k| (k * k + 3 * k) % 9).collect();
+        text.extend([7, 7, 7, 7, 5, 6, 5, 6, 5, 6, 5, 6]);
+        for i in 0..text.len() {
+            m.add(&text[..i], text[i], 1.0 / 9.0, &mut rng);
+        }
+        let seatings: Vec<(u32, Vec<u32>)> = m
+            .restaurants_at(1)
+            .map(|(_, r)| (r.customers(), r.table_sizes().collect()))
+            .collect();
+        assert!(
+            seatings.iter().any(|(c, t)| *c >= 2 && t.len() == 1),
+            "the test needs a restaurant of one table and several customers"
+        );
+        // Posterior means of d and θ at depth 1 by quadrature on a fine grid.
+        let (nd, nt, theta_max) = (400, 1200, 40.0);
+        let mut cells = Vec::with_capacity(nd * nt);
+        for i in 0..nd {
+            for j in 0..nt {
+                let d = (i as f64 + 0.5) / nd as f64;
+                let theta = (j as f64 + 0.5) * theta_max / nt as f64;
+                cells.push((d, theta, log_posterior(&seatings, d, theta)));
+            }
+        }
+        let top = cells.iter().map(|c| c.2).fold(f64::NEG_INFINITY, f64::max);
+        let (mut z, mut mean_d, mut mean_theta) = (0.0, 0.0, 0.0);
+        for &(d, theta, l) in &cells {
+            let w = (l - top).exp();
+            z += w;
+            mean_d += w * d;
+            mean_theta += w * theta;
+        }
+        let (exact_d, exact_theta) = (mean_d / z, mean_theta / z);
+        // The auxiliary-variable Gibbs chain.
+        let draws = 40_000;
+        let (mut sum_d, mut sum_theta) = (0.0, 0.0);
+        for k in 0..draws + 1000 {
+            m.resample_hyperparameters(&mut rng);
+            if k >= 1000 {
+                sum_d += m.discount(1);
+                sum_theta += m.strength(1);
+            }
+        }
+        let (chain_d, chain_theta) = (sum_d / draws as f64, sum_theta / draws as f64);
+        assert!(
+            (chain_d - exact_d).abs() < 0.02,
+            "d: chain {chain_d:.4}, exact {exact_d:.4}"
+        );
+        assert!(
+            (chain_theta - exact_theta).abs() < 0.05 * exact_theta,
+            "θ: chain {chain_theta:.4}, exact {exact_theta:.4}"
+        );
     }
 
     #[test]
