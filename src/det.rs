@@ -5,11 +5,14 @@
 //! come from our own models, not from an adversary, so SipHash's flood resistance buys
 //! nothing here and costs most of a lookup).
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::hash::{BuildHasherDefault, Hasher};
 
 /// A `HashMap` whose iteration order depends only on its insertion history.
 pub type DetHashMap<K, V> = HashMap<K, V, BuildHasherDefault<MixHasher>>;
+
+/// A `HashSet` with the same fixed hasher.
+pub type DetHashSet<T> = HashSet<T, BuildHasherDefault<MixHasher>>;
 
 /// Odd multiplier of the mixing step (2⁶⁴ / φ).
 const MULTIPLIER: u64 = 0x9e37_79b9_7f4a_7c15;

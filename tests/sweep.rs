@@ -150,11 +150,31 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
         html.contains(&cell) && html.contains("data:image/png;base64,iVBOR"),
         "{cell}"
     );
-    let answer = ok(bin()
-        .args(["ask", "--model"])
-        .arg(out.join("A"))
-        .arg("toireniiqte"));
+    let answer =
+        ok(bin()
+            .args(["ask", "--model"])
+            .arg(out.join("A"))
+            .args(["toireniiqte", "--nbest", "3"]));
     assert!(answer.contains("position: ("), "{answer}");
+    // Three ranked recognitions, best first, each spelling the whole utterance.
+    let ranked: Vec<&str> = answer.lines().filter(|l| l.contains("(ln score")).collect();
+    assert_eq!(ranked.len(), 3, "{answer}");
+    let scores: Vec<f64> = ranked
+        .iter()
+        .map(|l| {
+            l.rsplit("ln score ")
+                .next()
+                .unwrap()
+                .trim_end_matches(')')
+                .parse()
+                .unwrap()
+        })
+        .collect();
+    assert!(scores.windows(2).all(|w| w[0] >= w[1]), "{answer}");
+    for l in &ranked {
+        let words = l.split_once(". ").unwrap().1.split("  (").next().unwrap();
+        assert_eq!(words.replace([' ', '|', '?'], ""), "toireniiqte", "{l}");
+    }
     // A word of the lexicon that only one concept holds is answered with that concept.
     let model: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("A/model.json")).unwrap()).unwrap();

@@ -4,10 +4,10 @@ use anyhow::{Context, Result};
 use clap::Args;
 use spcoslam::concepts::recognize_place;
 use spcoslam::concepts::{ln_words, ConceptState};
-use spcoslam::lexicon::{best_lattice, Scales};
+use spcoslam::lexicon::{best_lattice, nbest_lattice, Scales};
 use spcoslam::report::{read_model, ModelFile};
 use spcoslam::rng::{stream, Channel};
-use spcoslam::speech::{parse_romaji, Lattice};
+use spcoslam::speech::{ids_to_romaji, parse_romaji, Lattice};
 use std::path::PathBuf;
 
 /// Arguments of `spcoslam ask`.
@@ -21,6 +21,10 @@ pub struct AskArgs {
     /// Seed of the candidate positions.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Also print the N most probable word sequences under the learned language model
+    /// (unknown words marked `?`).
+    #[arg(long, default_value_t = 1)]
+    pub nbest: usize,
 }
 
 /// Runs `spcoslam ask`.
@@ -54,6 +58,27 @@ pub fn run(args: &AskArgs) -> Result<()> {
         );
     };
     println!("heard words: {}", words.join(" | "));
+    if args.nbest > 1 {
+        for (rank, d) in nbest_lattice(&lm, &lattice, Scales::default(), args.nbest)
+            .iter()
+            .enumerate()
+        {
+            let spelled: Vec<String> = d
+                .words
+                .iter()
+                .map(|w| {
+                    let marker = if lm.known(w).is_some() { "" } else { "?" };
+                    format!("{}{marker}", ids_to_romaji(w))
+                })
+                .collect();
+            println!(
+                "  {:>2}. {}  (ln score {:.2})",
+                rank + 1,
+                spelled.join(" | "),
+                d.log_score
+            );
+        }
+    }
     println!("position: ({x:.2}, {y:.2})");
     if let Some(l) = best_concept(&state, &ids, model.lexicon.len(), model.params.beta) {
         let c = &model.concepts[l];

@@ -10,11 +10,12 @@
 //! is plain text.
 
 use super::npylm::{Npylm, BOS, EOS, EOS_BASE, UNKNOWN};
-use super::spans::{Scales, Semiring, Spans};
-use crate::det::DetHashMap;
+use super::spans::{Best, Scales, Semiring, Spans, SpellingQueue};
+use crate::det::{DetHashMap, DetHashSet};
 use crate::rng::draw_log;
 use crate::speech::Lattice;
 use rand::{Rng, RngExt};
+use std::collections::BinaryHeap;
 
 /// A decoded lattice.
 #[derive(Debug, Clone, PartialEq)]
@@ -119,19 +120,26 @@ fn context(model: &Npylm, previous: u32) -> Option<&super::Restaurant> {
     }
 }
 
-fn decode(
-    model: &Npylm,
+/// The forward pass over (node, previous word) states.
+struct Forward<'m> {
+    spans: Spans<'m>,
+    lm: Transitions<'m>,
+    /// `alpha[e]`: previous word (UNKNOWN for any unknown one) → ⊕ of joint scores of
+    /// everything before node e.
+    alpha: Vec<DetHashMap<u32, f64>>,
+    /// The words ending at each node.
+    ending: Vec<Vec<Ending>>,
+}
+
+fn forward<'m>(
+    model: &'m Npylm,
     lattice: &Lattice,
     scales: Scales,
     semiring: Semiring,
-    choose: &mut dyn FnMut(&[f64]) -> usize,
-) -> Decoded {
-    let mut spans = Spans::new(model, lattice, semiring, scales);
+) -> Forward<'m> {
+    let spans = Spans::new(model, lattice, semiring, scales);
     let mut lm = Transitions::new(model, scales.lm);
     let nodes = lattice.nodes();
-    let last = nodes - 1;
-    // alpha[e]: previous word (UNKNOWN for any unknown one) → ⊕ of joint scores of
-    // everything before node e.
     let mut alpha: Vec<DetHashMap<u32, f64>> = vec![DetHashMap::default(); nodes];
     alpha[0].insert(BOS, 0.0);
     let mut ending: Vec<Vec<Ending>> = vec![Vec::new(); nodes];
@@ -140,7 +148,7 @@ fn decode(
             .and_modify(|v| *v = semiring.plus(*v, score))
             .or_insert(score);
     };
-    for s in 0..last {
+    for s in 0..nodes - 1 {
         let states: Vec<(u32, f64)> = alpha[s].iter().map(|(&w, &a)| (w, a)).collect();
         for (i, span) in spans.known[s].iter().enumerate() {
             ending[span.end].push(Ending::Known(s, i));
@@ -156,6 +164,28 @@ fn decode(
             }
         }
     }
+    Forward {
+        spans,
+        lm,
+        alpha,
+        ending,
+    }
+}
+
+fn decode(
+    model: &Npylm,
+    lattice: &Lattice,
+    scales: Scales,
+    semiring: Semiring,
+    choose: &mut dyn FnMut(&[f64]) -> usize,
+) -> Decoded {
+    let Forward {
+        mut spans,
+        mut lm,
+        alpha,
+        ending,
+    } = forward(model, lattice, scales, semiring);
+    let last = lattice.nodes() - 1;
     let finals: Vec<(u32, f64)> = alpha[last]
         .iter()
         .map(|(&w, &a)| (w, a + lm.known(w, EOS)))
@@ -203,6 +233,186 @@ fn decode(
     Decoded { words, log_score }
 }
 
+/// The `n` most probable distinct word sequences of `lattice`, best first, each with
+/// the score of the best (path, segmentation) that spells it: the N-best list of
+/// recognition with LM_{t−1}.
+///
+/// Exact, by A* backwards from the final node over (node, previous word) states: a
+/// partial hypothesis (the words after a state) is bounded by the state's forward
+/// Viterbi score, which is exact, so complete hypotheses come out in order. An unknown
+/// word's spellings are enumerated lazily, best first, inside its span
+/// ([`Spans::next_spelling`]); a hypothesis using the r-th best spelling of a span puts
+/// its sibling with the (r+1)-th on the queue when it is taken.
+pub fn nbest_lattice(model: &Npylm, lattice: &Lattice, scales: Scales, n: usize) -> Vec<Decoded> {
+    let Forward {
+        mut spans,
+        mut lm,
+        alpha,
+        ending,
+    } = forward(model, lattice, scales, Semiring::Max);
+    let last = lattice.nodes() - 1;
+    let mut spellings: DetHashMap<(usize, usize), Spellings> = DetHashMap::default();
+    let mut heap = BinaryHeap::new();
+    for (&w, &a) in &alpha[last] {
+        let suffix = lm.known(w, EOS);
+        heap.push(Best::new(
+            a + suffix,
+            Hypothesis {
+                suffix,
+                node: last,
+                state: w,
+                words: Vec::new(),
+                sibling: None,
+            },
+        ));
+    }
+    let mut out: Vec<Decoded> = Vec::new();
+    let mut seen: DetHashSet<Vec<Vec<u32>>> = DetHashSet::default();
+    while out.len() < n {
+        let Some(Best { bound, item: h }) = heap.pop() else {
+            break;
+        };
+        if let Some(sib) = h.sibling {
+            let key = (h.node, sib.end);
+            let list = spellings.get_mut(&key).expect("the span's spellings");
+            if let Some((word, score)) = list.get(sib.rank + 1, &mut spans, lattice) {
+                let mut words = h.words.clone();
+                *words.last_mut().expect("the unknown word") = word;
+                let suffix = sib.before + score;
+                heap.push(Best::new(
+                    sib.alpha + suffix,
+                    Hypothesis {
+                        suffix,
+                        words,
+                        sibling: Some(Sibling {
+                            rank: sib.rank + 1,
+                            ..sib
+                        }),
+                        ..h.clone()
+                    },
+                ));
+            }
+        }
+        if h.node == 0 {
+            let mut words = h.words;
+            words.reverse();
+            if seen.insert(words.clone()) {
+                out.push(Decoded {
+                    words,
+                    log_score: bound,
+                });
+            }
+            continue;
+        }
+        let e = h.node;
+        for &end in &ending[e] {
+            match end {
+                Ending::Known(s, i) if spans.known[s][i].id == h.state => {
+                    let span = spans.known[s][i];
+                    for (&previous, &a) in &alpha[s] {
+                        let suffix = h.suffix + lm.known(previous, span.id) + span.acoustic;
+                        let mut words = h.words.clone();
+                        words.push(model.spelling(span.id).to_vec());
+                        heap.push(Best::new(
+                            a + suffix,
+                            Hypothesis {
+                                suffix,
+                                node: s,
+                                state: previous,
+                                words,
+                                sibling: None,
+                            },
+                        ));
+                    }
+                }
+                Ending::Unknown(s, _) if h.state == UNKNOWN => {
+                    let list = spellings
+                        .entry((s, e))
+                        .or_insert_with(|| Spellings::new(spans.spelling_queue(s, e)));
+                    let Some((word, score)) = list.get(0, &mut spans, lattice) else {
+                        continue;
+                    };
+                    for (&previous, &a) in &alpha[s] {
+                        let before = h.suffix + lm.unknown(previous);
+                        let mut words = h.words.clone();
+                        words.push(word.clone());
+                        heap.push(Best::new(
+                            a + before + score,
+                            Hypothesis {
+                                suffix: before + score,
+                                node: s,
+                                state: previous,
+                                words,
+                                sibling: Some(Sibling {
+                                    end: e,
+                                    rank: 0,
+                                    before,
+                                    alpha: a,
+                                }),
+                            },
+                        ));
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    out
+}
+
+/// The spellings of one unknown span found so far, best first, and the queue that
+/// finds more.
+struct Spellings {
+    queue: SpellingQueue,
+    found: Vec<(Vec<u32>, f64)>,
+}
+
+impl Spellings {
+    fn new(queue: SpellingQueue) -> Self {
+        Self {
+            queue,
+            found: Vec::new(),
+        }
+    }
+
+    /// The `rank`-th best spelling (0 = the best), if there are that many.
+    fn get(
+        &mut self,
+        rank: usize,
+        spans: &mut Spans,
+        lattice: &Lattice,
+    ) -> Option<(Vec<u32>, f64)> {
+        while self.found.len() <= rank {
+            let next = spans.next_spelling(&mut self.queue, lattice)?;
+            self.found.push(next);
+        }
+        Some(self.found[rank].clone())
+    }
+}
+
+/// A partial N-best hypothesis: the words after `node` (last first), entered from
+/// state `state` (the word ending at `node`), and their score `suffix`; its bound adds
+/// the state's forward Viterbi score.
+#[derive(Debug, Clone)]
+struct Hypothesis {
+    suffix: f64,
+    node: usize,
+    state: u32,
+    words: Vec<Vec<u32>>,
+    /// Set when the last word taken is an unknown spelling of span (node, end).
+    sibling: Option<Sibling>,
+}
+
+/// Where the next spelling of an unknown span goes: the span's end, the spelling's
+/// rank, the suffix score before it and the start state's forward score.
+#[derive(Debug, Clone, Copy)]
+struct Sibling {
+    end: usize,
+    rank: usize,
+    before: f64,
+    alpha: f64,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -210,28 +420,33 @@ mod tests {
     use crate::rng::{stream, Channel};
     use crate::speech::{log_sum_exp, Arc, Syllable};
 
-    fn lattice() -> Lattice {
-        let arc = |from, to, s: u8, log_prob| Arc {
+    fn arc(from: usize, to: usize, s: u8, log_prob: f64) -> Arc {
+        Arc {
             from,
             to,
             syllable: Syllable(s),
             log_prob,
-        };
-        Lattice::new(
-            4,
-            vec![
-                arc(0, 1, 0, -0.2),
-                arc(0, 1, 1, -1.7),
-                arc(1, 2, 0, -0.4),
-                arc(1, 2, 2, -1.1),
-                arc(2, 3, 1, -0.3),
-                arc(2, 3, 2, -2.0),
-                arc(0, 2, 3, -2.5),
-                arc(1, 3, 1, -0.9),
-            ],
-        )
-        .unwrap()
-        .normalized()
+        }
+    }
+
+    fn lattice() -> Lattice {
+        lattice_with(&[])
+    }
+
+    /// The test lattice with `extra` arcs.
+    fn lattice_with(extra: &[Arc]) -> Lattice {
+        let mut arcs = vec![
+            arc(0, 1, 0, -0.2),
+            arc(0, 1, 1, -1.7),
+            arc(1, 2, 0, -0.4),
+            arc(1, 2, 2, -1.1),
+            arc(2, 3, 1, -0.3),
+            arc(2, 3, 2, -2.0),
+            arc(0, 2, 3, -2.5),
+            arc(1, 3, 1, -0.9),
+        ];
+        arcs.extend_from_slice(extra);
+        Lattice::new(4, arcs).unwrap().normalized()
     }
 
     fn trained() -> Npylm {
@@ -362,6 +577,50 @@ mod tests {
                 .map(|a| a.1)
                 .fold(f64::NEG_INFINITY, f64::max);
             assert!((achieved - best).abs() < 1e-9, "{:?}", d.words);
+        }
+    }
+
+    #[test]
+    fn nbest_lists_every_word_sequence_in_the_enumerated_order() {
+        let model = trained();
+        // The second lattice spells `0 1` along two paths (0-1-3 and 0-2-3).
+        for (lattice, scales) in [
+            (lattice(), Scales::default()),
+            (
+                lattice(),
+                Scales {
+                    lm: 2.0,
+                    acoustic: 0.5,
+                },
+            ),
+            (lattice_with(&[arc(0, 2, 0, -1.0)]), Scales::default()),
+        ] {
+            // Each distinct word sequence with its best (path, segmentation) score.
+            let mut best: DetHashMap<Vec<Vec<u32>>, f64> = DetHashMap::default();
+            let all = enumerate(&model, &lattice, scales);
+            for (seq, score) in &all {
+                let slot = best.entry(seq.clone()).or_insert(f64::NEG_INFINITY);
+                *slot = slot.max(*score);
+            }
+            let two_paths = vec![vec![0, 1]];
+            let spelled_twice = all.iter().filter(|(seq, _)| *seq == two_paths).count();
+            assert_eq!(spelled_twice, 1 + usize::from(lattice.arcs().len() > 8));
+            let mut expected: Vec<f64> = best.values().copied().collect();
+            expected.sort_by(|a, b| b.total_cmp(a));
+            let list = nbest_lattice(&model, &lattice, scales, best.len() + 5);
+            assert_eq!(list.len(), best.len(), "every sequence, once");
+            for (rank, d) in list.iter().enumerate() {
+                assert!(
+                    (d.log_score - expected[rank]).abs() < 1e-9,
+                    "rank {rank}: {} vs {}",
+                    d.log_score,
+                    expected[rank]
+                );
+                assert!((best[&d.words] - d.log_score).abs() < 1e-9, "{:?}", d.words);
+            }
+            let top = best_lattice(&model, &lattice, scales);
+            assert!((list[0].log_score - top.log_score).abs() < 1e-9);
+            assert_eq!(nbest_lattice(&model, &lattice, scales, 3).len(), 3);
         }
     }
 

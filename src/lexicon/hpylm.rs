@@ -227,7 +227,9 @@ mod tests {
             - rate * theta;
         for (c, tables) in seatings {
             l += ln_gamma(theta + 1.0) - ln_gamma(theta + f64::from(*c));
-            l += (1..tables.len()).map(|i| (theta + d * i as f64).ln()).sum::<f64>();
+            l += (1..tables.len())
+                .map(|i| (theta + d * i as f64).ln())
+                .sum::<f64>();
             l += tables
                 .iter()
                 .map(|&n| ln_gamma(f64::from(n) - d) - ln_gamma(1.0 - d))

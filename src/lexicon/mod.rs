@@ -13,7 +13,7 @@ mod segment;
 mod spans;
 mod text;
 
-pub use decode::{best_lattice, sample_lattice, Decoded};
+pub use decode::{best_lattice, nbest_lattice, sample_lattice, Decoded};
 pub use hpylm::Hpylm;
 pub use npylm::{Npylm, BOS, EOS, EOS_BASE, UNKNOWN};
 pub use online::{OnlineOptions, OnlineSegmenter};

@@ -14,8 +14,10 @@
 //! decoding.
 
 use super::npylm::Npylm;
-use crate::det::DetHashMap;
+use crate::det::{DetHashMap, DetHashSet};
 use crate::speech::{log_sum_exp, Lattice};
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
 
 /// Context symbol for "no symbol" (the history before the begin-of-word marker).
 const NO_SYMBOL: u32 = u32::MAX;
@@ -254,17 +256,9 @@ impl<'m> Spans<'m> {
         self.unknown.push(unknown);
     }
 
-    /// The spelling of an unknown word from `s` to `e`: drawn in proportion to its
-    /// score (Log) or the best one (Max); `choose` picks an index from scores.
-    pub fn unknown_spelling(
-        &mut self,
-        lattice: &Lattice,
-        s: usize,
-        e: usize,
-        choose: &mut dyn FnMut(&[f64]) -> usize,
-    ) -> Vec<u32> {
-        let mut candidates: Vec<(usize, Key)> = Vec::new();
-        let mut scores = Vec::new();
+    /// The walk states from `s` that end an unknown word at `e`.
+    fn unknown_ends(&mut self, s: usize, e: usize) -> Vec<UnknownEnd> {
+        let mut ends = Vec::new();
         for k in 1..self.layers[s].len() {
             let states: Vec<(Key, Value)> = self.layers[s][k]
                 .iter()
@@ -277,11 +271,30 @@ impl<'m> Spans<'m> {
                         continue;
                     }
                 }
-                scores.push(self.end_score(&key, value, k));
-                candidates.push((k, key));
+                ends.push(UnknownEnd {
+                    score: self.end_score(&key, value, k),
+                    forward: value.score,
+                    k,
+                    key,
+                });
             }
         }
-        let (mut k, mut key) = candidates.swap_remove(choose(&scores));
+        ends
+    }
+
+    /// The spelling of an unknown word from `s` to `e`: drawn in proportion to its
+    /// score (Log) or the best one (Max); `choose` picks an index from scores.
+    pub fn unknown_spelling(
+        &mut self,
+        lattice: &Lattice,
+        s: usize,
+        e: usize,
+        choose: &mut dyn FnMut(&[f64]) -> usize,
+    ) -> Vec<u32> {
+        let mut ends = self.unknown_ends(s, e);
+        let scores: Vec<f64> = ends.iter().map(|end| end.score).collect();
+        let UnknownEnd { k, key, .. } = ends.swap_remove(choose(&scores));
+        let (mut k, mut key) = (k, key);
         let mut tail = Vec::new();
         loop {
             let (node, c) = match &key {
@@ -317,5 +330,151 @@ impl<'m> Spans<'m> {
             key = previous.swap_remove(choose(&scores));
             k -= 1;
         }
+    }
+
+    /// A best-first enumeration of the unknown spellings from `s` to `e`, best first,
+    /// each once (walks in the max semiring only): see [`Spans::next_spelling`].
+    pub fn spelling_queue(&mut self, s: usize, e: usize) -> SpellingQueue {
+        debug_assert_eq!(self.semiring, Semiring::Max);
+        let heap = self
+            .unknown_ends(s, e)
+            .into_iter()
+            .map(|end| {
+                Best::new(
+                    end.score,
+                    Partial {
+                        suffix: end.score - end.forward,
+                        k: end.k,
+                        key: end.key,
+                        tail: Vec::new(),
+                    },
+                )
+            })
+            .collect();
+        SpellingQueue {
+            start: s,
+            heap,
+            emitted: DetHashSet::default(),
+        }
+    }
+
+    /// The next best unknown spelling of `queue` and its score (scaled acoustic +
+    /// lm · ln G0'), or `None` when all are out. A partial spelling is a walk state
+    /// with the syllables after it; its bound, the state's forward Viterbi score plus
+    /// the rest, is exact, so complete spellings come out in order (A*).
+    pub fn next_spelling(
+        &mut self,
+        queue: &mut SpellingQueue,
+        lattice: &Lattice,
+    ) -> Option<(Vec<u32>, f64)> {
+        let s = queue.start;
+        while let Some(Best { bound, item: p }) = queue.heap.pop() {
+            let (node, c) = match &p.key {
+                Key::Prefix(_, spelling) => {
+                    let mut word = spelling.clone();
+                    word.extend(p.tail.iter().rev());
+                    // Paths through different nodes can spell the same word: the first
+                    // to come out is its best.
+                    if queue.emitted.insert(word.clone()) {
+                        return Some((word, bound));
+                    }
+                    continue;
+                }
+                Key::Free(node, _, c) => (*node, *c),
+            };
+            for i in self.into[node].clone() {
+                let arc = lattice.arcs()[i];
+                if u32::from(arc.syllable.0) != c {
+                    continue;
+                }
+                let states: Vec<(Key, Value)> = self.layers[s][p.k - 1]
+                    .iter()
+                    .filter(|(q, _)| q.node() == arc.from)
+                    .map(|(a, b)| (a.clone(), *b))
+                    .collect();
+                for (q, value) in states {
+                    if self.step(&q, c, node) != p.key {
+                        continue;
+                    }
+                    let suffix =
+                        p.suffix + self.scales.acoustic * arc.log_prob + self.char_score(&q, c);
+                    let mut tail = p.tail.clone();
+                    tail.push(c);
+                    queue.heap.push(Best::new(
+                        value.score + suffix,
+                        Partial {
+                            suffix,
+                            k: p.k - 1,
+                            key: q,
+                            tail,
+                        },
+                    ));
+                }
+            }
+        }
+        None
+    }
+}
+
+/// The unknown spellings of one span, enumerated best first ([`Spans::spelling_queue`]).
+#[derive(Debug)]
+pub struct SpellingQueue {
+    start: usize,
+    heap: BinaryHeap<Best<Partial>>,
+    emitted: DetHashSet<Vec<u32>>,
+}
+
+/// A walk state that ends an unknown word: its end score, its forward score alone and
+/// its depth.
+struct UnknownEnd {
+    score: f64,
+    forward: f64,
+    k: usize,
+    key: Key,
+}
+
+/// A spelling known from walk state `key` (after `k` syllables) to the span's end:
+/// `tail` holds the syllables after the state, last first, and `suffix` their score.
+#[derive(Debug)]
+struct Partial {
+    suffix: f64,
+    k: usize,
+    key: Key,
+    tail: Vec<u32>,
+}
+
+/// An item of a best-first search, ordered by its bound alone (a max-heap entry).
+#[derive(Debug, Clone)]
+pub struct Best<T> {
+    /// The bound: the best score any completion of `item` can reach.
+    pub bound: f64,
+    /// The partial solution.
+    pub item: T,
+}
+
+impl<T> Best<T> {
+    /// `item` with bound `bound`.
+    pub fn new(bound: f64, item: T) -> Self {
+        Self { bound, item }
+    }
+}
+
+impl<T> PartialEq for Best<T> {
+    fn eq(&self, other: &Self) -> bool {
+        self.bound.total_cmp(&other.bound) == Ordering::Equal
+    }
+}
+
+impl<T> Eq for Best<T> {}
+
+impl<T> PartialOrd for Best<T> {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl<T> Ord for Best<T> {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.bound.total_cmp(&other.bound)
     }
 }
