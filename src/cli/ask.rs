@@ -2,9 +2,9 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
-use spcoslam::concepts::recognize_place;
 use spcoslam::concepts::{ln_words, ConceptState};
-use spcoslam::lexicon::{best_lattice, nbest_lattice, Scales};
+use spcoslam::concepts::{recognize_place, recognize_words, RECOGNITION_NBEST};
+use spcoslam::lexicon::{nbest_lattice, Scales, UNKNOWN};
 use spcoslam::report::{read_model, ModelFile};
 use spcoslam::rng::{stream, Channel};
 use spcoslam::speech::{ids_to_romaji, parse_romaji, Lattice};
@@ -40,9 +40,21 @@ pub fn run(args: &AskArgs) -> Result<()> {
     let lattice = Lattice::from_sequence(&syllables)
         .with_context(|| format!("the utterance `{}`", args.utterance))?;
     let lm = model.language_model();
-    let decoded = best_lattice(&lm, &lattice, Scales::default());
+    // The paper's 10-best (more if asked to print more); place recognition uses 10.
+    let hypotheses = recognize_words(
+        &lm,
+        &lattice,
+        Scales::default(),
+        RECOGNITION_NBEST.max(args.nbest),
+    );
+    let used = &hypotheses[..hypotheses.len().min(RECOGNITION_NBEST)];
     // Word ids of the language model, which are the concept state's (see `concept_state`).
-    let ids: Vec<u32> = decoded.words.iter().filter_map(|w| lm.known(w)).collect();
+    let ids: Vec<u32> = used[0]
+        .words
+        .iter()
+        .copied()
+        .filter(|&w| w != UNKNOWN)
+        .collect();
     let words: Vec<&str> = ids
         .iter()
         .filter_map(|&id| ModelFile::lexicon_index(id))
@@ -50,7 +62,7 @@ pub fn run(args: &AskArgs) -> Result<()> {
         .collect();
     let state = model.concept_state();
     let mut rng = stream(args.seed, Channel::Evaluation, 0);
-    let Some([x, y]) = recognize_place(&state, &ids, model.lexicon.len(), &model.params, &mut rng)
+    let Some([x, y]) = recognize_place(&state, used, model.lexicon.len(), &model.params, &mut rng)
     else {
         anyhow::bail!(
             "{}: the model has no position distributions",

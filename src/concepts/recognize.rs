@@ -1,20 +1,39 @@
-//! Place recognition with a learned model (SpCoSLAM §IV): the words of a test
-//! utterance, recognised with the language model, pick the position
-//! `argmax_x p(x | S, Θ) ∝ Σ_l π_l p(S | W_l) Σ_k ψ_lk N(x | μ_k, Σ_k)` among candidates
-//! drawn from every position distribution.
+//! Place recognition with a learned model (SpCoSLAM §IV): a test utterance is recognised
+//! with the language model into its 10 best word sequences `S⁽¹⁾ … S⁽¹⁰⁾` (the paper's
+//! `S^(1:10-best)`), and the position is
+//! `argmax_x p(x | S^(1:10-best), Θ)` among candidates drawn from every position
+//! distribution, where `p(x | S, Θ) ∝ Σ_l π_l p(S | W_l) Σ_k ψ_lk N(x | μ_k, Σ_k)`.
+//! The paper does not say how the ten combine; here
+//! `p(x | S^(1:N), Θ) = Σ_n P(S⁽ⁿ⁾ | y) p(x | S⁽ⁿ⁾, Θ)`, the marginal over S truncated to
+//! the list, with the recognizer's probabilities renormalised over it (each
+//! `p(x | S⁽ⁿ⁾, Θ)` a density in x: `p(x, S⁽ⁿ⁾ | Θ) / Σ_l π_l p(S⁽ⁿ⁾ | W_l)`). With one
+//! hypothesis this is the argmax of `p(x | S, Θ)`.
 //!
 //! Θ is the posterior mean given the particle's counts: `π_l = n_l / n`,
 //! `ψ_lk = n_lk / n_l`, `W_l` as in eq. 16, `μ_k` the NIW posterior mean `m_k` and
 //! `Σ_k = V_k / (ν_k − 3)` (the inverse-Wishart mean in two dimensions).
 
 use super::{ln_words, ConceptParams, ConceptState};
-use crate::lexicon::{best_lattice, Npylm, Scales, UNKNOWN};
+use crate::lexicon::{nbest_lattice, Npylm, Scales, UNKNOWN};
 use crate::speech::{log_sum_exp, Lattice};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 /// Candidates drawn from each position distribution.
 pub const CANDIDATES_PER_POSITION: usize = 10;
+
+/// Recognition hypotheses of a test utterance (the paper's 10-best).
+pub const RECOGNITION_NBEST: usize = 10;
+
+/// One recognition hypothesis: word ids (unknown words as [`UNKNOWN`]) and the log
+/// probability of the hypothesis given the utterance, renormalised over its list.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hypothesis {
+    /// The word ids.
+    pub words: Vec<u32>,
+    /// `ln P(S | y)` over the list.
+    pub log_prob: f64,
+}
 
 /// A Gaussian in the plane, by its mean and the Cholesky factor of its covariance.
 #[derive(Debug, Clone, Copy)]
@@ -50,11 +69,11 @@ impl Gaussian {
     }
 }
 
-/// The position `argmax_x p(x | S, Θ)` over candidates drawn with `rng`, for the word
-/// ids `words`; `None` without any position distribution.
+/// The position `argmax_x p(x | S^(1:N), Θ)` over candidates drawn with `rng`, for the
+/// recognition `hypotheses`; `None` without any position distribution.
 pub fn recognize_place<R: Rng + ?Sized>(
     state: &ConceptState,
-    words: &[u32],
+    hypotheses: &[Hypothesis],
     vocabulary: usize,
     params: &ConceptParams,
     rng: &mut R,
@@ -68,7 +87,7 @@ pub fn recognize_place<R: Rng + ?Sized>(
         })
         .collect();
     let n = f64::from(state.assignments.len() as u32);
-    // ln(π_l p(S | W_l)) and ln ψ_lk.
+    // ln π_l and ln ψ_lk.
     let concept: Vec<(f64, Vec<(usize, f64)>)> = state
         .concepts
         .iter()
@@ -79,22 +98,46 @@ pub fn recognize_place<R: Rng + ?Sized>(
                 .iter()
                 .map(|(&k, &m)| (k, (f64::from(m) / nl).ln()))
                 .collect();
-            (
-                (nl / n).ln() + ln_words(&c.words, words, vocabulary, params.beta),
-                psi,
-            )
+            ((nl / n).ln(), psi)
+        })
+        .collect();
+    // Per hypothesis and concept: ln P(S | y) + ln(π_l p(S | W_l)) − ln Σ_l' π_l' p(S | W_l').
+    let heads: Vec<Vec<f64>> = hypotheses
+        .iter()
+        .map(|h| {
+            let joint: Vec<f64> = state
+                .concepts
+                .iter()
+                .zip(&concept)
+                .map(|(c, (ln_pi, _))| {
+                    ln_pi + ln_words(&c.words, &h.words, vocabulary, params.beta)
+                })
+                .collect();
+            let evidence = joint
+                .iter()
+                .fold(f64::NEG_INFINITY, |a, &j| log_sum_exp(a, j));
+            joint.iter().map(|j| h.log_prob + j - evidence).collect()
         })
         .collect();
     let score = |x: [f64; 2]| {
-        concept.iter().fold(f64::NEG_INFINITY, |acc, (head, psi)| {
-            let inner = psi
-                .iter()
-                .fold(f64::NEG_INFINITY, |a, &(k, lp)| match gaussians[k] {
-                    Some(g) => log_sum_exp(a, lp + g.ln_pdf(x)),
-                    None => a,
-                });
-            log_sum_exp(acc, head + inner)
-        })
+        // ln Σ_k ψ_lk N(x | μ_k, Σ_k) per concept, then the mixture over hypotheses.
+        let place: Vec<f64> = concept
+            .iter()
+            .map(|(_, psi)| {
+                psi.iter()
+                    .fold(f64::NEG_INFINITY, |a, &(k, lp)| match gaussians[k] {
+                        Some(g) => log_sum_exp(a, lp + g.ln_pdf(x)),
+                        None => a,
+                    })
+            })
+            .collect();
+        heads
+            .iter()
+            .flatten()
+            .zip(place.iter().cycle())
+            .fold(f64::NEG_INFINITY, |acc, (head, inner)| {
+                log_sum_exp(acc, head + inner)
+            })
     };
     let mut best: Option<([f64; 2], f64)> = None;
     for g in gaussians.iter().flatten() {
@@ -109,18 +152,33 @@ pub fn recognize_place<R: Rng + ?Sized>(
     best.map(|(x, _)| x)
 }
 
-/// The word ids of `utterance` recognised with `model` (unknown words as [`UNKNOWN`]).
-pub fn recognized_word_ids(model: &Npylm, utterance: &Lattice, scales: Scales) -> Vec<u32> {
-    best_lattice(model, utterance, scales)
-        .words
+/// The `n` best recognitions of `utterance` with `model`, as word ids (unknown words as
+/// [`UNKNOWN`]) with their probabilities renormalised over the list.
+pub fn recognize_words(
+    model: &Npylm,
+    utterance: &Lattice,
+    scales: Scales,
+    n: usize,
+) -> Vec<Hypothesis> {
+    let list = nbest_lattice(model, utterance, scales, n);
+    let total = list
         .iter()
-        .map(|w| model.known(w).unwrap_or(UNKNOWN))
+        .fold(f64::NEG_INFINITY, |a, d| log_sum_exp(a, d.log_score));
+    list.into_iter()
+        .map(|d| Hypothesis {
+            words: d
+                .words
+                .iter()
+                .map(|w| model.known(w).unwrap_or(UNKNOWN))
+                .collect(),
+            log_prob: d.log_score - total,
+        })
         .collect()
 }
 
 /// The position a test utterance `query` names, for a particle with language model
-/// `model` and concepts `state`: its words recognised with `model`, then
-/// [`recognize_place`].
+/// `model` and concepts `state`: its [`RECOGNITION_NBEST`] best recognitions with
+/// `model`, then [`recognize_place`].
 pub fn locate<R: Rng + ?Sized>(
     model: &Npylm,
     state: &ConceptState,
@@ -129,9 +187,9 @@ pub fn locate<R: Rng + ?Sized>(
     params: &ConceptParams,
     rng: &mut R,
 ) -> Option<[f64; 2]> {
-    let words = recognized_word_ids(model, query, scales);
+    let hypotheses = recognize_words(model, query, scales, RECOGNITION_NBEST);
     let vocabulary = model.known_words().count();
-    recognize_place(state, &words, vocabulary, params, rng)
+    recognize_place(state, &hypotheses, vocabulary, params, rng)
 }
 
 #[cfg(test)]
@@ -174,12 +232,35 @@ mod tests {
         }
         let p = ConceptParams::default();
         let mut rng = stream(1, Channel::Evaluation, 0);
-        let x = recognize_place(&s, &[9], 10, &p, &mut rng).unwrap();
+        let only = |w: u32| {
+            vec![Hypothesis {
+                words: vec![w],
+                log_prob: 0.0,
+            }]
+        };
+        let x = recognize_place(&s, &only(9), 10, &p, &mut rng).unwrap();
         assert!(
             (x[0] - 10.0).abs() < 2.0 && (x[1] - 5.0).abs() < 2.0,
             "{x:?}"
         );
-        let x = recognize_place(&s, &[7], 10, &p, &mut rng).unwrap();
+        let x = recognize_place(&s, &only(7), 10, &p, &mut rng).unwrap();
         assert!(x[0].abs() < 2.0 && x[1].abs() < 2.0, "{x:?}");
+        // Two hypotheses: the far place wins when its hypothesis is the likelier one.
+        let both = |far: f64| {
+            vec![
+                Hypothesis {
+                    words: vec![9],
+                    log_prob: far.ln(),
+                },
+                Hypothesis {
+                    words: vec![7],
+                    log_prob: (1.0 - far).ln(),
+                },
+            ]
+        };
+        let x = recognize_place(&s, &both(0.9), 10, &p, &mut rng).unwrap();
+        assert!((x[0] - 10.0).abs() < 2.0, "{x:?}");
+        let x = recognize_place(&s, &both(0.1), 10, &p, &mut rng).unwrap();
+        assert!(x[0].abs() < 2.0, "{x:?}");
     }
 }
