@@ -44,6 +44,10 @@ pub struct SegmentArgs {
     /// Order of the character (spelling) model: 2 or 3.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(2..=3))]
     pub char_order: u8,
+    /// Text mode: order of the word model, 2 (bigram) or 3 (trigram). Lattices are
+    /// segmented with the bigram.
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3))]
+    pub word_order: u8,
     /// Seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -87,6 +91,7 @@ fn run_text(args: &SegmentArgs, text: &Path) -> Result<()> {
         iterations: args.iterations,
         max_len: args.max_len,
         char_order: usize::from(args.char_order),
+        word_order: usize::from(args.word_order),
         seed: args.seed,
         anneal: args.anneal,
         anneal_from: args.anneal_from,

@@ -137,6 +137,7 @@ fn forward<'m>(
     scales: Scales,
     semiring: Semiring,
 ) -> Forward<'m> {
+    debug_assert_eq!(model.word_order(), 2, "lattices are decoded with a bigram");
     let spans = Spans::new(model, lattice, semiring, scales);
     let mut lm = Transitions::new(model, scales.lm);
     let nodes = lattice.nodes();
@@ -490,12 +491,12 @@ mod tests {
                 for k in lengths {
                     let spelling = &syllables[at..at + k];
                     let id = model.known(spelling).unwrap_or(UNKNOWN);
-                    lm += model.prob(previous, id, model.base(spelling)).ln();
+                    lm += model.prob(&[previous], id, model.base(spelling)).ln();
                     previous = id;
                     seq.push(spelling.to_vec());
                     at += k;
                 }
-                lm += model.prob(previous, EOS, EOS_BASE).ln();
+                lm += model.prob(&[previous], EOS, EOS_BASE).ln();
                 out.push((seq, scales.acoustic * acoustic + scales.lm * lm));
             }
         }

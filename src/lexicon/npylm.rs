@@ -63,6 +63,19 @@ impl Npylm {
         m
     }
 
+    /// The same empty model with a word model of order `order` (2: bigram, 3: trigram).
+    /// Lattice decoding ([`crate::lexicon::sample_lattice`]) needs the bigram; text
+    /// segmentation takes either.
+    pub fn with_word_order(mut self, order: usize) -> Self {
+        self.word_model = Hpylm::new(order.clamp(2, 3));
+        self
+    }
+
+    /// Order of the word model.
+    pub fn word_order(&self) -> usize {
+        self.word_model.order()
+    }
+
     /// Maximum word length.
     pub fn max_len(&self) -> usize {
         self.max_len
@@ -183,15 +196,16 @@ impl Npylm {
         }
     }
 
-    /// `P(w | previous)`.
-    pub fn prob(&self, previous: u32, w: u32, base: f64) -> f64 {
-        self.word_model.prob(&[previous], w, base)
+    /// `P(w | history)`: the history's last `order − 1` words are the context.
+    pub fn prob(&self, history: &[u32], w: u32, base: f64) -> f64 {
+        self.word_model.prob(history, w, base)
     }
 
-    /// Adds word `w` after `previous`; a new base draw adds its spelling to the character model.
-    pub fn add<R: Rng + ?Sized>(&mut self, previous: u32, w: u32, rng: &mut R) {
+    /// Adds word `w` after `history` (the previous words, [`BOS`] first); a new base draw
+    /// adds its spelling to the character model.
+    pub fn add<R: Rng + ?Sized>(&mut self, history: &[u32], w: u32, rng: &mut R) {
         let base = self.base_of(w);
-        if self.word_model.add(&[previous], w, base, rng) && w != EOS {
+        if self.word_model.add(history, w, base, rng) && w != EOS {
             let spelling = self.spellings[w as usize].clone();
             self.base_draws.0 += 1;
             self.base_draws.1 += spelling.len() as u64 - 1;
@@ -222,9 +236,9 @@ impl Npylm {
         }
     }
 
-    /// Removes word `w` after `previous`, and its spelling if its base draw goes.
-    pub fn remove<R: Rng + ?Sized>(&mut self, previous: u32, w: u32, rng: &mut R) {
-        if self.word_model.remove(&[previous], w, rng) == Some(true) && w != EOS {
+    /// Removes word `w` after `history`, and its spelling if its base draw goes.
+    pub fn remove<R: Rng + ?Sized>(&mut self, history: &[u32], w: u32, rng: &mut R) {
+        if self.word_model.remove(history, w, rng) == Some(true) && w != EOS {
             let spelling = self.spellings[w as usize].clone();
             self.base_draws.0 -= 1;
             self.base_draws.1 -= spelling.len() as u64 - 1;
@@ -361,7 +375,7 @@ mod tests {
         let mut rng = stream(5, Channel::Lexicon, 0);
         for w in [[0u32, 1].as_slice(), &[1], &[0, 0, 1], &[1, 1]] {
             let id = m.intern(w);
-            m.add(BOS, id, &mut rng);
+            m.add(&[BOS], id, &mut rng);
         }
         m.refresh_length_mass();
         for k in 1..=3usize {

@@ -19,6 +19,8 @@ pub struct SegmentOptions {
     pub max_len: usize,
     /// Order of the character model (2 or 3).
     pub char_order: usize,
+    /// Order of the word model (2 or 3).
+    pub word_order: usize,
     /// Seed of the sampler's streams.
     pub seed: u64,
     /// Sweeps over which the inverse temperature goes linearly from `anneal_from` to 1.
@@ -35,6 +37,7 @@ impl Default for SegmentOptions {
             iterations: 100,
             max_len: 10,
             char_order: 3,
+            word_order: 2,
             seed: 1,
             anneal: 0,
             anneal_from: 0.5,
@@ -70,7 +73,8 @@ pub fn segment_text(
         corpus.alphabet.len() as u32,
         options.max_len,
         options.char_order,
-    );
+    )
+    .with_word_order(options.word_order);
     let mut current: Vec<Option<Vec<u32>>> = vec![None; corpus.utterances.len()];
     let mut lengths: Vec<Vec<usize>> = vec![Vec::new(); corpus.utterances.len()];
     let mut order: Vec<usize> = (0..corpus.utterances.len()).collect();
