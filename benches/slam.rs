@@ -33,9 +33,6 @@ fn update_30_particles_360_beams(bencher: divan::Bencher) {
         }
     }
     let o = next.expect("a further update");
-    // Each benchmarked copy shares its maps with the original, as particles do after a
-    // resampling: writes copy the patches they touch.
-    filter.share_maps();
     bencher
         .with_inputs(|| filter.clone())
         .bench_local_values(|mut f| {

@@ -306,8 +306,6 @@ impl ParticleFilter {
         }
         let mut rng = stream(self.seed, Channel::Resample, self.stats.updates as u64);
         let ancestors = systematic_resample(&w, rng.random::<f64>());
-        // Copies share their ancestor's patches until they write.
-        self.share_maps();
         self.particles = ancestors
             .iter()
             .map(|&a| Particle {
@@ -317,14 +315,6 @@ impl ParticleFilter {
             .collect();
         self.stats.resamplings += 1;
         Some(ancestors)
-    }
-
-    /// Makes every particle's map shareable ([`OccupancyMap::share`]), so that clones of
-    /// the filter copy no map cells until they write.
-    pub fn share_maps(&mut self) {
-        for p in &mut self.particles {
-            p.map.share();
-        }
     }
 
     /// The whole path of particle `i`: `(update index, pose, odometry at that update)`.

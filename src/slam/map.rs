@@ -3,12 +3,9 @@
 //! the end points that hit it, so its occupancy is `hits / visits` and its mean hit point
 //! locates the surface to sub-cell accuracy.
 //!
-//! Cells live in 32 × 32 patches. A patch is either owned by one map, and then written
-//! in place with no atomic operation, or shared between maps behind an `Arc`:
-//! [`OccupancyMap::share`] turns a map's owned patches into shared ones (moving a
-//! pointer, copying no cells), after which cloning the map (at resampling) copies only
-//! pointers; a shared patch is copied the first time a map writes to it while another
-//! holds it (copy-on-write). The map grows as needed in every direction.
+//! Cells live in 32 × 32 patches behind `Arc`: cloning a map (at resampling) copies only
+//! pointers, and a patch is copied the first time a particle writes to it while shared
+//! (copy-on-write). The map grows as needed in every direction.
 
 use std::sync::Arc;
 
@@ -169,46 +166,6 @@ impl Patch {
     }
 }
 
-/// Where a patch lives.
-#[derive(Debug, Clone, Default)]
-enum Slot {
-    /// Never written.
-    #[default]
-    Empty,
-    /// Possibly held by other maps too: read-only until unshared. The box moves into
-    /// and out of the `Arc` without copying the patch's 36 KB.
-    #[allow(clippy::redundant_allocation)]
-    Shared(Arc<Box<Patch>>),
-    /// This map's alone (cloning the map copies it).
-    Owned(Box<Patch>),
-}
-
-impl Slot {
-    fn patch(&self) -> Option<&Patch> {
-        match self {
-            Slot::Empty => None,
-            Slot::Shared(p) => Some(p),
-            Slot::Owned(p) => Some(p),
-        }
-    }
-
-    /// The patch, owned for writing: created, taken over if no other map holds it, or
-    /// copied.
-    fn owned(&mut self) -> &mut Patch {
-        if !matches!(self, Slot::Owned(_)) {
-            let patch = match std::mem::take(self) {
-                Slot::Shared(p) => Arc::try_unwrap(p).unwrap_or_else(|p| (*p).clone()),
-                _ => Box::new(Patch::new()),
-            };
-            *self = Slot::Owned(patch);
-        }
-        match self {
-            Slot::Owned(p) => p,
-            _ => unreachable!("the slot was just made owned"),
-        }
-    }
-}
-
 /// A growable occupancy map made of shared patches.
 #[derive(Debug, Clone)]
 pub struct OccupancyMap {
@@ -219,7 +176,7 @@ pub struct OccupancyMap {
     origin: [i64; 2],
     /// Patches along x and y.
     size: [usize; 2],
-    patches: Vec<Slot>,
+    patches: Vec<Option<Arc<Patch>>>,
 }
 
 impl OccupancyMap {
@@ -274,13 +231,13 @@ impl OccupancyMap {
     /// The cell at `c`, if it was ever written.
     #[inline]
     pub fn cell(&self, c: [i64; 2]) -> Option<&Cell> {
-        let patch = self.patches[self.patch_index(c)?].patch()?;
+        let patch = self.patches[self.patch_index(c)?].as_ref()?;
         Some(&patch.cells[Self::offset(c)])
     }
 
     /// The mean hit point and surface direction of cell `c`, if its patch exists.
     pub fn surface(&self, c: [i64; 2]) -> Option<&Surface> {
-        let patch = self.patches[self.patch_index(c)?].patch()?;
+        let patch = self.patches[self.patch_index(c)?].as_ref()?;
         Some(&patch.surfaces[Self::offset(c)])
     }
 
@@ -294,7 +251,7 @@ impl OccupancyMap {
         let (lx, ly) = ((c[0] & MASK) as usize, (c[1] & MASK) as usize);
         if lx > 0 && lx < PATCH - 1 && ly > 0 && ly < PATCH - 1 {
             // The window lies inside one patch: one look-up.
-            return match self.patch_index(c).and_then(|k| self.patches[k].patch()) {
+            return match self.patch_index(c).and_then(|k| self.patches[k].as_ref()) {
                 Some(patch) => patch.nearest_surface(lx, ly, ef),
                 None => f32::INFINITY,
             };
@@ -303,7 +260,7 @@ impl OccupancyMap {
         for dy in -1..=1 {
             for dx in -1..=1 {
                 let n = [c[0] + dx, c[1] + dy];
-                if let Some(patch) = self.patch_index(n).and_then(|k| self.patches[k].patch()) {
+                if let Some(patch) = self.patch_index(n).and_then(|k| self.patches[k].as_ref()) {
                     let o = Self::offset(n);
                     if patch.rows[o / PATCH] & (1 << (o % PATCH)) != 0 {
                         best = best.min(patch.surfaces[o].distance2(ef));
@@ -354,12 +311,12 @@ impl OccupancyMap {
             (new_hi[0] - new_lo[0] + 1) as usize,
             (new_hi[1] - new_lo[1] + 1) as usize,
         ];
-        let mut patches = vec![Slot::Empty; size[0] * size[1]];
+        let mut patches = vec![None; size[0] * size[1]];
         for y in 0..self.size[1] {
             for x in 0..self.size[0] {
                 let (gx, gy) = (self.origin[0] + x as i64, self.origin[1] + y as i64);
                 let k = (gy - new_lo[1]) as usize * size[0] + (gx - new_lo[0]) as usize;
-                patches[k] = std::mem::take(&mut self.patches[y * self.size[0] + x]);
+                patches[k] = self.patches[y * self.size[0] + x].take();
             }
         }
         self.origin = new_lo;
@@ -446,19 +403,7 @@ impl OccupancyMap {
     #[inline]
     fn patch_mut(&mut self, c: [i64; 2]) -> &mut Patch {
         let k = self.patch_index(c).unwrap_or(0);
-        self.patches[k].owned()
-    }
-
-    /// Makes every patch shareable, so that clones of this map copy pointers only (until
-    /// one of them writes). Call it before cloning a map many times (at resampling).
-    pub fn share(&mut self) {
-        for slot in &mut self.patches {
-            if matches!(slot, Slot::Owned(_)) {
-                if let Slot::Owned(p) = std::mem::take(slot) {
-                    *slot = Slot::Shared(Arc::new(p));
-                }
-            }
-        }
+        Arc::make_mut(self.patches[k].get_or_insert_with(|| Arc::new(Patch::new())))
     }
 
     /// Cell bounds `(lo, hi)` of everything written, if anything was.
@@ -467,7 +412,7 @@ impl OccupancyMap {
         let mut hi = [i64::MIN; 2];
         for y in 0..self.size[1] {
             for x in 0..self.size[0] {
-                if self.patches[y * self.size[0] + x].patch().is_some() {
+                if self.patches[y * self.size[0] + x].is_some() {
                     let (px, py) = (self.origin[0] + x as i64, self.origin[1] + y as i64);
                     lo = [lo[0].min(px << PATCH_BITS), lo[1].min(py << PATCH_BITS)];
                     hi = [
@@ -482,21 +427,19 @@ impl OccupancyMap {
 
     /// Number of patches this map and `other` share (the same allocation).
     pub fn shared_patches(&self, other: &OccupancyMap) -> usize {
-        let shared = |m: &OccupancyMap| -> std::collections::HashSet<*const Patch> {
-            m.patches
-                .iter()
-                .filter_map(|s| match s {
-                    Slot::Shared(p) => Some(&***p as *const Patch),
-                    _ => None,
-                })
-                .collect()
-        };
-        shared(self).intersection(&shared(other)).count()
+        let mine: std::collections::HashSet<*const Patch> =
+            self.patches.iter().flatten().map(Arc::as_ptr).collect();
+        other
+            .patches
+            .iter()
+            .flatten()
+            .filter(|p| mine.contains(&Arc::as_ptr(p)))
+            .count()
     }
 
     /// Number of allocated patches.
     pub fn patch_count(&self) -> usize {
-        self.patches.iter().filter(|s| s.patch().is_some()).count()
+        self.patches.iter().flatten().count()
     }
 }
 
@@ -537,12 +480,6 @@ mod tests {
         for i in 0..200 {
             a.modify([i, i], |c| c.visits = 1);
         }
-        assert_eq!(
-            a.clone().shared_patches(&a),
-            0,
-            "a clone of owned patches copies them"
-        );
-        a.share();
         let mut b = a.clone();
         assert_eq!(a.shared_patches(&b), a.patch_count());
         b.modify([0, 0], |c| c.hits = 1);
