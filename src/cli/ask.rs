@@ -2,8 +2,8 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
+use spcoslam::concepts::{hypotheses, recognize_place, RECOGNITION_NBEST};
 use spcoslam::concepts::{ln_words, ConceptState};
-use spcoslam::concepts::{recognize_place, recognize_words, RECOGNITION_NBEST};
 use spcoslam::lexicon::{nbest_lattice, Scales, UNKNOWN};
 use spcoslam::report::{read_model, ModelFile};
 use spcoslam::rng::{stream, Channel};
@@ -40,14 +40,14 @@ pub fn run(args: &AskArgs) -> Result<()> {
     let lattice = Lattice::from_sequence(&syllables)
         .with_context(|| format!("the utterance `{}`", args.utterance))?;
     let lm = model.language_model();
-    // The paper's 10-best (more if asked to print more); place recognition uses 10.
-    let hypotheses = recognize_words(
+    // The paper's 10-best for place recognition; more are printed if asked for.
+    let list = nbest_lattice(
         &lm,
         &lattice,
         Scales::default(),
         RECOGNITION_NBEST.max(args.nbest),
     );
-    let used = &hypotheses[..hypotheses.len().min(RECOGNITION_NBEST)];
+    let used = hypotheses(&lm, &list[..list.len().min(RECOGNITION_NBEST)]);
     // Word ids of the language model, which are the concept state's (see `concept_state`).
     let ids: Vec<u32> = used[0]
         .words
@@ -62,7 +62,7 @@ pub fn run(args: &AskArgs) -> Result<()> {
         .collect();
     let state = model.concept_state();
     let mut rng = stream(args.seed, Channel::Evaluation, 0);
-    let Some([x, y]) = recognize_place(&state, used, model.lexicon.len(), &model.params, &mut rng)
+    let Some([x, y]) = recognize_place(&state, &used, model.lexicon.len(), &model.params, &mut rng)
     else {
         anyhow::bail!(
             "{}: the model has no position distributions",
@@ -71,10 +71,7 @@ pub fn run(args: &AskArgs) -> Result<()> {
     };
     println!("heard words: {}", words.join(" | "));
     if args.nbest > 1 {
-        for (rank, d) in nbest_lattice(&lm, &lattice, Scales::default(), args.nbest)
-            .iter()
-            .enumerate()
-        {
+        for (rank, d) in list.iter().take(args.nbest).enumerate() {
             let spelled: Vec<String> = d
                 .words
                 .iter()

@@ -13,7 +13,7 @@ pub mod student_t;
 pub use crp::{ln_prior, Choice, ConceptCounts};
 pub use niw::{NiwPosterior, NiwPrior, PositionStats};
 pub use recognize::{
-    locate, recognize_place, recognize_words, Hypothesis, CANDIDATES_PER_POSITION,
+    hypotheses, locate, recognize_place, recognize_words, Hypothesis, CANDIDATES_PER_POSITION,
     RECOGNITION_NBEST,
 };
 pub use state::{ln_words, Concept, ConceptParams, ConceptState, Event, Image, StepWeights};

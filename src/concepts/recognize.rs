@@ -14,7 +14,7 @@
 //! `Σ_k = V_k / (ν_k − 3)` (the inverse-Wishart mean in two dimensions).
 
 use super::{ln_words, ConceptParams, ConceptState};
-use crate::lexicon::{nbest_lattice, Npylm, Scales, UNKNOWN};
+use crate::lexicon::{nbest_lattice, Decoded, Npylm, Scales, UNKNOWN};
 use crate::speech::{log_sum_exp, Lattice};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -152,19 +152,24 @@ pub fn recognize_place<R: Rng + ?Sized>(
     best.map(|(x, _)| x)
 }
 
-/// The `n` best recognitions of `utterance` with `model`, as word ids (unknown words as
-/// [`UNKNOWN`]) with their probabilities renormalised over the list.
+/// The `n` best recognitions of `utterance` with `model`: [`hypotheses`] of its N-best
+/// list.
 pub fn recognize_words(
     model: &Npylm,
     utterance: &Lattice,
     scales: Scales,
     n: usize,
 ) -> Vec<Hypothesis> {
-    let list = nbest_lattice(model, utterance, scales, n);
+    hypotheses(model, &nbest_lattice(model, utterance, scales, n))
+}
+
+/// Recognitions as word ids (unknown words as [`UNKNOWN`]) with their probabilities
+/// renormalised over `list`.
+pub fn hypotheses(model: &Npylm, list: &[Decoded]) -> Vec<Hypothesis> {
     let total = list
         .iter()
         .fold(f64::NEG_INFINITY, |a, d| log_sum_exp(a, d.log_score));
-    list.into_iter()
+    list.iter()
         .map(|d| Hypothesis {
             words: d
                 .words

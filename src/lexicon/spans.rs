@@ -297,39 +297,62 @@ impl<'m> Spans<'m> {
         let (mut k, mut key) = (k, key);
         let mut tail = Vec::new();
         loop {
-            let (node, c) = match &key {
+            let c = match &key {
                 Key::Prefix(_, spelling) => {
                     let mut word = spelling.clone();
                     word.extend(tail.iter().rev());
                     return word;
                 }
-                Key::Free(node, _, c) => (*node, *c),
+                Key::Free(_, _, c) => *c,
             };
             tail.push(c);
-            let mut previous: Vec<Key> = Vec::new();
-            let mut scores = Vec::new();
-            for i in self.into[node].clone() {
-                let arc = lattice.arcs()[i];
-                if u32::from(arc.syllable.0) != c {
-                    continue;
-                }
-                let states: Vec<(Key, Value)> = self.layers[s][k - 1]
-                    .iter()
-                    .filter(|(p, _)| p.node() == arc.from)
-                    .map(|(a, b)| (a.clone(), *b))
-                    .collect();
-                for (p, value) in states {
-                    if self.step(&p, c, node) != key {
-                        continue;
-                    }
-                    let lp = self.char_score(&p, c);
-                    scores.push(value.score + self.scales.acoustic * arc.log_prob + lp);
-                    previous.push(p);
-                }
-            }
-            key = previous.swap_remove(choose(&scores));
+            let mut previous = self.predecessors(lattice, s, k, &key);
+            let scores: Vec<f64> = previous
+                .iter()
+                .map(|p| p.forward + p.acoustic + p.spelling)
+                .collect();
+            key = previous.swap_remove(choose(&scores)).key;
             k -= 1;
         }
+    }
+
+    /// The states after `k − 1` syllables from `s` that read into the off-tree state
+    /// `key` (after `k`), with their forward scores and the step's scores.
+    fn predecessors(
+        &mut self,
+        lattice: &Lattice,
+        s: usize,
+        k: usize,
+        key: &Key,
+    ) -> Vec<Predecessor> {
+        let Key::Free(node, _, c) = *key else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for i in self.into[node].clone() {
+            let arc = lattice.arcs()[i];
+            if u32::from(arc.syllable.0) != c {
+                continue;
+            }
+            let states: Vec<(Key, Value)> = self.layers[s][k - 1]
+                .iter()
+                .filter(|(p, _)| p.node() == arc.from)
+                .map(|(a, b)| (a.clone(), *b))
+                .collect();
+            for (p, value) in states {
+                if self.step(&p, c, node) != *key {
+                    continue;
+                }
+                let spelling = self.char_score(&p, c);
+                out.push(Predecessor {
+                    key: p,
+                    forward: value.score,
+                    acoustic: self.scales.acoustic * arc.log_prob,
+                    spelling,
+                });
+            }
+        }
+        out
     }
 
     /// A best-first enumeration of the unknown spellings from `s` to `e`, best first,
@@ -369,7 +392,7 @@ impl<'m> Spans<'m> {
     ) -> Option<(Vec<u32>, f64)> {
         let s = queue.start;
         while let Some(Best { bound, item: p }) = queue.heap.pop() {
-            let (node, c) = match &p.key {
+            let c = match &p.key {
                 Key::Prefix(_, spelling) => {
                     let mut word = spelling.clone();
                     word.extend(p.tail.iter().rev());
@@ -380,36 +403,21 @@ impl<'m> Spans<'m> {
                     }
                     continue;
                 }
-                Key::Free(node, _, c) => (*node, *c),
+                Key::Free(_, _, c) => *c,
             };
-            for i in self.into[node].clone() {
-                let arc = lattice.arcs()[i];
-                if u32::from(arc.syllable.0) != c {
-                    continue;
-                }
-                let states: Vec<(Key, Value)> = self.layers[s][p.k - 1]
-                    .iter()
-                    .filter(|(q, _)| q.node() == arc.from)
-                    .map(|(a, b)| (a.clone(), *b))
-                    .collect();
-                for (q, value) in states {
-                    if self.step(&q, c, node) != p.key {
-                        continue;
-                    }
-                    let suffix =
-                        p.suffix + self.scales.acoustic * arc.log_prob + self.char_score(&q, c);
-                    let mut tail = p.tail.clone();
-                    tail.push(c);
-                    queue.heap.push(Best::new(
-                        value.score + suffix,
-                        Partial {
-                            suffix,
-                            k: p.k - 1,
-                            key: q,
-                            tail,
-                        },
-                    ));
-                }
+            for q in self.predecessors(lattice, s, p.k, &p.key) {
+                let suffix = p.suffix + q.acoustic + q.spelling;
+                let mut tail = p.tail.clone();
+                tail.push(c);
+                queue.heap.push(Best::new(
+                    q.forward + suffix,
+                    Partial {
+                        suffix,
+                        k: p.k - 1,
+                        key: q.key,
+                        tail,
+                    },
+                ));
             }
         }
         None
@@ -431,6 +439,15 @@ struct UnknownEnd {
     forward: f64,
     k: usize,
     key: Key,
+}
+
+/// A walk state one syllable before another: its forward score and the step's scaled
+/// acoustic and spelling scores.
+struct Predecessor {
+    key: Key,
+    forward: f64,
+    acoustic: f64,
+    spelling: f64,
 }
 
 /// A spelling known from walk state `key` (after `k` syllables) to the span's end:

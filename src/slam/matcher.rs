@@ -20,10 +20,6 @@ use super::scan::PreparedScan;
 use crate::math::{normalize_angle, Pose2};
 use crate::speech::log_sum_exp;
 
-/// Any finite squared distance is clamped to this before the table look-up (the table
-/// ends far below it), so that the look-up needs no branch.
-const D2_CLAMP: f32 = 1.0e6;
-
 /// Entries of the tabulated beam log-likelihood.
 const TABLE_SIZE: usize = 2048;
 
@@ -103,7 +99,8 @@ impl<'a> Likelihood<'a> {
             let d2 = self.map.nearest_surface(e);
             let found = d2 < f32::INFINITY;
             matched += usize::from(found);
-            let hit = self.model.log_hit(f64::from(d2.min(D2_CLAMP)));
+            // (log_hit of an infinite distance is the table's last entry, unused.)
+            let hit = self.model.log_hit(f64::from(d2));
             total += if found { hit } else { self.model.log_random };
         }
         let n = self.scan.likelihood_points.len().max(1);
