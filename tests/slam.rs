@@ -29,12 +29,15 @@ fn as_f32(r: &[f64]) -> Vec<f32> {
     r.iter().map(|&v| v as f32).collect()
 }
 
+/// A rectangular room with a few obstacles.
+fn box_room() -> World {
+    World::from_source(&SourceFile::read(std::path::Path::new("tests/data/box-room.toml")).unwrap())
+        .unwrap()
+}
+
 #[test]
 fn localization_in_a_known_map_converges_to_the_true_pose() {
-    let world = World::from_source(
-        &SourceFile::read(std::path::Path::new("tests/data/box-room.toml")).unwrap(),
-    )
-    .unwrap();
+    let world = box_room();
     let l = lidar();
     let p = SlamParams::default();
     let table = BeamTable::new(l.geometry(), l.beams);
@@ -78,6 +81,41 @@ fn localization_in_a_known_map_converges_to_the_true_pose() {
             m.pose
         );
         assert!(m.matched > 0.9);
+    }
+}
+
+#[test]
+fn a_bounded_evaluation_answers_exactly_whether_the_likelihood_exceeds_the_bound() {
+    let world = box_room();
+    let l = lidar();
+    let p = SlamParams::default();
+    let table = BeamTable::new(l.geometry(), l.beams);
+    let model = BeamModel::new(&p);
+    let scene = Scene::new(&world.obstacles, 0.2, world.start);
+    let mut map = OccupancyMap::new(p.resolution, p.occupied_threshold);
+    let mapped = Pose2::new(4.0, 3.0, 0.2);
+    let scan = |pose: &Pose2, stride| {
+        let ranges = as_f32(&exact_scan(&scene, pose, &l));
+        PreparedScan::new(&ranges, &table, &Pose2::default(), p.usable_range, stride)
+    };
+    integrate_scan(&mut map, &mapped, &scan(&mapped, 1));
+    let observed = scan(&Pose2::new(4.1, 3.05, 0.25), p.beam_stride);
+    let likelihood = Likelihood::new(&map, &observed, &model);
+    for x in [
+        Pose2::new(4.1, 3.05, 0.25),
+        Pose2::new(4.0, 3.0, 0.2),
+        Pose2::new(4.6, 2.5, 0.9),
+    ] {
+        let (full, matched) = likelihood.evaluate(&x);
+        assert!(full.is_finite());
+        for bound in [full - 50.0, full - 1e-6, full, full + 1e-6, full + 50.0] {
+            let bounded = likelihood.evaluate_above(&x, bound);
+            if full > bound {
+                assert_eq!(bounded, Some((full, matched)), "bound {bound}");
+            } else {
+                assert_eq!(bounded, None, "bound {bound}");
+            }
+        }
     }
 }
 

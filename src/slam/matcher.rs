@@ -23,6 +23,9 @@ use crate::speech::log_sum_exp;
 /// Entries of the tabulated beam log-likelihood.
 const TABLE_SIZE: usize = 2048;
 
+/// Beams evaluated between two checks of [`Likelihood::evaluate_above`]'s bound.
+const BOUND_CHUNK: usize = 16;
+
 /// The beam model `log p(e) = log((1 − z_rand) N(d; 0, σ_hit) + z_rand / r_usable)` as a
 /// function of `d²`, tabulated once per filter with linear interpolation over the
 /// distances a 3 × 3 cell search can return (`d² ≤ 8 · resolution²`).
@@ -61,6 +64,12 @@ impl BeamModel {
         let f = x - k as f64;
         self.table[k] + f * (self.table[k + 1] - self.table[k])
     }
+
+    /// The most one beam can add: `log p(e)` at distance zero (the table decreases, and
+    /// its every entry exceeds the uniform term alone).
+    fn max_log_hit(&self) -> f64 {
+        self.table[0]
+    }
 }
 
 /// The log-likelihood model of one scan against one map.
@@ -89,22 +98,40 @@ impl<'a> Likelihood<'a> {
 
     /// `log p(z | x)` and the fraction of beams that found a surface.
     pub fn evaluate(&self, x: &Pose2) -> (f64, f64) {
+        self.evaluate_above(x, f64::NEG_INFINITY)
+            .unwrap_or((f64::NEG_INFINITY, 0.0))
+    }
+
+    /// [`Likelihood::evaluate`] if `log p(z | x) > bound`, else `None` — decided as soon
+    /// as the beams left, each adding at most [`BeamModel::max_log_hit`], cannot lift the
+    /// sum above `bound`. The hill climb only needs to know whether a move improves, and
+    /// most moves are clearly worse.
+    pub fn evaluate_above(&self, x: &Pose2, bound: f64) -> Option<(f64, f64)> {
         let (s, c) = x.theta.sin_cos();
         let (s, c, tx, ty) = (s as f32, c as f32, x.x as f32, x.y as f32);
+        let points = &self.scan.likelihood_points;
+        let max = self.model.max_log_hit();
         let mut total = 0.0;
         let mut matched = 0usize;
-        for p in &self.scan.likelihood_points {
-            let e = [tx + c * p[0] - s * p[1], ty + s * p[0] + c * p[1]];
-            // Branch-free: whether a surface was found is unpredictable.
-            let d2 = self.map.nearest_surface(e);
-            let found = d2 < f32::INFINITY;
-            matched += usize::from(found);
-            // (log_hit of an infinite distance is the table's last entry, unused.)
-            let hit = self.model.log_hit(f64::from(d2));
-            total += if found { hit } else { self.model.log_random };
+        let mut left = points.len();
+        for chunk in points.chunks(BOUND_CHUNK) {
+            for p in chunk {
+                let e = [tx + c * p[0] - s * p[1], ty + s * p[0] + c * p[1]];
+                // Branch-free: whether a surface was found is unpredictable.
+                let d2 = self.map.nearest_surface(e);
+                let found = d2 < f32::INFINITY;
+                matched += usize::from(found);
+                // (log_hit of an infinite distance is the table's last entry, unused.)
+                let hit = self.model.log_hit(f64::from(d2));
+                total += if found { hit } else { self.model.log_random };
+            }
+            left -= chunk.len();
+            if total + left as f64 * max <= bound {
+                return None;
+            }
         }
-        let n = self.scan.likelihood_points.len().max(1);
-        (total, matched as f64 / n as f64)
+        let n = points.len().max(1);
+        Some((total, matched as f64 / n as f64))
     }
 
     /// `scan_matching`: hill climbing from `start` to a local optimum of `log p(z | x)`.
@@ -129,8 +156,7 @@ impl<'a> Likelihood<'a> {
                 if known_worse == Some(i) {
                     continue;
                 }
-                let (l, f) = self.evaluate(&m);
-                if l > best {
+                if let Some((l, f)) = self.evaluate_above(&m, best) {
                     best = l;
                     matched = f;
                     pose = m;
