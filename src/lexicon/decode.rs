@@ -9,7 +9,7 @@
 //! path and segmentation of it, exactly (tested against enumeration). A one-path lattice
 //! is plain text.
 
-use super::npylm::{Npylm, BOS, EOS, UNKNOWN};
+use super::npylm::{Npylm, BOS, EOS, EOS_BASE, UNKNOWN};
 use super::spans::{Best, Scales, Semiring, Spans, SpellingQueue};
 use crate::det::{DetHashMap, DetHashSet};
 use crate::rng::draw_log;
@@ -86,7 +86,11 @@ impl<'m> Transitions<'m> {
     fn unigram(&mut self, w: u32) -> f64 {
         let model = self.model;
         *self.unigram.entry(w).or_insert_with(|| {
-            let base = model.base_of(w);
+            let base = if w == EOS {
+                EOS_BASE
+            } else {
+                model.base(model.spelling(w))
+            };
             let wm = &model.word_model;
             wm.predictive_at(wm.restaurant(&[]), 0, w, base)
         })
@@ -492,7 +496,7 @@ mod tests {
                     seq.push(spelling.to_vec());
                     at += k;
                 }
-                lm += model.prob(&[previous], EOS, model.eos_base()).ln();
+                lm += model.prob(&[previous], EOS, EOS_BASE).ln();
                 out.push((seq, scales.acoustic * acoustic + scales.lm * lm));
             }
         }

@@ -15,7 +15,7 @@ mod text;
 
 pub use decode::{best_lattice, nbest_lattice, sample_lattice, Decoded};
 pub use hpylm::Hpylm;
-pub use npylm::{Npylm, BOS, EOS, UNKNOWN};
+pub use npylm::{Npylm, BOS, EOS, EOS_BASE, UNKNOWN};
 pub use online::{OnlineOptions, OnlineSegmenter};
 pub use restaurant::Restaurant;
 pub use segment::{add_utterance, remove_utterance, sample_segmentation, words};

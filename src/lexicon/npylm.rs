@@ -4,14 +4,12 @@
 //! distribution: `G0(w) = P_char(w) · Po(|w| − 1; λ) / P_char(|w|)`, where `P_char(k)`,
 //! the probability that the character model spells a word of k characters, is computed
 //! exactly by dynamic programming over its contexts. The end-of-utterance word has base
-//! probability `p_$` ([`Npylm::eos_base`]); other words share the rest. `p_$` is learned
-//! like the other hyperparameters: Beta(1, 1) prior, conjugate to the base draws of the
-//! unigram restaurant (how many were the end of an utterance, how many a word).
+//! probability [`EOS_BASE`]; other words share the rest.
 
 use super::hpylm::Hpylm;
 use crate::det::DetHashMap;
 use rand::Rng;
-use rand_distr::{Beta, Distribution, Gamma};
+use rand_distr::{Distribution, Gamma};
 
 /// Word id of the utterance start (a context only).
 pub const BOS: u32 = 0;
@@ -19,9 +17,8 @@ pub const BOS: u32 = 0;
 pub const EOS: u32 = 1;
 /// Word id for a spelling not in the lexicon (no restaurant ever holds it).
 pub const UNKNOWN: u32 = u32::MAX;
-/// Base-measure mass of the end-of-utterance word before it is first resampled (the
-/// mean of its Beta(1, 1) prior).
-const INITIAL_EOS_BASE: f64 = 0.5;
+/// Base-measure mass of the end-of-utterance word.
+pub const EOS_BASE: f64 = 0.5;
 
 /// The model.
 #[derive(Debug, Clone)]
@@ -36,8 +33,6 @@ pub struct Npylm {
     ids: DetHashMap<Vec<u32>, u32>,
     spellings: Vec<Vec<u32>>,
     lambda: f64,
-    /// `p_$`, the base-measure mass of the end-of-utterance word.
-    eos_base: f64,
     /// `P_char(k)` for `k = 0 ..= max_len` (index 0 unused).
     length_mass: Vec<f64>,
     /// Words drawn from the base, and their summed lengths minus one (for λ).
@@ -60,7 +55,6 @@ impl Npylm {
             ids: DetHashMap::default(),
             spellings: vec![Vec::new(), Vec::new()],
             lambda: 3.0,
-            eos_base: INITIAL_EOS_BASE,
             length_mass: Vec::new(),
             base_draws: (0, 0),
             prefixes: DetHashMap::default(),
@@ -144,15 +138,10 @@ impl Npylm {
         self.bow()
     }
 
-    /// `ln((1 − p_$) · Po(k − 1; λ) / P_char(k))`: what turns `ln P_char(w)` of a
+    /// `ln((1 − EOS_BASE) · Po(k − 1; λ) / P_char(k))`: what turns `ln P_char(w)` of a
     /// k-character spelling into `ln G0'(w)`.
     pub fn log_length_factor(&self, k: usize) -> f64 {
-        ((1.0 - self.eos_base) * self.length_correction(k)).ln()
-    }
-
-    /// `p_$`, the base probability of the end-of-utterance word.
-    pub fn eos_base(&self) -> f64 {
-        self.eos_base
+        ((1.0 - EOS_BASE) * self.length_correction(k)).ln()
     }
 
     /// The id of a spelling, interning it.
@@ -195,17 +184,15 @@ impl Npylm {
 
     /// `G0'(w)`: the word model's base probability of a spelling (EOS excluded).
     pub fn base(&self, spelling: &[u32]) -> f64 {
-        (1.0 - self.eos_base)
-            * self.spelling_prob(spelling)
-            * self.length_correction(spelling.len())
+        (1.0 - EOS_BASE) * self.spelling_prob(spelling) * self.length_correction(spelling.len())
     }
 
     /// Base probability of word `id` (EOS included).
     pub fn base_of(&self, id: u32) -> f64 {
         if id == EOS {
-            self.eos_base
+            EOS_BASE
         } else {
-            self.base(self.spelling(id))
+            self.base(&self.spellings[id as usize].clone())
         }
     }
 
@@ -268,19 +255,14 @@ impl Npylm {
         }
     }
 
-    /// Resamples the HPYLM hyperparameters, λ (Gamma(1, 1) prior, conjugate to the
-    /// Poisson lengths of the base draws) and `p_$` (Beta(1, 1) prior, conjugate to the
-    /// base draws being the end of an utterance or a word), then recomputes `P_char(k)`.
+    /// Resamples the HPYLM hyperparameters and λ (Gamma(1, 1) prior, conjugate to the
+    /// Poisson lengths of the base draws), then recomputes `P_char(k)`.
     pub fn resample_hyperparameters<R: Rng + ?Sized>(&mut self, rng: &mut R) {
         self.word_model.resample_hyperparameters(rng);
         self.char_model.resample_hyperparameters(rng);
         let (n, sum) = self.base_draws;
         if let Ok(g) = Gamma::new(1.0 + sum as f64, 1.0 / (1.0 + n as f64)) {
             self.lambda = g.sample(rng).max(1e-3);
-        }
-        let eos_draws = self.unigram_tables(EOS);
-        if let Ok(b) = Beta::new(1.0 + f64::from(eos_draws), 1.0 + n as f64) {
-            self.eos_base = b.sample(rng);
         }
         self.refresh_length_mass();
     }
@@ -388,46 +370,6 @@ mod tests {
     use crate::rng::{stream, Channel};
 
     #[test]
-    fn the_end_of_utterance_mass_follows_its_beta_posterior() {
-        // A few utterances of a fixed seating: p_$ ~ Beta(1 + e, 1 + n), e and n the base
-        // draws of the end of an utterance and of words.
-        let mut m = Npylm::new(3, 4, 3);
-        let mut rng = stream(9, Channel::Lexicon, 0);
-        for (k, u) in [[0u32, 1].as_slice(), &[2], &[0, 1], &[1, 2, 0], &[2]]
-            .iter()
-            .enumerate()
-        {
-            let w = m.intern(u);
-            let previous = [BOS, w];
-            m.add(&previous[..1], w, &mut rng);
-            m.add(&previous, EOS, &mut rng);
-            assert!(m.unigram_tables(EOS) >= 1, "utterance {k}");
-        }
-        let (e, n) = (f64::from(m.unigram_tables(EOS)), m.base_draws.0 as f64);
-        let (a, b) = (1.0 + e, 1.0 + n);
-        let (mean, var) = (a / (a + b), a * b / ((a + b).powi(2) * (a + b + 1.0)));
-        let draws = 20_000;
-        let (mut sum, mut sum2) = (0.0, 0.0);
-        for _ in 0..draws {
-            m.resample_hyperparameters(&mut rng);
-            sum += m.eos_base();
-            sum2 += m.eos_base() * m.eos_base();
-        }
-        let sample_mean = sum / f64::from(draws);
-        let sample_var = sum2 / f64::from(draws) - sample_mean * sample_mean;
-        // Five standard errors of the mean; the variance within 5 %.
-        let se = (var / f64::from(draws)).sqrt();
-        assert!(
-            (sample_mean - mean).abs() < 5.0 * se,
-            "{sample_mean} vs {mean}"
-        );
-        assert!(
-            (sample_var / var - 1.0).abs() < 0.05,
-            "{sample_var} vs {var}"
-        );
-    }
-
-    #[test]
     fn length_mass_matches_enumeration_on_a_tiny_alphabet() {
         let mut m = Npylm::new(2, 3, 3);
         let mut rng = stream(5, Channel::Lexicon, 0);
@@ -459,7 +401,7 @@ mod tests {
             let j = (k - 1) as f64;
             let po = (j * m.lambda.ln() - m.lambda - ln_factorial(k - 1)).exp();
             assert!(
-                (total - (1.0 - m.eos_base) * po).abs() < 1e-12,
+                (total - (1.0 - EOS_BASE) * po).abs() < 1e-12,
                 "k = {k}: {total}"
             );
         }
