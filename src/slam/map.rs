@@ -96,10 +96,13 @@ impl Surface {
 /// doubled angles) for the cell to have a surface direction.
 const DIRECTION_AGREEMENT: f32 = 0.7;
 
-/// `⌊v⌋` of a single-precision value (widening to f64 is exact).
+/// `⌊v⌋` of a single-precision value, saturating beyond the range of `i32` (no map
+/// reaches it). `t as f32` is exact: below 2^24 every integer is a float, above it every
+/// float is an integer.
 #[inline]
 fn floor_f32(v: f32) -> i64 {
-    floor(f64::from(v))
+    let t = v as i32;
+    i64::from(t - i32::from(t as f32 > v))
 }
 
 /// `⌊v⌋` without a libm call (the baseline x86-64 target has no SSE4.1 `roundsd`).
@@ -459,6 +462,27 @@ mod tests {
         assert_eq!((end.hits, end.visits), (1, 1));
         assert!((m.surface([10, 0]).unwrap().mean[0] - 1.05).abs() < 1e-6);
         assert!(m.cell([5, 1]).is_none_or(|c| c.visits == 0));
+    }
+
+    #[test]
+    fn the_single_precision_floor_is_the_floor() {
+        let mut values = vec![
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            16_777_216.0,
+            -16_777_217.0,
+        ];
+        for k in -2000..2000 {
+            let v = k as f32 * 0.37;
+            values.extend([v, v.next_up(), v.next_down()]);
+        }
+        for v in values {
+            assert_eq!(floor_f32(v), f64::from(v).floor() as i64, "{v}");
+        }
     }
 
     #[test]

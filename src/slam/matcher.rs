@@ -24,7 +24,7 @@ use crate::speech::log_sum_exp;
 const TABLE_SIZE: usize = 2048;
 
 /// Beams evaluated between two checks of [`Likelihood::evaluate_above`]'s bound.
-const BOUND_CHUNK: usize = 16;
+const BOUND_CHUNK: usize = 8;
 
 /// The beam model `log p(e) = log((1 − z_rand) N(d; 0, σ_hit) + z_rand / r_usable)` as a
 /// function of `d²`, tabulated once per filter with linear interpolation over the
@@ -60,7 +60,8 @@ impl BeamModel {
     #[inline]
     pub fn log_hit(&self, d2: f64) -> f64 {
         let x = (d2 * self.inv_step).min((TABLE_SIZE - 1) as f64);
-        let k = (x as usize).min(TABLE_SIZE - 2);
+        // (Through i32, whose conversion is one instruction: 0 ≤ x < 2048.)
+        let k = (x as i32 as usize).min(TABLE_SIZE - 2);
         let f = x - k as f64;
         self.table[k] + f * (self.table[k + 1] - self.table[k])
     }
