@@ -20,6 +20,11 @@ pub const UNKNOWN: u32 = u32::MAX;
 /// Base-measure mass of the end-of-utterance word.
 pub const EOS_BASE: f64 = 0.5;
 
+/// [`Npylm::refresh_stale_length_mass`] recomputes `P_char(k)` once the spellings drawn
+/// from the base (which train the character model) have changed by this fraction of
+/// their number since the last computation.
+const STALE_FRACTION: f64 = 0.01;
+
 /// The model.
 #[derive(Debug, Clone)]
 pub struct Npylm {
@@ -37,6 +42,8 @@ pub struct Npylm {
     length_mass: Vec<f64>,
     /// Words drawn from the base, and their summed lengths minus one (for λ).
     base_draws: (u64, u64),
+    /// Base draws added or removed since `length_mass` was computed.
+    stale_draws: u64,
     /// Every prefix of a known word (one with customers), with how many known words
     /// have it: lattice decoding walks the lattice only along these.
     prefixes: DetHashMap<Vec<u32>, u32>,
@@ -57,6 +64,7 @@ impl Npylm {
             lambda: 3.0,
             length_mass: Vec::new(),
             base_draws: (0, 0),
+            stale_draws: 0,
             prefixes: DetHashMap::default(),
         };
         m.refresh_length_mass();
@@ -209,6 +217,7 @@ impl Npylm {
             let spelling = self.spellings[w as usize].clone();
             self.base_draws.0 += 1;
             self.base_draws.1 += spelling.len() as u64 - 1;
+            self.stale_draws += 1;
             let mut history = vec![self.bow()];
             for &c in &spelling {
                 self.char_model.add(&history, c, self.char_base(), rng);
@@ -242,6 +251,7 @@ impl Npylm {
             let spelling = self.spellings[w as usize].clone();
             self.base_draws.0 -= 1;
             self.base_draws.1 -= spelling.len() as u64 - 1;
+            self.stale_draws += 1;
             let mut history = vec![self.bow()];
             for &c in &spelling {
                 self.char_model.remove(&history, c, rng);
@@ -267,12 +277,25 @@ impl Npylm {
         self.refresh_length_mass();
     }
 
+    /// Recomputes `P_char(k)` if the character model has changed by more than
+    /// [`STALE_FRACTION`] of its base draws since it was last computed, so that `G0`
+    /// stays a distribution (summing to `1 − EOS_BASE`) while a corpus is being learned:
+    /// with `P_char(k)` of an earlier character model it is not, and in a first sweep
+    /// over br-phono, with `P_char(k)` of the empty model, it inflated short new words
+    /// many times over.
+    pub fn refresh_stale_length_mass(&mut self) {
+        if self.stale_draws as f64 > STALE_FRACTION * self.base_draws.0 as f64 {
+            self.refresh_length_mass();
+        }
+    }
+
     /// Recomputes `P_char(k)`, `k ≤ max_len`, by forward dynamic programming over the
     /// character model's two-symbol contexts. A context without a trigram restaurant
     /// predicts as its one-symbol suffix does, so all such states with the same last
     /// symbol are summed into one: the cost is (trigram contexts + symbols) × symbols per
     /// length, not symbols³.
     pub fn refresh_length_mass(&mut self) {
+        self.stale_draws = 0;
         let c = self.chars as usize;
         let (bow, eow, base) = (self.bow(), self.eow(), self.char_base());
         let cm = &self.char_model;
@@ -388,22 +411,47 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_base_measure_over_lengths_is_the_poisson() {
-        let m = Npylm::new(3, 6, 3);
-        for k in 1..=6usize {
-            let mut total = 0.0;
+    /// Whether, for every length k ≤ 6, the base mass of all spellings of k of the 3
+    /// symbols is `(1 − EOS_BASE) · Po(k − 1; λ)`.
+    fn lengths_follow_the_poisson(m: &Npylm) -> bool {
+        (1..=6usize).all(|k| {
             let count = 3u32.pow(k as u32);
-            for code in 0..count {
-                let spelling: Vec<u32> = (0..k).map(|i| code / 3u32.pow(i as u32) % 3).collect();
-                total += m.base(&spelling);
-            }
+            let total: f64 = (0..count)
+                .map(|code| {
+                    let spelling: Vec<u32> =
+                        (0..k).map(|i| code / 3u32.pow(i as u32) % 3).collect();
+                    m.base(&spelling)
+                })
+                .sum();
             let j = (k - 1) as f64;
             let po = (j * m.lambda.ln() - m.lambda - ln_factorial(k - 1)).exp();
-            assert!(
-                (total - (1.0 - EOS_BASE) * po).abs() < 1e-12,
-                "k = {k}: {total}"
-            );
+            (total - (1.0 - EOS_BASE) * po).abs() < 1e-12
+        })
+    }
+
+    #[test]
+    fn the_base_measure_over_lengths_is_the_poisson() {
+        assert!(lengths_follow_the_poisson(&Npylm::new(3, 6, 3)));
+    }
+
+    #[test]
+    fn a_trained_model_base_is_a_distribution_again_once_its_stale_length_mass_is_refreshed() {
+        let mut m = Npylm::new(3, 6, 3);
+        let mut rng = stream(4, Channel::Lexicon, 0);
+        for w in [
+            &[0u32, 1, 2][..],
+            &[2, 2],
+            &[0, 1, 2],
+            &[1],
+            &[2, 0, 0, 1],
+            &[1, 1],
+        ] {
+            let id = m.intern(w);
+            m.add(&[BOS], id, &mut rng);
         }
+        // The character model has learned; P_char(k) is still the empty model's.
+        assert!(!lengths_follow_the_poisson(&m));
+        m.refresh_stale_length_mass();
+        assert!(lengths_follow_the_poisson(&m));
     }
 }

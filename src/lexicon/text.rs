@@ -93,6 +93,7 @@ pub fn segment_text(
                 remove_utterance(&mut model, &ids, &mut rng);
             }
             let chars = &corpus.utterances[u];
+            model.refresh_stale_length_mass();
             let l = sample_segmentation(&model, chars, beta, &mut rng);
             let ids = words(&mut model, chars, &l);
             add_utterance(&mut model, &ids, &mut rng);
