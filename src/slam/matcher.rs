@@ -99,6 +99,8 @@ impl<'a> Likelihood<'a> {
 
     /// `log p(z | x)` and the fraction of beams that found a surface.
     pub fn evaluate(&self, x: &Pose2) -> (f64, f64) {
+        // Every sum of finite beam terms exceeds −∞, so this bound never stops early and
+        // the fallback is never taken.
         self.evaluate_above(x, f64::NEG_INFINITY)
             .unwrap_or((f64::NEG_INFINITY, 0.0))
     }
