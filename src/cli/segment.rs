@@ -41,9 +41,11 @@ pub struct SegmentArgs {
     /// Longest word, in characters.
     #[arg(long, default_value_t = 10)]
     pub max_len: usize,
-    /// Order of the character (spelling) model: 2 or 3.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(2..=3))]
-    pub char_order: u8,
+    /// Order of the character (spelling) model: 2 or 3 [default: 2 for text (on br-phono,
+    /// seeds 1–8: mean token F 0.756 against 0.720 with 3), 3 for lattices (with 2 a
+    /// session's segmentations swing between gluing and splitting)].
+    #[arg(long, value_parser = clap::value_parser!(u8).range(2..=3))]
+    pub char_order: Option<u8>,
     /// Text mode: order of the word model, 2 (bigram) or 3 (trigram). Lattices are
     /// segmented with the bigram.
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3))]
@@ -68,6 +70,14 @@ pub struct SegmentArgs {
     pub every: usize,
 }
 
+impl SegmentArgs {
+    /// The character model's order: the given one, else the default of the mode.
+    pub fn char_order(&self) -> usize {
+        let default = if self.text.is_some() { 2 } else { 3 };
+        self.char_order.map_or(default, usize::from)
+    }
+}
+
 /// Runs `spcoslam segment`.
 pub fn run(args: &SegmentArgs) -> Result<()> {
     match (&args.text, &args.session) {
@@ -90,7 +100,7 @@ fn run_text(args: &SegmentArgs, text: &Path) -> Result<()> {
     let options = SegmentOptions {
         iterations: args.iterations,
         max_len: args.max_len,
-        char_order: usize::from(args.char_order),
+        char_order: args.char_order(),
         word_order: usize::from(args.word_order),
         seed: args.seed,
         anneal: args.anneal,
@@ -134,4 +144,37 @@ fn run_text(args: &SegmentArgs, text: &Path) -> Result<()> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SegmentArgs;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Wrapper {
+        #[command(flatten)]
+        args: SegmentArgs,
+    }
+
+    fn parsed(args: &[&str]) -> SegmentArgs {
+        Wrapper::try_parse_from(std::iter::once("segment").chain(args.iter().copied()))
+            .expect("valid arguments")
+            .args
+    }
+
+    #[test]
+    fn the_spelling_model_order_defaults_by_mode_and_a_given_one_wins() {
+        assert_eq!(parsed(&["--text", "c.txt"]).char_order(), 2);
+        assert_eq!(parsed(&["--session", "runs/s"]).char_order(), 3);
+        assert_eq!(
+            parsed(&["--text", "c.txt", "--char-order", "3"]).char_order(),
+            3
+        );
+        assert_eq!(
+            parsed(&["--session", "s", "--char-order", "2"]).char_order(),
+            2
+        );
+        assert!(Wrapper::try_parse_from(["segment", "--text", "c", "--char-order", "4"]).is_err());
+    }
 }

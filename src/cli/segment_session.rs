@@ -44,7 +44,7 @@ pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
         lag: args.lag.max(1),
         sweeps: args.sweeps,
         max_len: args.max_len,
-        char_order: usize::from(args.char_order),
+        char_order: args.char_order(),
         scales: Scales {
             lm: 1.0,
             acoustic: args.acoustic_scale,

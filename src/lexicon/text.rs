@@ -17,7 +17,8 @@ pub struct SegmentOptions {
     pub iterations: usize,
     /// Longest word (characters).
     pub max_len: usize,
-    /// Order of the character model (2 or 3).
+    /// Order of the character model (2 or 3; default 2: on br-phono, seeds 1–8, the
+    /// bigram spelling model gave mean token F 0.756, the trigram 0.720).
     pub char_order: usize,
     /// Order of the word model (2 or 3).
     pub word_order: usize,
@@ -36,7 +37,7 @@ impl Default for SegmentOptions {
         Self {
             iterations: 100,
             max_len: 10,
-            char_order: 3,
+            char_order: 2,
             word_order: 2,
             seed: 1,
             anneal: 0,
