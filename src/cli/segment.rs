@@ -42,8 +42,8 @@ pub struct SegmentArgs {
     #[arg(long, default_value_t = 10)]
     pub max_len: usize,
     /// Order of the character (spelling) model: 2 or 3 [default: 2 for text (on br-phono,
-    /// seeds 1–8: mean token F 0.756 against 0.720 with 3), 3 for lattices (with 2 a
-    /// session's segmentations swing between gluing and splitting)].
+    /// mean token F 0.756 over seeds 1–8; with 3, 0.720 over seeds 1–4), 3 for lattices
+    /// (with 2 a session's segmentations swing between gluing and splitting)].
     #[arg(long, value_parser = clap::value_parser!(u8).range(2..=3))]
     pub char_order: Option<u8>,
     /// Text mode: order of the word model, 2 (bigram) or 3 (trigram). Lattices are

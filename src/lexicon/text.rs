@@ -17,8 +17,8 @@ pub struct SegmentOptions {
     pub iterations: usize,
     /// Longest word (characters).
     pub max_len: usize,
-    /// Order of the character model (2 or 3; default 2: on br-phono, seeds 1–8, the
-    /// bigram spelling model gave mean token F 0.756, the trigram 0.720).
+    /// Order of the character model (2 or 3; default 2: on br-phono the bigram spelling
+    /// model gave mean token F 0.756 over seeds 1–8, the trigram 0.720 over seeds 1–4).
     pub char_order: usize,
     /// Order of the word model (2 or 3).
     pub word_order: usize,
