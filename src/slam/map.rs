@@ -96,13 +96,13 @@ impl Surface {
 /// doubled angles) for the cell to have a surface direction.
 const DIRECTION_AGREEMENT: f32 = 0.7;
 
-/// `⌊v⌋` of a single-precision value, saturating beyond the range of `i32` (no map
-/// reaches it). `t as f32` is exact: below 2^24 every integer is a float, above it every
-/// float is an integer.
+/// `⌊v⌋` of a single-precision value, clamped to about the range of `i32` beyond it (no
+/// map reaches it; the subtraction is in i64, so it cannot overflow there). `t as f32`
+/// is exact: below 2^24 every integer is a float, above it every float is an integer.
 #[inline]
 fn floor_f32(v: f32) -> i64 {
     let t = v as i32;
-    i64::from(t - i32::from(t as f32 > v))
+    i64::from(t) - i64::from(t as f32 > v)
 }
 
 /// `⌊v⌋` without a libm call (the baseline x86-64 target has no SSE4.1 `roundsd`).
