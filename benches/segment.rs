@@ -4,7 +4,9 @@
 //! `cargo bench --bench segment`
 
 use spcoslam::lexicon::corpus::Corpus;
-use spcoslam::lexicon::{segment_text, OnlineOptions, OnlineSegmenter, SegmentOptions};
+use spcoslam::lexicon::{
+    segment_text, Chains, OnlineOptions, OnlineSegmenter, SegmentOptions, SEARCH_CHAINS,
+};
 use spcoslam::rng::{stream, Channel};
 use spcoslam::sim::{simulate, Scenario};
 use spcoslam::speech::Lattice;
@@ -68,4 +70,33 @@ fn online_step_at_t50_lag10(bencher: divan::Bencher) {
 fn clone_online_segmenter_at_t49(bencher: divan::Bencher) {
     let (s, _) = segmenter_at_step_49();
     bencher.bench_local(|| divan::black_box(s.clone()));
+}
+
+/// One step of `segment --session`'s search at t = 50: the 50th lattice added to 16
+/// chains (in parallel), then the most probable chain picked by its log joint.
+#[divan::bench(sample_count = 5, sample_size = 1)]
+fn sixteen_chains_step_at_t50(bencher: divan::Bencher) {
+    let lattices = session_lattices();
+    let mut chains = Chains::new(OnlineOptions::session_search(), SEARCH_CHAINS, 1);
+    for l in &lattices[..49] {
+        chains.observe(l.clone());
+    }
+    bencher
+        .with_inputs(|| chains.clone())
+        .bench_local_values(|mut c| {
+            c.observe(lattices[49].clone());
+            divan::black_box(c.best());
+            c
+        });
+}
+
+/// The log joint of one segmenter's 50 utterances (what picks the best chain).
+#[divan::bench(sample_count = 20)]
+fn log_joint_at_t50(bencher: divan::Bencher) {
+    let lattices = session_lattices();
+    let mut s = OnlineSegmenter::new(OnlineOptions::session_search());
+    for (t, l) in lattices.iter().enumerate() {
+        s.observe(l.clone(), &mut stream(1, Channel::Lexicon, t as u64));
+    }
+    bencher.bench_local(|| divan::black_box(s.log_joint()));
 }

@@ -5,7 +5,7 @@ use anyhow::Result;
 use clap::Args;
 use spcoslam::io::write_atomic;
 use spcoslam::lexicon::corpus::Corpus;
-use spcoslam::lexicon::{segment_text, SegmentOptions};
+use spcoslam::lexicon::{segment_text, OnlineOptions, SegmentOptions, SEARCH_CHAINS};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -19,9 +19,22 @@ pub struct SegmentArgs {
     /// A session directory (`spcoslam simulate`): its lattices are segmented online.
     #[arg(long)]
     pub session: Option<PathBuf>,
-    /// Session mode: utterances rejuvenated at each step (fixed lag).
-    #[arg(long, default_value_t = 10)]
+    /// Session mode: utterances rejuvenated at each step (fixed lag; with 50, every
+    /// step of a 50-step session).
+    #[arg(long, default_value_t = OnlineOptions::session_search().lag)]
     pub lag: usize,
+    /// Session mode: independent chains of the sampler, of which the most probable
+    /// (highest log joint of lattices and segmentations) is reported at each step.
+    #[arg(long, default_value_t = SEARCH_CHAINS)]
+    pub chains: usize,
+    /// Session mode: inverse temperature of the sampler (above 1: sharpened, a search
+    /// for the most probable segmentation).
+    #[arg(long, default_value_t = OnlineOptions::session_search().inverse_temperature)]
+    pub beta: f64,
+    /// Session mode: steps during which the hyperparameters stay at their initial
+    /// values.
+    #[arg(long, default_value_t = OnlineOptions::session_search().burn_in)]
+    pub burn_in: usize,
     /// Session mode: sweeps over the window per step.
     #[arg(long, default_value_t = 2)]
     pub sweeps: usize,

@@ -6,8 +6,7 @@ use super::segment::SegmentArgs;
 use anyhow::{Context, Result};
 use spcoslam::eval::segmentation::{phoneme_accuracy, word_scores, WordScores};
 use spcoslam::io::write_atomic;
-use spcoslam::lexicon::{best_lattice, OnlineOptions, OnlineSegmenter, Scales};
-use spcoslam::rng::{stream, Channel};
+use spcoslam::lexicon::{best_lattice, Chains, OnlineOptions, OnlineSegmenter, Scales};
 use spcoslam::session::load_session;
 use spcoslam::speech::{ids_to_romaji, syllable_ids, Lattice};
 use std::path::Path;
@@ -21,6 +20,9 @@ struct Row {
     par_heard: f64,
     /// PAR of this step's utterance recognized with LM_{t−1}.
     par_recognized: f64,
+    /// The chain reported (the most probable) and its log joint.
+    chain: usize,
+    log_joint: f64,
     seconds: f64,
 }
 
@@ -49,15 +51,20 @@ pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
             lm: 1.0,
             acoustic: args.acoustic_scale,
         },
-        ..OnlineOptions::syllables()
+        inverse_temperature: args.beta,
+        burn_in: args.burn_in,
+        ..OnlineOptions::session_search()
     };
-    let mut segmenter = OnlineSegmenter::new(options);
+    let mut chains = Chains::new(options, args.chains, args.seed);
+    // The chain whose model is LM_{t−1}: the most probable after the step before.
+    let mut best = 0;
     let mut rows = Vec::with_capacity(teachings.len());
     for (t, teaching) in teachings.iter().enumerate() {
         let started = Instant::now();
         let truth = syllable_ids(&truths[t].spoken.syllables);
         let heard = teaching.lattice.best_path();
-        let recognized = best_lattice(segmenter.model(), &teaching.lattice, options.scales)
+        let lm = chains.chains()[best].model();
+        let recognized = best_lattice(lm, &teaching.lattice, options.scales)
             .words
             .concat();
         let input = if args.no_lm_update {
@@ -66,16 +73,18 @@ pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
         } else {
             teaching.lattice.clone()
         };
-        segmenter.observe(
-            Arc::new(input),
-            &mut stream(args.seed, Channel::Lexicon, t as u64),
-        );
+        chains.observe(Arc::new(input));
+        let (chain, log_joint) = chains.best();
+        best = chain;
+        let segmenter = &chains.chains()[best];
         let predicted: Vec<Vec<Vec<u32>>> = (0..=t).map(|u| segmenter.words(u)).collect();
         let model = segmenter.model();
         let scores = word_scores(t + 1, &predicted, truths, &|w| model.known(w).is_some());
         let row = Row {
             par_heard: phoneme_accuracy(&syllable_ids(&heard), &truth),
             par_recognized: phoneme_accuracy(&recognized, &truth),
+            chain,
+            log_joint,
             seconds: started.elapsed().as_secs_f64(),
             scores,
         };
@@ -85,7 +94,8 @@ pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
         eprintln!("{}", table_line(&row.cells(3)));
         rows.push(row);
     }
-    summarize(&rows, &segmenter, truths.len());
+    let segmenter = &chains.chains()[best];
+    summarize(&rows, segmenter, args.chains.max(1), truths.len());
     eprintln!("last utterances (truth → words):");
     let first = teachings.len().saturating_sub(args.show);
     for (t, truth) in truths.iter().enumerate().skip(first) {
@@ -108,7 +118,7 @@ pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
     Ok(())
 }
 
-fn summarize(rows: &[Row], segmenter: &OnlineSegmenter, steps: usize) {
+fn summarize(rows: &[Row], segmenter: &OnlineSegmenter, chains: usize, steps: usize) {
     let last = &rows[rows.len() - 1].scores;
     let mean = |f: fn(&Row) -> f64| rows.iter().map(f).sum::<f64>() / rows.len() as f64;
     let seconds: f64 = rows.iter().map(|r| r.seconds).sum();
@@ -125,7 +135,10 @@ fn summarize(rows: &[Row], segmenter: &OnlineSegmenter, steps: usize) {
         last.name_par
     );
     eprintln!(
-        "mean PAR over steps: 1-best {:.3}, recognized with LM_(t-1) {:.3}; {} steps in {:.2} s ({:.1} ms per step)",
+        "chain {} of {} (log joint {:.1}); mean PAR over steps: 1-best {:.3}, recognized with LM_(t-1) {:.3}; {} steps in {:.2} s ({:.1} ms per step)",
+        rows[rows.len() - 1].chain + 1,
+        chains,
+        rows[rows.len() - 1].log_joint,
         mean(|r| r.par_heard),
         mean(|r| r.par_recognized),
         steps,
@@ -140,7 +153,7 @@ fn summarize(rows: &[Row], segmenter: &OnlineSegmenter, steps: usize) {
 }
 
 /// Column names of the per-step table and CSV.
-const COLUMNS: [&str; 13] = [
+const COLUMNS: [&str; 15] = [
     "step",
     "words",
     "morphemes",
@@ -153,12 +166,14 @@ const COLUMNS: [&str; 13] = [
     "name_par",
     "par_heard",
     "par_recognized",
+    "chain",
+    "log_joint",
     "seconds",
 ];
 
 impl Row {
     /// The row's values, reals with `digits` decimals, in [`COLUMNS`] order.
-    fn cells(&self, digits: usize) -> [String; 13] {
+    fn cells(&self, digits: usize) -> [String; 15] {
         let s = &self.scores;
         let real = |x: f64| format!("{x:.digits$}");
         [
@@ -174,13 +189,15 @@ impl Row {
             real(s.name_par),
             real(self.par_heard),
             real(self.par_recognized),
+            (self.chain + 1).to_string(),
+            format!("{:.1}", self.log_joint),
             real(self.seconds),
         ]
     }
 }
 
 /// Cells right-aligned in columns as wide as their names (shortened to 8).
-fn table_line(cells: &[String; 13]) -> String {
+fn table_line(cells: &[String; 15]) -> String {
     cells
         .iter()
         .zip(COLUMNS)

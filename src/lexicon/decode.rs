@@ -22,6 +22,9 @@ use std::collections::BinaryHeap;
 pub struct Decoded {
     /// The words' spellings, in order.
     pub words: Vec<Vec<u32>>,
+    /// The lattice node each word ends at (the first word starts at node 0, each later
+    /// one where the one before it ends).
+    pub ends: Vec<usize>,
     /// `ln` of the summed joint over all paths and segmentations (sampling), or of the
     /// best one's (Viterbi).
     pub log_score: f64,
@@ -196,7 +199,7 @@ fn decode(
         .fold(f64::NEG_INFINITY, |acc, &(_, s)| semiring.plus(acc, s));
     let scores: Vec<f64> = finals.iter().map(|f| f.1).collect();
     let (mut e, mut w) = (last, finals[choose(&scores)].0);
-    let mut words = Vec::new();
+    let (mut words, mut ends) = (Vec::new(), Vec::new());
     while e > 0 {
         let mut candidates: Vec<(Ending, u32)> = Vec::new();
         let mut scores = Vec::new();
@@ -217,6 +220,7 @@ fn decode(
             }
         }
         let (end, previous) = candidates[choose(&scores)];
+        ends.push(e);
         let s = match end {
             Ending::Known(s, _) => {
                 words.push(model.spelling(w).to_vec());
@@ -231,7 +235,12 @@ fn decode(
         w = previous;
     }
     words.reverse();
-    Decoded { words, log_score }
+    ends.reverse();
+    Decoded {
+        words,
+        ends,
+        log_score,
+    }
 }
 
 /// The `n` most probable distinct word sequences of `lattice`, best first, each with
@@ -263,6 +272,7 @@ pub fn nbest_lattice(model: &Npylm, lattice: &Lattice, scales: Scales, n: usize)
                 node: last,
                 state: w,
                 words: Vec::new(),
+                ends: Vec::new(),
                 sibling: None,
             },
         ));
@@ -295,11 +305,13 @@ pub fn nbest_lattice(model: &Npylm, lattice: &Lattice, scales: Scales, n: usize)
             }
         }
         if h.node == 0 {
-            let mut words = h.words;
+            let (mut words, mut ends) = (h.words, h.ends);
             words.reverse();
+            ends.reverse();
             if seen.insert(words.clone()) {
                 out.push(Decoded {
                     words,
+                    ends,
                     log_score: bound,
                 });
             }
@@ -314,6 +326,8 @@ pub fn nbest_lattice(model: &Npylm, lattice: &Lattice, scales: Scales, n: usize)
                         let suffix = h.suffix + lm.known(previous, span.id) + span.acoustic;
                         let mut words = h.words.clone();
                         words.push(model.spelling(span.id).to_vec());
+                        let mut ends = h.ends.clone();
+                        ends.push(e);
                         heap.push(Best::new(
                             a + suffix,
                             Hypothesis {
@@ -321,6 +335,7 @@ pub fn nbest_lattice(model: &Npylm, lattice: &Lattice, scales: Scales, n: usize)
                                 node: s,
                                 state: previous,
                                 words,
+                                ends,
                                 sibling: None,
                             },
                         ));
@@ -337,6 +352,8 @@ pub fn nbest_lattice(model: &Npylm, lattice: &Lattice, scales: Scales, n: usize)
                         let before = h.suffix + lm.unknown(previous);
                         let mut words = h.words.clone();
                         words.push(word.clone());
+                        let mut ends = h.ends.clone();
+                        ends.push(e);
                         heap.push(Best::new(
                             a + before + score,
                             Hypothesis {
@@ -344,6 +361,7 @@ pub fn nbest_lattice(model: &Npylm, lattice: &Lattice, scales: Scales, n: usize)
                                 node: s,
                                 state: previous,
                                 words,
+                                ends,
                                 sibling: Some(Sibling {
                                     end: e,
                                     rank: 0,
@@ -400,6 +418,8 @@ struct Hypothesis {
     node: usize,
     state: u32,
     words: Vec<Vec<u32>>,
+    /// The node each of `words` ends at.
+    ends: Vec<usize>,
     /// Set when the last word taken is an unknown spelling of span (node, end).
     sibling: Option<Sibling>,
 }
@@ -517,6 +537,19 @@ mod tests {
             .collect()
     }
 
+    /// Whether each word of `d` is spelled by the lattice between the node where the
+    /// one before it ends and its own end, the last one ending at the final node.
+    fn words_lie_between_their_ends(lattice: &Lattice, d: &Decoded) -> bool {
+        let mut from = 0;
+        d.words.len() == d.ends.len()
+            && d.ends.last() == Some(&lattice.final_node())
+            && d.words.iter().zip(&d.ends).all(|(w, &to)| {
+                let spelled = to > from && lattice.spelling_log_prob(from, to, w).is_finite();
+                from = to;
+                spelled
+            })
+    }
+
     #[test]
     fn sampled_word_sequences_follow_the_enumerated_posterior() {
         let model = trained();
@@ -538,6 +571,7 @@ mod tests {
         let mut counts: DetHashMap<Vec<Vec<u32>>, usize> = DetHashMap::default();
         for _ in 0..draws {
             let d = sample_lattice(&model, &lattice, scales, &mut rng);
+            assert!(words_lie_between_their_ends(&lattice, &d), "{d:?}");
             assert!(
                 (d.log_score - total).abs() < 1e-9,
                 "{} vs {total}",
@@ -571,6 +605,7 @@ mod tests {
             let all = enumerate(&model, &lattice, scales);
             let best = all.iter().map(|a| a.1).fold(f64::NEG_INFINITY, f64::max);
             let d = best_lattice(&model, &lattice, scales);
+            assert!(words_lie_between_their_ends(&lattice, &d), "{d:?}");
             assert!((d.log_score - best).abs() < 1e-9);
             let achieved = all
                 .iter()
@@ -611,6 +646,7 @@ mod tests {
             let list = nbest_lattice(&model, &lattice, scales, best.len() + 5);
             assert_eq!(list.len(), best.len(), "every sequence, once");
             for (rank, d) in list.iter().enumerate() {
+                assert!(words_lie_between_their_ends(&lattice, d), "{d:?}");
                 assert!(
                     (d.log_score - expected[rank]).abs() < 1e-9,
                     "rank {rank}: {} vs {}",

@@ -2,6 +2,7 @@
 //! language model (a hierarchical Pitman-Yor word model over a character model), by
 //! blocked Gibbs sampling with exact forward filtering and backward sampling.
 
+mod chains;
 pub mod corpus;
 mod decode;
 mod hpylm;
@@ -13,6 +14,7 @@ mod segment;
 mod spans;
 mod text;
 
+pub use chains::{Chains, SEARCH_CHAINS};
 pub use decode::{best_lattice, nbest_lattice, sample_lattice, Decoded};
 pub use hpylm::Hpylm;
 pub use npylm::{Npylm, BOS, EOS, EOS_BASE, UNKNOWN};

@@ -13,13 +13,18 @@
 //! clone cost (`cargo bench --bench segment`) is small next to one step, so the
 //! particles own their models.
 
-use super::decode::sample_lattice;
-use super::npylm::Npylm;
+use super::decode::{sample_lattice, Decoded};
+use super::npylm::{Npylm, BOS, EOS};
 use super::segment::{add_utterance, remove_utterance};
 use super::spans::Scales;
+use crate::rng::{stream, Channel};
 use crate::speech::Lattice;
 use rand::Rng;
 use std::sync::Arc;
+
+/// Seed of the stream that seats the customers when [`OnlineSegmenter::log_joint`]
+/// scores a segmentation: fixed, so that the score depends on the segmentation alone.
+const JOINT_SEED: u64 = 0x6a6f696e74;
 
 /// Settings of an online segmenter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,12 +41,20 @@ pub struct OnlineOptions {
     pub sweeps: usize,
     /// Exponents of the language and acoustic models.
     pub scales: Scales,
+    /// Inverse temperature β of the sampler: segmentations are drawn from the posterior
+    /// raised to β (both exponents of `scales` times β). Above 1 the sampler seeks the
+    /// most probable segmentation rather than exploring the posterior.
+    pub inverse_temperature: f64,
+    /// Steps during which the hyperparameters (discounts, strengths, λ) stay at their
+    /// initial values: resampled from one to four utterances, λ swings to 6 syllables
+    /// and more, and the sampler settles in a regime of glued phrases it rarely leaves.
+    pub burn_in: usize,
 }
 
 impl OnlineOptions {
     /// Defaults for syllable lattices: words of at most 10 syllables, trigram spelling
     /// model, LAG = 10, 2 sweeps, acoustic scale 1 (our lattices' probabilities are
-    /// calibrated: they are the channel's own).
+    /// calibrated: they are the channel's own), β = 1, no burn-in.
     pub fn syllables() -> Self {
         Self {
             chars: crate::speech::COUNT as u32,
@@ -50,6 +63,30 @@ impl OnlineOptions {
             lag: 10,
             sweeps: 2,
             scales: Scales::default(),
+            inverse_temperature: 1.0,
+            burn_in: 0,
+        }
+    }
+
+    /// What `spcoslam segment --session` searches with (each of
+    /// [`super::SEARCH_CHAINS`] chains): the syllable defaults with every utterance of a
+    /// 50-step session in the window (LAG = 50), β = 2 and a burn-in of 5 steps. On the
+    /// default session one chain in five then ends with whole names and phrases; with
+    /// β = 1, LAG = 10 or no burn-in, fewer do.
+    pub fn session_search() -> Self {
+        Self {
+            lag: 50,
+            inverse_temperature: 2.0,
+            burn_in: 5,
+            ..Self::syllables()
+        }
+    }
+
+    /// The exponents the sampler draws with: `scales` times β.
+    fn sampling_scales(&self) -> Scales {
+        Scales {
+            lm: self.scales.lm * self.inverse_temperature,
+            acoustic: self.scales.acoustic * self.inverse_temperature,
         }
     }
 }
@@ -61,8 +98,11 @@ pub struct OnlineSegmenter {
     options: OnlineOptions,
     /// Word ids of every utterance so far.
     segmentations: Vec<Vec<u32>>,
-    /// Lattices of the last `lag` utterances, oldest first.
-    window: Vec<Arc<Lattice>>,
+    /// The lattice node each word of every utterance ends at.
+    ends: Vec<Vec<usize>>,
+    /// Every utterance's lattice (shared): the last `lag` are the window; all of them
+    /// score the segmentation ([`OnlineSegmenter::log_joint`]).
+    lattices: Vec<Arc<Lattice>>,
 }
 
 impl OnlineSegmenter {
@@ -72,7 +112,8 @@ impl OnlineSegmenter {
             model: Npylm::new(options.chars, options.max_len, options.char_order),
             options,
             segmentations: Vec::new(),
-            window: Vec::new(),
+            ends: Vec::new(),
+            lattices: Vec::new(),
         }
     }
 
@@ -83,7 +124,7 @@ impl OnlineSegmenter {
 
     /// The first utterance of the window: only it and later ones may change their words.
     pub fn window_start(&self) -> usize {
-        self.segmentations.len() - self.window.len()
+        self.lattices.len().saturating_sub(self.options.lag.max(1))
     }
 
     /// Word ids of every utterance so far, in order.
@@ -103,54 +144,81 @@ impl OnlineSegmenter {
     /// caller's: a particle's stream for this step, so that copies made by resampling
     /// go separate ways).
     pub fn observe<R: Rng + ?Sized>(&mut self, lattice: Arc<Lattice>, rng: &mut R) {
-        let scales = self.options.scales;
-        let decoded = sample_lattice(&self.model, &lattice, scales, rng);
-        let ids = self.intern(&decoded.words);
-        add_utterance(&mut self.model, &ids, rng);
-        self.segmentations.push(ids);
-        self.window.push(lattice);
-        if self.window.len() > self.options.lag.max(1) {
-            // Leaves the window: its words stay in the counts, frozen.
-            self.window.remove(0);
-        }
+        let decoded = sample_lattice(&self.model, &lattice, self.options.sampling_scales(), rng);
+        self.lattices.push(lattice);
+        self.segmentations.push(Vec::new());
+        self.ends.push(Vec::new());
+        self.store(self.lattices.len() - 1, decoded, rng);
+        // The utterance that leaves the window keeps its words in the counts, frozen.
         self.rejuvenate(self.options.sweeps, rng);
     }
 
-    /// `sweeps` blocked Gibbs sweeps over the window, then the hyperparameters.
-    pub fn rejuvenate<R: Rng + ?Sized>(&mut self, sweeps: usize, rng: &mut R) {
-        let scales = self.options.scales;
-        let first = self.segmentations.len() - self.window.len();
-        for _ in 0..sweeps {
-            for (j, lattice) in self.window.iter().enumerate() {
-                let slot = first + j;
-                remove_utterance(&mut self.model, &self.segmentations[slot], rng);
-                let decoded = sample_lattice(&self.model, lattice, scales, rng);
-                let ids = decoded
-                    .words
-                    .iter()
-                    .map(|w| self.model.intern(w))
-                    .collect::<Vec<_>>();
-                add_utterance(&mut self.model, &ids, rng);
-                self.segmentations[slot] = ids;
-            }
-        }
-        self.model.resample_hyperparameters(rng);
+    /// Adds utterance `slot`'s decoded words to the model and records them.
+    fn store<R: Rng + ?Sized>(&mut self, slot: usize, decoded: Decoded, rng: &mut R) {
+        let ids: Vec<u32> = decoded.words.iter().map(|w| self.model.intern(w)).collect();
+        add_utterance(&mut self.model, &ids, rng);
+        self.segmentations[slot] = ids;
+        self.ends[slot] = decoded.ends;
     }
 
-    fn intern(&mut self, words: &[Vec<u32>]) -> Vec<u32> {
-        words.iter().map(|w| self.model.intern(w)).collect()
+    /// `sweeps` blocked Gibbs sweeps over the window, then the hyperparameters (once the
+    /// burn-in is over).
+    pub fn rejuvenate<R: Rng + ?Sized>(&mut self, sweeps: usize, rng: &mut R) {
+        let scales = self.options.sampling_scales();
+        for _ in 0..sweeps {
+            for slot in self.window_start()..self.lattices.len() {
+                remove_utterance(&mut self.model, &self.segmentations[slot], rng);
+                let decoded = sample_lattice(&self.model, &self.lattices[slot], scales, rng);
+                self.store(slot, decoded, rng);
+            }
+        }
+        if self.lattices.len() > self.options.burn_in {
+            self.model.resample_hyperparameters(rng);
+        }
+    }
+
+    /// `ln p(y₁…y_t, S₁…S_t)`, the log joint probability of the utterances and their
+    /// segmentations: each word's acoustic probability (summed over the lattice paths
+    /// that spell it between its nodes, with the acoustic exponent) plus the language
+    /// model's probability of the word sequences (with the LM exponent), by the chain
+    /// rule: the utterances' words are added in order to an empty model with the
+    /// initial hyperparameters, each scored by its predictive probability before it is
+    /// added. The seating is drawn from a fixed stream, so the score is a function of
+    /// the segmentation alone and comparable between segmenters of the same lattices.
+    pub fn log_joint(&self) -> f64 {
+        let o = &self.options;
+        let mut model = Npylm::new(o.chars, o.max_len, o.char_order);
+        let mut rng = stream(JOINT_SEED, Channel::Lexicon, 0);
+        let mut total = 0.0;
+        for (u, lattice) in self.lattices.iter().enumerate() {
+            let mut from = 0;
+            let mut history = vec![BOS];
+            for (w, &to) in self.words(u).iter().zip(&self.ends[u]) {
+                total += o.scales.acoustic * lattice.spelling_log_prob(from, to, w);
+                from = to;
+                let id = model.intern(w);
+                history.push(id);
+            }
+            for (i, &w) in history[1..].iter().chain([&EOS]).enumerate() {
+                let p = model.prob(&history[..=i], w, model.base_of(w));
+                total += o.scales.lm * p.ln();
+                model.add(&history[..=i], w, &mut rng);
+            }
+            model.refresh_stale_length_mass();
+        }
+        total
     }
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
-    use crate::rng::{stream, Channel};
-    use crate::speech::Syllable;
+    use crate::lexicon::EOS_BASE;
+    use crate::speech::{Arc as Edge, Syllable};
 
-    #[test]
-    fn same_seed_same_segmentations_and_only_the_window_changes() {
-        let utterances: Vec<Arc<Lattice>> = (0..30u8)
+    /// Lattices of the syllable patterns `k % 3, 1, 2, (k + 1) % 3, 0, 1`, one path each.
+    pub(in crate::lexicon) fn patterned(count: u8) -> Vec<Arc<Lattice>> {
+        (0..count)
             .map(|k| {
                 let s: Vec<Syllable> = [k % 3, 1, 2, (k + 1) % 3, 0, 1]
                     .iter()
@@ -158,13 +226,141 @@ mod tests {
                     .collect();
                 Arc::new(Lattice::from_sequence(&s).unwrap())
             })
-            .collect();
-        let options = OnlineOptions {
+            .collect()
+    }
+
+    /// Options for a three-symbol alphabet, words of at most 4 symbols, LAG 5.
+    pub(in crate::lexicon) fn tiny() -> OnlineOptions {
+        OnlineOptions {
             chars: 3,
             max_len: 4,
             lag: 5,
             ..OnlineOptions::syllables()
+        }
+    }
+
+    #[test]
+    fn the_log_joint_of_one_word_is_its_acoustic_base_and_end_probabilities() {
+        // One syllable heard as 0 (probability 0.7) or 2 (0.3): one word either way.
+        let edge = |s: u8, p: f64| Edge {
+            from: 0,
+            to: 1,
+            syllable: Syllable(s),
+            log_prob: p.ln(),
         };
+        let lattice = Lattice::new(2, vec![edge(0, 0.7), edge(2, 0.3)]).unwrap();
+        for seed in 0..6 {
+            let mut s = OnlineSegmenter::new(tiny());
+            s.observe(
+                Arc::new(lattice.clone()),
+                &mut stream(seed, Channel::Lexicon, 0),
+            );
+            let word = s.words(0).concat();
+            let acoustic = if word == [0] { 0.7f64 } else { 0.3 };
+            // An empty model: the word costs its base probability; then the end of the
+            // utterance backs off to the unigram level, whose one customer sits at one
+            // table: (θ + d)/(1 + θ) · EOS_BASE with d = 0.5, θ = 1.
+            let fresh = Npylm::new(3, 4, 3);
+            let expected = acoustic.ln() + fresh.base(&word).ln() + (0.75 * EOS_BASE).ln();
+            assert!(
+                (s.log_joint() - expected).abs() < 1e-12,
+                "seed {seed}: {word:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_log_joint_adds_the_acoustic_scores_of_the_chosen_path() {
+        // A sausage: at each of six positions the pattern's syllable (0.6) or another (0.4).
+        let sequence = patterned(1)[0].best_path();
+        let mut arcs = Vec::new();
+        for (k, s) in sequence.iter().enumerate() {
+            let other = Syllable((s.0 + 1) % 3);
+            for (syllable, p) in [(*s, 0.6f64), (other, 0.4)] {
+                arcs.push(Edge {
+                    from: k,
+                    to: k + 1,
+                    syllable,
+                    log_prob: p.ln(),
+                });
+            }
+        }
+        let lattice = Arc::new(Lattice::new(sequence.len() + 1, arcs).unwrap());
+        let options = OnlineOptions {
+            scales: Scales {
+                lm: 0.0,
+                acoustic: 1.0,
+            },
+            ..tiny()
+        };
+        for seed in 0..4 {
+            let mut s = OnlineSegmenter::new(options);
+            for t in 0..3 {
+                s.observe(lattice.clone(), &mut stream(seed, Channel::Lexicon, t));
+            }
+            let expected: f64 = (0..3)
+                .map(|u| {
+                    let heard = s.words(u).concat();
+                    heard
+                        .iter()
+                        .zip(&sequence)
+                        .map(|(&h, t)| {
+                            if h == u32::from(t.0) {
+                                0.6f64.ln()
+                            } else {
+                                0.4f64.ln()
+                            }
+                        })
+                        .sum::<f64>()
+                })
+                .sum();
+            assert!((s.log_joint() - expected).abs() < 1e-9, "seed {seed}");
+        }
+    }
+
+    #[test]
+    fn hyperparameters_stay_put_during_the_burn_in() {
+        let options = OnlineOptions {
+            burn_in: 3,
+            ..tiny()
+        };
+        let mut s = OnlineSegmenter::new(options);
+        for (t, u) in patterned(4).into_iter().enumerate() {
+            s.observe(u, &mut stream(3, Channel::Lexicon, t as u64));
+            let wm = &s.model().word_model;
+            let initial = (wm.discount(0), wm.strength(0), s.model().lambda()) == (0.5, 1.0, 3.0);
+            assert_eq!(initial, t < 3, "step {}", t + 1);
+        }
+    }
+
+    #[test]
+    fn the_inverse_temperature_multiplies_both_exponents() {
+        let run = |options: OnlineOptions| {
+            let mut s = OnlineSegmenter::new(options);
+            for (t, u) in patterned(12).into_iter().enumerate() {
+                s.observe(u, &mut stream(4, Channel::Lexicon, t as u64));
+            }
+            s.segmentations().to_vec()
+        };
+        let sharpened = OnlineOptions {
+            inverse_temperature: 2.0,
+            ..tiny()
+        };
+        let scaled = OnlineOptions {
+            scales: Scales {
+                lm: 2.0,
+                acoustic: 2.0,
+            },
+            ..tiny()
+        };
+        assert_eq!(run(sharpened), run(scaled));
+        assert_ne!(run(sharpened), run(tiny()));
+    }
+
+    #[test]
+    fn same_seed_same_segmentations_and_only_the_window_changes() {
+        let utterances = patterned(30);
+        let options = tiny();
         let run = |seed| {
             let mut s = OnlineSegmenter::new(options);
             let mut history = Vec::new();

@@ -159,6 +159,39 @@ impl Lattice {
         &self.arcs
     }
 
+    /// The arcs leaving node `n`.
+    pub fn arcs_from(&self, n: usize) -> &[Arc] {
+        let lo = self.arcs.partition_point(|a| a.from < n);
+        let hi = self.arcs.partition_point(|a| a.from <= n);
+        &self.arcs[lo..hi]
+    }
+
+    /// `ln Σ` of the scores of the paths from node `from` to node `to` that spell exactly
+    /// `spelling` (syllable ids, as [`super::syllable_ids`] gives them); −∞ if none does.
+    pub fn spelling_log_prob(&self, from: usize, to: usize, spelling: &[u32]) -> f64 {
+        // The nodes reached after each prefix of the spelling, with their scores.
+        let mut at: Vec<(usize, f64)> = vec![(from, 0.0)];
+        for &c in spelling {
+            let mut next: Vec<(usize, f64)> = Vec::new();
+            for &(node, score) in &at {
+                for arc in self.arcs_from(node) {
+                    if arc.to > to || u32::from(arc.syllable.0) != c {
+                        continue;
+                    }
+                    let s = score + arc.log_prob;
+                    match next.iter_mut().find(|(n, _)| *n == arc.to) {
+                        Some((_, v)) => *v = log_sum_exp(*v, s),
+                        None => next.push((arc.to, s)),
+                    }
+                }
+            }
+            at = next;
+        }
+        at.iter()
+            .find(|(n, _)| *n == to)
+            .map_or(f64::NEG_INFINITY, |&(_, s)| s)
+    }
+
     /// `β(n)`: log of the summed probability of all paths from `n` to the final node.
     pub fn backward(&self) -> Vec<f64> {
         let mut beta = vec![f64::NEG_INFINITY; self.nodes];
@@ -287,14 +320,18 @@ mod tests {
         parse_romaji(r).unwrap()[0]
     }
 
-    /// 0 -ka/ga-> 1 -ki/ko-> 4, 1 -ku-> 2 -ke-> 4, and a dangling 1 -zo-> 3 arc.
-    fn small() -> Lattice {
-        let arc = |from, to, s: &str, p: f64| Arc {
+    /// An arc of probability `p`.
+    fn arc(from: usize, to: usize, s: &str, p: f64) -> Arc {
+        Arc {
             from,
             to,
             syllable: syl(s),
             log_prob: p.ln(),
-        };
+        }
+    }
+
+    /// 0 -ka/ga-> 1 -ki/ko-> 4, 1 -ku-> 2 -ke-> 4, and a dangling 1 -zo-> 3 arc.
+    fn small() -> Lattice {
         Lattice::new(
             5,
             vec![
@@ -308,6 +345,36 @@ mod tests {
             ],
         )
         .unwrap()
+    }
+
+    #[test]
+    fn spelling_probability_sums_the_paths_that_spell_it() {
+        // Two ka arcs lead to two ki arcs: "kaki" from 0 to 3 is 0.5·0.4 + 0.5·0.2.
+        let l = Lattice::new(
+            5,
+            vec![
+                arc(0, 1, "ka", 0.5),
+                arc(0, 2, "ka", 0.5),
+                arc(1, 3, "ki", 0.4),
+                arc(1, 3, "ku", 0.6),
+                arc(2, 3, "ki", 0.2),
+                arc(2, 3, "ko", 0.8),
+                arc(3, 4, "to", 1.0),
+            ],
+        )
+        .unwrap();
+        let ids = |r: &str| crate::speech::syllable_ids(&parse_romaji(r).unwrap());
+        let close = |a: f64, b: f64| (a - b.ln()).abs() < 1e-12;
+        assert!(close(l.spelling_log_prob(0, 3, &ids("kaki")), 0.3));
+        assert!(close(l.spelling_log_prob(0, 4, &ids("kakito")), 0.3));
+        assert!(close(l.spelling_log_prob(0, 3, &ids("kaku")), 0.3));
+        assert!(close(l.spelling_log_prob(2, 4, &ids("koto")), 0.8));
+        assert!(close(l.spelling_log_prob(1, 3, &ids("ki")), 0.4));
+        // Spelled, but not between these nodes; or not spelled at all.
+        assert_eq!(l.spelling_log_prob(0, 4, &ids("kaki")), f64::NEG_INFINITY);
+        assert!(close(l.spelling_log_prob(0, 3, &ids("kako")), 0.4));
+        assert_eq!(l.spelling_log_prob(0, 3, &ids("gaki")), f64::NEG_INFINITY);
+        assert_eq!(l.arcs_from(1).len(), 2);
     }
 
     #[test]
