@@ -104,3 +104,43 @@ fn the_methods_without_images_learn_places_too() {
         );
     }
 }
+
+#[test]
+fn a_shared_lexicon_search_gives_every_particle_the_most_probable_chain() {
+    use spcoslam::lexicon::{Chains, OnlineOptions};
+    use std::sync::Arc;
+    let session = small_session();
+    let mut p = params();
+    p.lexicon_search = Some(3);
+    let learned = learn(&session, Method::A, &p, &|_, _| {}).unwrap();
+    // The same search run alone over the session's lattices.
+    let mut chains = Chains::new(OnlineOptions::session_search(), 3, p.seed);
+    for o in &session.observations {
+        if let Some(t) = &o.teaching {
+            chains.observe(Arc::new(t.lattice.clone()));
+        }
+    }
+    let best = &chains.chains()[chains.best().0];
+    for l in &learned.learners {
+        assert_eq!(l.segmenter.segmentations(), best.segmentations());
+        // The concepts count each event's current words (the chain reported may have
+        // changed from step to step, and with it earlier utterances' words).
+        let mut counted = std::collections::BTreeMap::new();
+        for (&(c, _), words) in l.concepts.assignments.iter().zip(best.segmentations()) {
+            for &w in words {
+                *counted.entry((c, w)).or_insert(0u32) += 1;
+            }
+        }
+        let held: std::collections::BTreeMap<(usize, u32), u32> = l
+            .concepts
+            .concepts
+            .iter()
+            .enumerate()
+            .flat_map(|(c, concept)| concept.words.iter().map(move |(&w, &n)| ((c, w), n)))
+            .filter(|&(_, n)| n > 0)
+            .collect();
+        assert_eq!(held, counted);
+    }
+    let (card, _) = score_learning(&session, &learned, &p.concepts, p.lexicon.scales, 5);
+    assert!(card.best.nmi_i >= 0.7, "NMI(i) {}", card.best.nmi_i);
+}

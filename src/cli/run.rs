@@ -35,6 +35,11 @@ pub struct ModelOptions {
     /// features count.
     #[arg(long, default_value_t = spcoslam::engine::DEFAULT_MEMORY)]
     pub memory: usize,
+    /// Methods with the LM update ((A), A-no-images, A+): segment each utterance once
+    /// for all particles, by the most probable of this many chains (as `segment --session` does: LAG 50, β = 2,
+    /// 5-step burn-in; --lag is then unused), instead of one segmenter per particle.
+    #[arg(long)]
+    pub lexicon_search: Option<usize>,
 }
 
 impl Default for ModelOptions {
@@ -44,6 +49,7 @@ impl Default for ModelOptions {
             acoustic_scale: 1.0,
             lag: 10,
             memory: spcoslam::engine::DEFAULT_MEMORY,
+            lexicon_search: None,
         }
     }
 }
@@ -216,6 +222,7 @@ pub fn engine_params(session: &Session, options: &LearnOptions) -> EngineParams 
     params.lexicon.lag = model.lag.max(1);
     params.snapshots = options.snapshots.clone();
     params.memory = model.memory.max(1);
+    params.lexicon_search = model.lexicon_search.map(|chains| chains.max(1));
     params
 }
 

@@ -20,6 +20,10 @@ pub struct Teaching<'a> {
     pub utterance: Arc<Lattice>,
     /// The image-feature histogram (empty for methods without images).
     pub image: &'a Image,
+    /// The words of every utterance so far, when all particles share one segmentation
+    /// ([`super::EngineParams::lexicon_search`]): the particle adopts it. `None`: the
+    /// particle's own segmenter observes `utterance`.
+    pub shared: Option<&'a OnlineSegmenter>,
 }
 
 /// The random streams of one particle at one teaching step.
@@ -83,18 +87,24 @@ impl Learner {
             position,
             utterance,
             image,
+            shared,
         } = teaching;
-        self.segmenter.observe(utterance, &mut streams.lexicon);
+        // The utterances whose words may have changed: counts follow S_{1:t}.
+        let revised = match shared {
+            // The most probable chain may be another one than at the step before.
+            Some(segmenter) => {
+                self.segmenter = segmenter.clone();
+                0
+            }
+            // Only the window's (older utterances are frozen, so this is O(LAG)).
+            None => {
+                self.segmenter.observe(utterance, &mut streams.lexicon);
+                self.segmenter.window_start()
+            }
+        };
         let words = self.segmenter.segmentations();
         let t = words.len() - 1;
-        // The segmenter may have revised its window's earlier utterances: counts follow
-        // S_{1:t} (older utterances are frozen, so this is O(LAG)).
-        for (u, ws) in words
-            .iter()
-            .enumerate()
-            .take(t)
-            .skip(self.segmenter.window_start())
-        {
+        for (u, ws) in words.iter().enumerate().take(t).skip(revised) {
             self.concepts.revise_words(u, ws, params.memory);
         }
         let vocabulary = self.segmenter.model().known_words().count();

@@ -35,6 +35,13 @@ pub struct EngineParams {
     pub concepts: ConceptParams,
     /// The word segmenter.
     pub lexicon: OnlineOptions,
+    /// When set, the online methods with the LM update ((A) and its variants) segment
+    /// each utterance once for all particles: the most probable of this many chains ([`crate::lexicon::Chains`], each with
+    /// [`OnlineOptions::session_search`] and `lexicon`'s exponents), which every
+    /// particle adopts. Unset (the default), each particle's own segmenter (`lexicon`)
+    /// segments, as in Algorithm 1. Sound because a segmentation depends on the
+    /// lattices alone, not on a particle's path or concepts.
+    pub lexicon_search: Option<usize>,
     /// The batch baseline (D).
     pub batch: BatchParams,
     /// Methods that rejuvenate (A+): events whose `(i, C)` are drawn again each step.
@@ -55,6 +62,7 @@ impl EngineParams {
             slam: SlamParams::default(),
             concepts: ConceptParams::default(),
             lexicon: OnlineOptions::syllables(),
+            lexicon_search: None,
             batch: BatchParams::default(),
             rejuvenation_lag: DEFAULT_REJUVENATION_LAG,
             memory: DEFAULT_MEMORY,

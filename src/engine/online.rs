@@ -5,7 +5,7 @@ use super::learner::{Learner, StepStreams, Teaching};
 use super::method::Method;
 use super::{EngineError, EngineParams, Learned, Snapshot, StepRecord, UpdateView};
 use crate::concepts::Image;
-use crate::lexicon::{best_lattice, OnlineSegmenter};
+use crate::lexicon::{best_lattice, Chains, OnlineOptions, OnlineSegmenter};
 use crate::math::Pose2;
 use crate::session::{Observation, Session};
 use crate::slam::ParticleFilter;
@@ -36,6 +36,16 @@ pub fn learn_online(
     let mut snapshots = Vec::new();
     // Per particle, the slot at the last teaching record it descends from.
     let mut lineage: Vec<usize> = (0..particles).collect();
+    let searched = params
+        .lexicon_search
+        .filter(|_| method.features().lm_update);
+    let mut search = searched.map(|chains| {
+        let options = OnlineOptions {
+            scales: params.lexicon.scales,
+            ..OnlineOptions::session_search()
+        };
+        Chains::new(options, chains, params.seed)
+    });
     let total = session.observations.len();
     for (k, observation) in session.observations.iter().enumerate() {
         let teaching = observation.teaching.is_some();
@@ -47,6 +57,7 @@ pub fn learn_online(
                 let mut record = teach(
                     &mut filter,
                     &mut learners,
+                    search.as_mut(),
                     observation,
                     &session.queries,
                     method,
@@ -104,11 +115,13 @@ pub fn learn_online(
 }
 
 /// Algorithm 1 at a teaching event, after the SLAM update of its scan: recognition with
-/// LM_{t−1} (line 3), then for every particle in parallel word segmentation, the draw of
-/// `(i_t, C_t)` and ω_f, ω_s (lines 11, 17–21), multiplied into the weights (line 12).
+/// LM_{t−1} (line 3), then for every particle in parallel word segmentation (or the
+/// shared `search`'s most probable one), the draw of `(i_t, C_t)` and ω_f, ω_s (lines
+/// 11, 17–21), multiplied into the weights (line 12).
 fn teach(
     filter: &mut ParticleFilter,
     learners: &mut [Arc<Learner>],
+    search: Option<&mut Chains>,
     observation: &Observation,
     queries: &[Lattice],
     method: Method,
@@ -128,6 +141,10 @@ fn teach(
         Lattice::from_sequence(&t.lattice.best_path())?
     });
     let step = t.step;
+    let shared = search.map(|chains| {
+        chains.observe(utterance.clone());
+        &chains.chains()[chains.best().0]
+    });
     let image: Image = if features.images {
         t.image.as_slice().into()
     } else {
@@ -146,6 +163,7 @@ fn teach(
                 position: [pose.x, pose.y],
                 utterance: utterance.clone(),
                 image: &image,
+                shared,
             };
             Arc::make_mut(learner)
                 .teach(
