@@ -1,6 +1,7 @@
 //! Issue 3: the speech channel — calibration, lattice invariants, N-best, syllabary,
 //! determinism.
 
+mod common;
 use spcoslam::rng::{stream, Channel};
 use spcoslam::speech::{
     edit_distance, hear, log_sum_exp, parse_romaji, ChannelConfig, Lattice, Phrase, Syllable,
@@ -155,4 +156,19 @@ fn syllable_table_matches_the_julius_dictionary_when_present() {
     for ((kana, romaji), (k, r)) in rows.iter().zip(TABLE) {
         assert_eq!((kana.as_str(), romaji.as_str()), (k, r));
     }
+}
+
+#[test]
+fn every_test_utterance_spells_its_name_without_errors_and_fewer_do_with_them() {
+    use spcoslam::eval::place_recognition::names_heard_in_queries;
+    let heard = |keys: &str| {
+        let scenario = common::office_scenario(&format!("seed = 3\nsteps = 10\n{keys}"));
+        names_heard_in_queries(&spcoslam::sim::simulate(&scenario, &|_, _, _| {}).unwrap())
+    };
+    let (clean, queries) = heard("[speech]\nerror_rate = 0.0\n");
+    assert_eq!((clean, queries), (10, 10));
+    // With errors and no detours spelling the truth back, some names are not in their
+    // lattice at all.
+    let (noisy, _) = heard("[speech]\nerror_rate = 0.5\nrecovery = 0.0\n");
+    assert!(noisy < queries, "{noisy} of {queries}");
 }

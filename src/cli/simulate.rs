@@ -83,5 +83,9 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         started.elapsed().as_secs_f64(),
         dir.display()
     );
+    let (heard, queries) = spcoslam::eval::place_recognition::names_heard_in_queries(&session);
+    eprintln!(
+        "test utterances: {queries}, {heard} of whose lattices spell the place's name (the PRR an exact-word recognizer can reach by the names alone)"
+    );
     Ok(())
 }

@@ -34,6 +34,23 @@ pub fn place_rectangle(session: &Session, place: &str, step: usize) -> Option<[f
     r.map(|[a, b, c, d]| [a - MARGIN, b - MARGIN, c + MARGIN, d + MARGIN])
 }
 
+/// How many of the session's test utterances have a lattice that spells their place's
+/// name somewhere ([`crate::speech::Lattice::contains_spelling`]), of how many: a
+/// recognizer that must hear the name as a known word finds at most these, so this
+/// fraction bounds the PRR a learner reaches by the names alone.
+pub fn names_heard_in_queries(session: &Session) -> (usize, usize) {
+    let heard = session
+        .queries
+        .iter()
+        .zip(&session.truth.queries)
+        .filter(|(q, t)| {
+            let [a, b] = t.spoken.name_span;
+            q.contains_spelling(&crate::speech::syllable_ids(&t.spoken.syllables[a..b]))
+        })
+        .count();
+    (heard, session.queries.len())
+}
+
 /// The steps at which a test utterance's place bears its name (all steps if the
 /// session does not say).
 fn held(session: &Session, truth: &UtteranceTruth) -> [usize; 2] {

@@ -192,6 +192,24 @@ impl Lattice {
             .map_or(f64::NEG_INFINITY, |&(_, s)| s)
     }
 
+    /// Whether a path between some two nodes spells `spelling` (non-empty): whether a
+    /// recognizer restricted to this lattice can hear it as a word at all.
+    pub fn contains_spelling(&self, spelling: &[u32]) -> bool {
+        let mut at: Vec<usize> = (0..self.nodes).collect();
+        for &c in spelling {
+            let mut next: Vec<usize> = self
+                .arcs
+                .iter()
+                .filter(|a| u32::from(a.syllable.0) == c && at.binary_search(&a.from).is_ok())
+                .map(|a| a.to)
+                .collect();
+            next.sort_unstable();
+            next.dedup();
+            at = next;
+        }
+        !spelling.is_empty() && !at.is_empty()
+    }
+
     /// `β(n)`: log of the summed probability of all paths from `n` to the final node.
     pub fn backward(&self) -> Vec<f64> {
         let mut beta = vec![f64::NEG_INFINITY; self.nodes];
@@ -375,6 +393,19 @@ mod tests {
         assert!(close(l.spelling_log_prob(0, 3, &ids("kako")), 0.4));
         assert_eq!(l.spelling_log_prob(0, 3, &ids("gaki")), f64::NEG_INFINITY);
         assert_eq!(l.arcs_from(1).len(), 2);
+        // Somewhere in the lattice, between any two nodes.
+        for (word, inside) in [
+            ("kaki", true),
+            ("kikito", false),
+            ("kito", true),
+            ("koto", true),
+            ("to", true),
+            ("kaku", true),
+            ("kuko", false),
+            ("", false),
+        ] {
+            assert_eq!(l.contains_spelling(&ids(word)), inside, "{word}");
+        }
     }
 
     #[test]
