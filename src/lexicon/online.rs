@@ -2,11 +2,12 @@
 //! decoded into words by sampling from the current model, then the last `lag`
 //! utterances (the new one included) are resampled for a few sweeps — fixed-lag
 //! rejuvenation, as in SpCoSLAM 2.0. Older utterances keep their words in the counts,
-//! frozen, so a step costs O(lag), not O(t).
+//! frozen, so a step costs O(lag), not O(t) ([`OnlineSegmenter::log_joint`], which
+//! scores the whole segmentation, is O(t) and is only called by a search over chains).
 //!
 //! State and its cost: a particle holds its whole model (restaurants, lexicon, the
-//! known-word prefix tree), every utterance's word ids (a few u32 per step) and the
-//! lattices of the window behind shared pointers, so cloning one at resampling copies
+//! known-word prefix tree), every utterance's word ids and their end nodes (a few words
+//! per step) and every lattice behind a shared pointer, so cloning one at resampling copies
 //! the model — which grows with the distinct words and contexts seen, not with the number
 //! of steps — and never a lattice. A shared frozen history with per-particle deltas
 //! would make clones cheaper still but every probability lookup slower; the measured
