@@ -95,7 +95,7 @@ pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
         rows.push(row);
     }
     let segmenter = &chains.chains()[best];
-    summarize(&rows, segmenter, args.chains.max(1), truths.len());
+    summarize(&rows, segmenter, chains.chains().len(), truths.len());
     eprintln!("last utterances (truth → words):");
     let first = teachings.len().saturating_sub(args.show);
     for (t, truth) in truths.iter().enumerate().skip(first) {

@@ -36,11 +36,11 @@ pub struct EngineParams {
     /// The word segmenter.
     pub lexicon: OnlineOptions,
     /// When set, the online methods with the LM update ((A) and its variants) segment
-    /// each utterance once for all particles: the most probable of this many chains ([`crate::lexicon::Chains`], each with
-    /// [`OnlineOptions::session_search`] and `lexicon`'s exponents), which every
-    /// particle adopts. Unset (the default), each particle's own segmenter (`lexicon`)
-    /// segments, as in Algorithm 1. Sound because a segmentation depends on the
-    /// lattices alone, not on a particle's path or concepts.
+    /// each utterance once for all particles: the most probable of this many chains
+    /// ([`crate::lexicon::Chains`], each with [`OnlineOptions::session_search`] and
+    /// `lexicon`'s exponents), which every particle adopts. Unset (the default), each
+    /// particle's own segmenter (`lexicon`) segments, as in Algorithm 1. Sound because a
+    /// segmentation depends on the lattices alone, not on a particle's path or concepts.
     pub lexicon_search: Option<usize>,
     /// The batch baseline (D).
     pub batch: BatchParams,

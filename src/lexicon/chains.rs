@@ -6,7 +6,8 @@
 //! glued to their carrier phrases, or everything cut into morphemes — and stays there;
 //! the regime of whole names and phrases is the most probable under the model (its log
 //! joint is 50–70 nats above the others') but one chain in five reaches it. Among 16
-//! chains at least one does, and the log joint picks it out.
+//! chains one usually does, and the log joint picks it out (on the default session,
+//! seeds 1–6, the most probable of 16 had 6–9 of the 9 names).
 
 use super::online::{OnlineOptions, OnlineSegmenter};
 use crate::rng::{stream, Channel};
