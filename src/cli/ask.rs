@@ -2,8 +2,8 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
-use spcoslam::concepts::{hypotheses, recognize_place, RECOGNITION_NBEST};
-use spcoslam::concepts::{ln_words, ConceptState};
+use spcoslam::concepts::{concept_posterior, hypotheses, recognize_place, WordChannel};
+use spcoslam::concepts::{query_error_rate, RECOGNITION_NBEST};
 use spcoslam::lexicon::{nbest_lattice, Scales, UNKNOWN};
 use spcoslam::report::{read_model, ModelFile};
 use spcoslam::rng::{stream, Channel};
@@ -62,8 +62,8 @@ pub fn run(args: &AskArgs) -> Result<()> {
         .collect();
     let state = model.concept_state();
     let mut rng = stream(args.seed, Channel::Evaluation, 0);
-    let Some([x, y]) = recognize_place(&state, &used, model.lexicon.len(), &model.params, &mut rng)
-    else {
+    let channel = WordChannel::for_query(&lm, &lattice);
+    let Some([x, y]) = recognize_place(&state, &used, &channel, &model.params, &mut rng) else {
         anyhow::bail!(
             "{}: the model has no position distributions",
             path.display()
@@ -89,7 +89,13 @@ pub fn run(args: &AskArgs) -> Result<()> {
         }
     }
     println!("position: ({x:.2}, {y:.2})");
-    if let Some(l) = best_concept(&state, &ids, model.lexicon.len(), model.params.beta) {
+    println!(
+        "heard through a syllable edit channel at error rate {:.2}",
+        query_error_rate(&lattice)
+    );
+    let posterior = concept_posterior(&state, &used, &channel, model.params.beta);
+    let best = (0..posterior.len()).max_by(|&a, &b| posterior[a].total_cmp(&posterior[b]));
+    if let Some(l) = best {
         let c = &model.concepts[l];
         let mut top: Vec<(u32, &str)> = c
             .words
@@ -102,29 +108,12 @@ pub fn run(args: &AskArgs) -> Result<()> {
             .take(5)
             .map(|(n, w)| format!("{w} ({n})"))
             .collect();
-        println!("concept {l} ({} events): {}", c.n, top.join(", "));
+        println!(
+            "concept {l} ({} events, posterior {:.2}): {}",
+            c.n,
+            posterior[l].exp(),
+            top.join(", ")
+        );
     }
     Ok(())
-}
-
-/// The concept maximising `π_l p(S | W_l)` (eq. 16), `π_l = n_l / n`.
-fn best_concept(
-    state: &ConceptState,
-    words: &[u32],
-    vocabulary: usize,
-    beta: f64,
-) -> Option<usize> {
-    let n = state.assignments.len() as f64;
-    state
-        .concepts
-        .iter()
-        .enumerate()
-        .map(|(l, c)| {
-            (
-                l,
-                (f64::from(c.n) / n).ln() + ln_words(&c.words, words, vocabulary, beta),
-            )
-        })
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(l, _)| l)
 }

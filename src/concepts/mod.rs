@@ -13,8 +13,8 @@ pub mod student_t;
 pub use crp::{ln_prior, Choice, ConceptCounts};
 pub use niw::{NiwPosterior, NiwPrior, PositionStats};
 pub use recognize::{
-    hypotheses, locate, recognize_place, recognize_words, Hypothesis, CANDIDATES_PER_POSITION,
-    RECOGNITION_NBEST,
+    concept_posterior, hypotheses, locate, query_error_rate, recognize_place, recognize_words,
+    Hypothesis, WordChannel, CANDIDATES_PER_POSITION, RECOGNITION_NBEST,
 };
 pub use state::{ln_words, Concept, ConceptParams, ConceptState, Event, Image, StepWeights};
 pub use student_t::{StudentT2, StudentTError};

@@ -5,6 +5,7 @@
 mod chains;
 pub mod corpus;
 mod decode;
+mod edit_channel;
 mod hpylm;
 mod npylm;
 mod online;
@@ -16,6 +17,7 @@ mod text;
 
 pub use chains::{Chains, SEARCH_CHAINS};
 pub use decode::{best_lattice, nbest_lattice, sample_lattice, Decoded};
+pub use edit_channel::EditChannel;
 pub use hpylm::Hpylm;
 pub use npylm::{Npylm, BOS, EOS, EOS_BASE, UNKNOWN};
 pub use online::{OnlineOptions, OnlineSegmenter};

@@ -254,6 +254,32 @@ impl Lattice {
         }
     }
 
+    /// How much the lattice doubts its own best path: the summed posterior probability,
+    /// over the best path's arcs, that a path avoids the arc (`1 − α(from)·p·β(to)/β(0)`
+    /// each), and the number of those arcs. Zero doubt for a one-path lattice.
+    pub fn best_path_doubt(&self) -> (f64, usize) {
+        let (alpha, beta) = (self.forward(), self.backward());
+        // Viterbi: the best-scoring arc into each node, over the best path to its source.
+        let mut into: Vec<(f64, Option<usize>)> = vec![(f64::NEG_INFINITY, None); self.nodes];
+        into[0].0 = 0.0;
+        for (i, a) in self.arcs.iter().enumerate() {
+            let score = into[a.from].0 + a.log_prob;
+            if score > into[a.to].0 {
+                into[a.to] = (score, Some(i));
+            }
+        }
+        let (mut doubt, mut arcs) = (0.0, 0);
+        let mut node = self.final_node();
+        while let Some(i) = into[node].1 {
+            let a = self.arcs[i];
+            let posterior = (alpha[a.from] + a.log_prob + beta[a.to] - beta[0]).exp();
+            doubt += (1.0 - posterior).max(0.0);
+            arcs += 1;
+            node = a.from;
+        }
+        (doubt, arcs)
+    }
+
     /// The `k` highest-scoring distinct syllable sequences, best first, with scores.
     ///
     /// Exact: at every node only the `k` best distinct prefixes are kept, and a prefix
@@ -406,6 +432,17 @@ mod tests {
         ] {
             assert_eq!(l.contains_spelling(&ids(word)), inside, "{word}");
         }
+    }
+
+    #[test]
+    fn best_path_doubt_sums_the_posteriors_of_avoiding_its_arcs() {
+        // Best path ka·ki; from node 1 the paths weigh 0.1 + 0.3 + 0.7 = 1.1, so ka's
+        // posterior is 0.6 and ki's 0.7 / 1.1.
+        let (doubt, arcs) = small().best_path_doubt();
+        assert_eq!(arcs, 2);
+        assert!((doubt - (0.4 + 0.4 / 1.1)).abs() < 1e-12, "{doubt}");
+        let one_path = Lattice::from_sequence(&parse_romaji("kakito").unwrap()).unwrap();
+        assert_eq!(one_path.best_path_doubt(), (0.0, 3));
     }
 
     #[test]
