@@ -20,8 +20,10 @@
 //! `p(u | W_l) = Σ_w W_l(w) P(u | w)`, over the model's known words. The channel's error
 //! rate is the test utterance's own: the doubt its lattice casts on its best path
 //! ([`Lattice::best_path_doubt`]), as the posterior mean under a uniform prior,
-//! `ε = (doubt + 1) / (syllables + 2)`. Carrier words, heard in every concept, weigh
-//! alike in all of them; a misheard name stays closest to its own concept's name.
+//! `ε = (doubt + 1) / (syllables + 2)`. A misheard name stays closest to its own
+//! concept's name; carrier words every concept holds weigh about alike in all of them,
+//! but a carrier no concept holds (the test phrase's) leans to the concepts holding the
+//! words nearest it.
 
 use super::{ConceptParams, ConceptState};
 use crate::det::DetHashMap;
@@ -106,7 +108,8 @@ pub fn query_error_rate(query: &Lattice) -> f64 {
 
 /// `ln Π_u p(u | W_l)` of the heard words `heard`, for a concept with word counts
 /// `counts`: `W_l(w) = (n_lw + β) / (n_l + Vβ)` as in eq. 16, so
-/// `p(u | W_l) = (β Σ_w P(u | w) + Σ_w n_lw P(u | w)) / (n_l + Vβ)`.
+/// `p(u | W_l) = (β Σ_w P(u | w) + Σ_w n_lw P(u | w)) / (n_l + Vβ)`. A counted word the
+/// model does not know (not in the channel's lexicon) adds nothing to the sums.
 fn ln_heard_words(
     counts: &DetHashMap<u32, u32>,
     heard: &[&HeardWord],
