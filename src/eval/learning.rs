@@ -10,6 +10,7 @@ use super::ate::ate_rmse;
 use super::clustering::{ari, ear, nmi};
 use super::place_recognition::{answers, recognition_rates, recognition_rates_of};
 use super::segmentation::{phoneme_accuracy, word_scores, WordScores};
+use super::shared_concepts::places_sharing_a_concept;
 use crate::concepts::ConceptParams;
 use crate::engine::{labels_at, Learned, Method};
 use crate::lexicon::Scales;
@@ -193,6 +194,10 @@ pub struct Scorecard {
     pub recovery: Vec<Recovery>,
     /// Weighted mean PRR over particles.
     pub prr_mean: f64,
+    /// Places with different names whose events fall mostly in one concept of the
+    /// max-weight particle ([`places_sharing_a_concept`]).
+    #[serde(default)]
+    pub shared_concepts: Vec<[String; 2]>,
     /// Final segmentation scores (max-weight particle).
     pub words: WordScores,
     /// Mean PAR of the utterances recognised with LM_{t−1} (online methods).
@@ -322,6 +327,7 @@ pub fn score_learning(
         prr_retired: final_rates[learned.best].retired,
         recovery: recoveries(session, learned),
         prr_mean,
+        shared_concepts: places_sharing_a_concept(&session.truth.events, &finals[learned.best]),
         words: last
             .map(|s| s.words)
             .unwrap_or_else(|| word_scores(0, &[], truths, &|_| false)),

@@ -7,3 +7,4 @@ pub mod map_quality;
 pub mod place_recognition;
 pub mod relations;
 pub mod segmentation;
+pub mod shared_concepts;

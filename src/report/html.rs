@@ -93,6 +93,23 @@ pub fn html_report(session: &Session, methods: &[MethodReport]) -> String {
         );
     }
     h.push_str("</table>");
+    for r in methods
+        .iter()
+        .filter(|r| !r.card.shared_concepts.is_empty())
+    {
+        let pairs: Vec<String> = r
+            .card
+            .shared_concepts
+            .iter()
+            .map(|[p, q]| format!("{} + {}", escape(p), escape(q)))
+            .collect();
+        let _ = write!(
+            h,
+            "<p>{}: differently named places in one concept (one answer for both): {}</p>",
+            r.card.method.name(),
+            pairs.join(", ")
+        );
+    }
     let truths = &session.truth.utterances;
     let heard: Vec<String> = session
         .teachings()

@@ -35,6 +35,19 @@ pub fn scorecard_table(cards: &[Scorecard]) -> String {
             c.seconds
         );
     }
+    for c in cards.iter().filter(|c| !c.shared_concepts.is_empty()) {
+        let pairs: Vec<String> = c
+            .shared_concepts
+            .iter()
+            .map(|[p, q]| format!("{p} + {q}"))
+            .collect();
+        let _ = writeln!(
+            out,
+            "{}: differently named places in one concept: {}",
+            c.method.name(),
+            pairs.join(", ")
+        );
+    }
     for c in cards.iter().filter(|c| !c.recovery.is_empty()) {
         let _ = write!(
             out,
