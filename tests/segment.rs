@@ -191,8 +191,9 @@ mod session {
 
     /// The default session (50 steps, syllable error rate 0.25) searched as
     /// `segment --session` does: the most probable of 16 chains finds whole names.
-    /// Measured over seeds 1–6: 9, 7, 6, 8, 8, 7 names; words +8 % to +56 % of the
-    /// phrase segmentation; this is seed 1 (9 names, +8 %), with a loose bound.
+    /// Measured over seeds 1–6: 9, 8, 8, 8, 8, 8 names; words +1 % to +28 % of the
+    /// phrase segmentation; this is seed 1 (9 names, +7 %), held to the goal
+    /// (8 names, within 20 %).
     #[test]
     fn the_most_probable_chain_discovers_most_names() {
         let scenario = spcoslam::sim::Scenario::embedded_default().unwrap();
@@ -211,10 +212,10 @@ mod session {
             model.known(w).is_some()
         });
         assert_eq!(s.names_taught, 9);
-        assert!(s.names_found >= 7, "{} names", s.names_found);
+        assert!(s.names_found >= 8, "{} names", s.names_found);
         let ratio = s.words as f64 / s.phrase_words as f64;
         assert!(
-            (0.8..1.25).contains(&ratio),
+            (0.8..=1.2).contains(&ratio),
             "{} words, phrases {}",
             s.words,
             s.phrase_words

@@ -35,6 +35,10 @@ pub struct SegmentArgs {
     /// values.
     #[arg(long, default_value_t = OnlineOptions::session_search().burn_in)]
     pub burn_in: usize,
+    /// Session mode: word pairs tried as one word after each step, kept if that raises
+    /// the log joint (0: none).
+    #[arg(long, default_value_t = OnlineOptions::session_search().pair_merges)]
+    pub pair_merges: usize,
     /// Session mode: sweeps over the window per step.
     #[arg(long, default_value_t = 2)]
     pub sweeps: usize,

@@ -53,6 +53,7 @@ pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
         },
         inverse_temperature: args.beta,
         burn_in: args.burn_in,
+        pair_merges: args.pair_merges,
         ..OnlineOptions::session_search()
     };
     let mut chains = Chains::new(options, args.chains, args.seed);

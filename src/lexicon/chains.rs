@@ -7,7 +7,8 @@
 //! the regime of whole names and phrases is the most probable under the model (its log
 //! joint is 50–70 nats above the others') but one chain in five reaches it. Among 16
 //! chains one usually does, and the log joint picks it out (on the default session,
-//! seeds 1–6, the most probable of 16 had 6–9 of the 9 names).
+//! seeds 1–6, the most probable of 16 had 6–9 of the 9 names; with the session search's
+//! pair merges, [`OnlineOptions::pair_merges`], 8–9).
 
 use super::online::{OnlineOptions, OnlineSegmenter};
 use crate::rng::{stream, Channel};

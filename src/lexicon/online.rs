@@ -13,6 +13,15 @@
 //! would make clones cheaper still but every probability lookup slower; the measured
 //! clone cost (`cargo bench --bench segment`) is small next to one step, so the
 //! particles own their models.
+//!
+//! A search step beside the sampler ([`OnlineOptions::pair_merges`], on in
+//! [`OnlineOptions::session_search`]): after each step the most frequent adjacent word
+//! pairs of the window are tried as one word in all their window tokens, and a merge is
+//! kept if it raises the log joint. The blocked Gibbs sampler changes one utterance at a
+//! time, so a name it has split the same way in every utterance (`daido|koro`) stays
+//! split even where the model prefers it whole; this moves all of them at once. It is
+//! greedy, not a Metropolis–Hastings move: with it the segmenter searches for the most
+//! probable segmentation (what the chains report) rather than sampling the posterior.
 
 use super::decode::{sample_lattice, Decoded};
 use super::npylm::{Npylm, BOS, EOS};
@@ -50,6 +59,10 @@ pub struct OnlineOptions {
     /// initial values: resampled from one to four utterances, λ swings to 6 syllables
     /// and more, and the sampler settles in a regime of glued phrases it rarely leaves.
     pub burn_in: usize,
+    /// Word pairs tried as one word after each step ([`OnlineSegmenter::merge_pairs`]):
+    /// the most frequent adjacent pairs of the window that occur at least twice; 0 for
+    /// none. Each try scores the whole segmentation, O(t).
+    pub pair_merges: usize,
 }
 
 impl OnlineOptions {
@@ -66,19 +79,22 @@ impl OnlineOptions {
             scales: Scales::default(),
             inverse_temperature: 1.0,
             burn_in: 0,
+            pair_merges: 0,
         }
     }
 
     /// What `spcoslam segment --session` searches with (each of
     /// [`super::SEARCH_CHAINS`] chains): the syllable defaults with every utterance of a
-    /// 50-step session in the window (LAG = 50), β = 2 and a burn-in of 5 steps. On the
-    /// default session one chain in five then ends with whole names and phrases; with
-    /// β = 1, LAG = 10 or no burn-in, fewer do.
+    /// 50-step session in the window (LAG = 50), β = 2, a burn-in of 5 steps and the
+    /// 20 most frequent word pairs tried as words after each step. On the default
+    /// session one chain in five then ends with whole names and phrases; with β = 1,
+    /// LAG = 10 or no burn-in, fewer do.
     pub fn session_search() -> Self {
         Self {
             lag: 50,
             inverse_temperature: 2.0,
             burn_in: 5,
+            pair_merges: 20,
             ..Self::syllables()
         }
     }
@@ -152,6 +168,56 @@ impl OnlineSegmenter {
         self.store(self.lattices.len() - 1, decoded, rng);
         // The utterance that leaves the window keeps its words in the counts, frozen.
         self.rejuvenate(self.options.sweeps, rng);
+        if self.options.pair_merges > 0 {
+            self.merge_pairs(self.options.pair_merges, rng);
+        }
+    }
+
+    /// Tries the `tries` most frequent adjacent word pairs `a b` of the window (those
+    /// seen at least twice, fitting in [`OnlineOptions::max_len`]; the more frequent,
+    /// then the lower ids, first) as one word `ab` in every window utterance holding
+    /// them, keeping each merge that raises the log joint; returns how many were kept.
+    pub fn merge_pairs<R: Rng + ?Sized>(&mut self, tries: usize, rng: &mut R) -> usize {
+        let start = self.window_start();
+        let mut pairs: std::collections::BTreeMap<(u32, u32), usize> = Default::default();
+        for ids in &self.segmentations[start..] {
+            for p in ids.windows(2) {
+                *pairs.entry((p[0], p[1])).or_default() += 1;
+            }
+        }
+        let mut pairs: Vec<((u32, u32), usize)> = pairs.into_iter().filter(|p| p.1 >= 2).collect();
+        pairs.sort_by(|x, y| y.1.cmp(&x.1).then(x.0.cmp(&y.0)));
+        let mut words: Vec<Vec<Vec<u32>>> =
+            (0..self.lattices.len()).map(|u| self.words(u)).collect();
+        let mut best = self.joint_of(&words, &self.ends);
+        let mut kept = 0;
+        for ((a, b), _) in pairs.into_iter().take(tries) {
+            let (a, b) = (
+                self.model.spelling(a).to_vec(),
+                self.model.spelling(b).to_vec(),
+            );
+            if a.len() + b.len() > self.options.max_len {
+                continue;
+            }
+            let mut proposed = (words.clone(), self.ends.clone());
+            let changed: Vec<usize> = (start..words.len())
+                .filter(|&u| merge_in(&mut proposed.0[u], &mut proposed.1[u], &a, &b))
+                .collect();
+            let score = self.joint_of(&proposed.0, &proposed.1);
+            if changed.is_empty() || score <= best {
+                continue;
+            }
+            for &u in &changed {
+                remove_utterance(&mut self.model, &self.segmentations[u], rng);
+                let ids: Vec<u32> = proposed.0[u].iter().map(|w| self.model.intern(w)).collect();
+                add_utterance(&mut self.model, &ids, rng);
+                self.segmentations[u] = ids;
+            }
+            (words, self.ends) = proposed;
+            best = score;
+            kept += 1;
+        }
+        kept
     }
 
     /// Adds utterance `slot`'s decoded words to the model and records them.
@@ -187,6 +253,12 @@ impl OnlineSegmenter {
     /// added. The seating is drawn from a fixed stream, so the score is a function of
     /// the segmentation alone and comparable between segmenters of the same lattices.
     pub fn log_joint(&self) -> f64 {
+        let words: Vec<Vec<Vec<u32>>> = (0..self.lattices.len()).map(|u| self.words(u)).collect();
+        self.joint_of(&words, &self.ends)
+    }
+
+    /// The log joint of the segmentation `words` (spellings) with word ends `ends`.
+    fn joint_of(&self, words: &[Vec<Vec<u32>>], ends: &[Vec<usize>]) -> f64 {
         let o = &self.options;
         let mut model = Npylm::new(o.chars, o.max_len, o.char_order);
         let mut rng = stream(JOINT_SEED, Channel::Lexicon, 0);
@@ -194,7 +266,7 @@ impl OnlineSegmenter {
         for (u, lattice) in self.lattices.iter().enumerate() {
             let mut from = 0;
             let mut history = vec![BOS];
-            for (w, &to) in self.words(u).iter().zip(&self.ends[u]) {
+            for (w, &to) in words[u].iter().zip(&ends[u]) {
                 total += o.scales.acoustic * lattice.spelling_log_prob(from, to, w);
                 from = to;
                 let id = model.intern(w);
@@ -209,6 +281,23 @@ impl OnlineSegmenter {
         }
         total
     }
+}
+
+/// Replaces every adjacent `a b` of one utterance's words (and their ends) by the one
+/// word `ab`, left to right; whether any was.
+fn merge_in(words: &mut Vec<Vec<u32>>, ends: &mut Vec<usize>, a: &[u32], b: &[u32]) -> bool {
+    let mut merged = false;
+    let mut i = 0;
+    while i + 1 < words.len() {
+        if words[i] == a && words[i + 1] == b {
+            words[i].extend_from_slice(b);
+            words.remove(i + 1);
+            ends.remove(i);
+            merged = true;
+        }
+        i += 1;
+    }
+    merged
 }
 
 #[cfg(test)]
@@ -317,6 +406,74 @@ pub(super) mod tests {
                 .sum();
             assert!((s.log_joint() - expected).abs() < 1e-9, "seed {seed}");
         }
+    }
+
+    #[test]
+    fn a_pair_merges_into_one_word_with_the_later_end() {
+        let w = |v: &[u32]| v.to_vec();
+        let mut words = vec![w(&[1]), w(&[2]), w(&[3]), w(&[1]), w(&[2])];
+        let mut ends = vec![1, 2, 3, 4, 5];
+        assert!(merge_in(&mut words, &mut ends, &[1], &[2]));
+        assert_eq!(words, [w(&[1, 2]), w(&[3]), w(&[1, 2])]);
+        assert_eq!(ends, [2, 3, 5]);
+        // Left to right, each word in one merge at most.
+        let (mut words, mut ends) = (vec![w(&[0]), w(&[0]), w(&[0])], vec![1, 2, 3]);
+        assert!(merge_in(&mut words, &mut ends, &[0], &[0]));
+        assert_eq!((words, ends), (vec![w(&[0, 0]), w(&[0])], vec![2, 3]));
+        let (mut words, mut ends) = (vec![w(&[2]), w(&[1])], vec![1, 2]);
+        assert!(!merge_in(&mut words, &mut ends, &[1], &[2]));
+    }
+
+    #[test]
+    fn pair_merges_only_raise_the_log_joint_and_keep_the_model_consistent() {
+        let lattices = patterned(12);
+        let mut merged_somewhere = false;
+        for seed in 0..6 {
+            let options = OnlineOptions { lag: 12, ..tiny() };
+            let mut s = OnlineSegmenter::new(options);
+            let mut rng = stream(seed, Channel::Lexicon, 0);
+            for l in &lattices {
+                s.observe(l.clone(), &mut rng);
+            }
+            if seed % 2 == 1 {
+                // Every syllable a word: the recurring pairs are then worth merging.
+                for u in 0..12 {
+                    remove_utterance(&mut s.model, &s.segmentations[u], &mut rng);
+                    let ids: Vec<u32> = s
+                        .words(u)
+                        .concat()
+                        .iter()
+                        .map(|&c| s.model.intern(&[c]))
+                        .collect();
+                    add_utterance(&mut s.model, &ids, &mut rng);
+                    s.ends[u] = (1..=ids.len()).collect();
+                    s.segmentations[u] = ids;
+                }
+            }
+            let before = s.log_joint();
+            let spelled: Vec<Vec<u32>> = (0..12).map(|u| s.words(u).concat()).collect();
+            let kept = s.merge_pairs(20, &mut rng);
+            let after = s.log_joint();
+            assert!(after >= before, "seed {seed}: {before} -> {after}");
+            assert_eq!(kept > 0, after > before, "seed {seed}");
+            merged_somewhere |= kept > 0;
+            for u in 0..12 {
+                // The same syllables, the words' ends still increasing to the last node.
+                assert_eq!(s.words(u).concat(), spelled[u]);
+                assert!(s.ends[u].windows(2).all(|e| e[0] < e[1]));
+                assert_eq!(s.ends[u].last(), Some(&lattices[u].final_node()));
+            }
+            // The model knows exactly the words of the segmentations.
+            let mut used: Vec<u32> = s.segmentations.concat();
+            used.sort_unstable();
+            used.dedup();
+            let known: Vec<u32> = s.model.known_words().map(|(id, _)| id).collect();
+            assert_eq!(known, used, "seed {seed}");
+        }
+        assert!(
+            merged_somewhere,
+            "no merge raised the log joint on any seed"
+        );
     }
 
     #[test]
