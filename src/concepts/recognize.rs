@@ -243,9 +243,7 @@ fn concept_heads(
     // Every distinct heard word against every known word, once.
     let mut heard: DetHashMap<&[u32], HeardWord> = DetHashMap::default();
     for u in hypotheses.iter().flat_map(|h| &h.spellings) {
-        if !heard.contains_key(u.as_slice()) {
-            heard.insert(u, words.hear(u));
-        }
+        heard.entry(u).or_insert_with(|| words.hear(u));
     }
     hypotheses
         .iter()
@@ -451,6 +449,24 @@ mod tests {
         let ids = |r: &str| crate::speech::parse_romaji(r).unwrap();
         let clean = Lattice::from_sequence(&ids("kakito")).unwrap();
         assert!((query_error_rate(&clean) - 1.0 / 5.0).abs() < 1e-12);
+        // ka (0.7) or ga (0.3), then to: the best path's doubt is 0.3 over 2 syllables.
+        let syllable = |r: &str| ids(r)[0];
+        let arc = |from, to, s: &str, p: f64| crate::speech::Arc {
+            from,
+            to,
+            syllable: syllable(s),
+            log_prob: p.ln(),
+        };
+        let noisy = Lattice::new(
+            3,
+            vec![
+                arc(0, 1, "ka", 0.7),
+                arc(0, 1, "ga", 0.3),
+                arc(1, 2, "to", 1.0),
+            ],
+        )
+        .unwrap();
+        assert!((query_error_rate(&noisy) - 1.3 / 4.0).abs() < 1e-12);
     }
 
     #[test]

@@ -60,8 +60,9 @@ pub struct OnlineOptions {
     /// and more, and the sampler settles in a regime of glued phrases it rarely leaves.
     pub burn_in: usize,
     /// Word pairs tried as one word after each step ([`OnlineSegmenter::merge_pairs`]):
-    /// the most frequent adjacent pairs of the window that occur at least twice; 0 for
-    /// none. Each try scores the whole segmentation, O(t).
+    /// the most frequent adjacent pairs of the window that occur at least twice (those
+    /// too long for `max_len` skipped); 0 for none. Each try scores the whole
+    /// segmentation, O(t).
     pub pair_merges: usize,
 }
 
@@ -173,10 +174,11 @@ impl OnlineSegmenter {
         }
     }
 
-    /// Tries the `tries` most frequent adjacent word pairs `a b` of the window (those
-    /// seen at least twice, fitting in [`OnlineOptions::max_len`]; the more frequent,
-    /// then the lower ids, first) as one word `ab` in every window utterance holding
-    /// them, keeping each merge that raises the log joint; returns how many were kept.
+    /// Takes the `tries` most frequent adjacent word pairs `a b` of the window (those
+    /// seen at least twice; the more frequent, then the lower ids, first) and tries each
+    /// that fits in [`OnlineOptions::max_len`] as one word `ab` in every window
+    /// utterance holding it, keeping each merge that raises the log joint; returns how
+    /// many were kept.
     pub fn merge_pairs<R: Rng + ?Sized>(&mut self, tries: usize, rng: &mut R) -> usize {
         let start = self.window_start();
         let mut pairs: std::collections::BTreeMap<(u32, u32), usize> = Default::default();
@@ -203,8 +205,12 @@ impl OnlineSegmenter {
             let changed: Vec<usize> = (start..words.len())
                 .filter(|&u| merge_in(&mut proposed.0[u], &mut proposed.1[u], &a, &b))
                 .collect();
+            // A pair an earlier merge took apart is gone: nothing to score.
+            if changed.is_empty() {
+                continue;
+            }
             let score = self.joint_of(&proposed.0, &proposed.1);
-            if changed.is_empty() || score <= best {
+            if score <= best {
                 continue;
             }
             for &u in &changed {
