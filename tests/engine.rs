@@ -37,6 +37,20 @@ fn method_a_learns_and_the_same_seed_gives_the_same_scorecard() {
     assert_eq!(steps.len(), 16);
     assert!(a.best.nmi_i >= 0.7, "NMI(i) {}", a.best.nmi_i);
     assert!(a.ate < 0.3, "ATE {}", a.ate);
+    // The per-query breakdown is the PRR: one entry per test utterance, its verdicts
+    // averaging to the rate, each naming a concept of the saved particle with its words.
+    assert_eq!(a.queries.len(), session.queries.len());
+    let verdicts: Vec<bool> = a.queries.iter().filter_map(|q| q.correct).collect();
+    let rate = verdicts.iter().filter(|&&c| c).count() as f64 / verdicts.len() as f64;
+    assert!((rate - a.prr).abs() < 1e-12, "{rate} vs PRR {}", a.prr);
+    let concepts = learned.learners[learned.best].concepts.concepts.len();
+    for q in &a.queries {
+        let (l, p) = q.concept.expect("a concept");
+        assert!(l < concepts && p > 0.0 && p <= 1.0 + 1e-12, "{q:?}");
+        assert!(!q.heard.is_empty() && !q.concept_words.is_empty(), "{q:?}");
+        let counts: Vec<u32> = q.concept_words.iter().map(|w| w.1).collect();
+        assert!(counts.windows(2).all(|w| w[0] >= w[1]), "{counts:?}");
+    }
     // Every particle's learner has seen every step.
     for l in &learned.learners {
         assert_eq!(l.concepts.assignments.len(), 16);

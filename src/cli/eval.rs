@@ -7,11 +7,12 @@ use spcoslam::eval::ate::ate_rmse;
 use spcoslam::eval::learning::score_labels;
 use spcoslam::eval::map_quality::{map_quality, MapQuality};
 use spcoslam::eval::place_recognition::{answers, recognition_rates};
+use spcoslam::eval::queries::explain_answers;
 use spcoslam::eval::relations::{parse_relations, score_relations};
 use spcoslam::io::{map_server, read_text, tum};
 use spcoslam::lexicon::Scales;
 use spcoslam::math::Pose2;
-use spcoslam::report::read_model;
+use spcoslam::report::{missed_query, read_model};
 use spcoslam::rng::{stream, Channel};
 use spcoslam::session::load_session;
 use std::collections::HashMap;
@@ -82,6 +83,19 @@ fn score_model(args: &ModelEvalArgs) -> Result<()> {
         "NMI(C) {:.3} NMI(i) {:.3} ARI(C) {:.3} ARI(i) {:.3} EAR(L) {:.3} EAR(K) {:.3} PRR {:.2} (unigram recognition)",
         s.nmi_c, s.nmi_i, s.ari_c, s.ari_i, s.ear_l, s.ear_k, prr
     );
+    let steps = session.meta.steps;
+    let explained = explain_answers(
+        &session,
+        &lm,
+        &state,
+        Scales::default(),
+        &model.params,
+        &answers,
+        steps,
+    );
+    for q in explained.iter().filter(|q| q.correct == Some(false)) {
+        println!("missed {}", missed_query(q));
+    }
     Ok(())
 }
 

@@ -9,6 +9,7 @@
 use super::ate::ate_rmse;
 use super::clustering::{ari, ear, nmi};
 use super::place_recognition::{answers, recognition_rates, recognition_rates_of};
+use super::queries::{explain_answers, QueryAnswer};
 use super::segmentation::{phoneme_accuracy, word_scores, WordScores};
 use super::shared_concepts::places_sharing_a_concept;
 use crate::concepts::ConceptParams;
@@ -198,6 +199,10 @@ pub struct Scorecard {
     /// max-weight particle ([`places_sharing_a_concept`]).
     #[serde(default)]
     pub shared_concepts: Vec<[String; 2]>,
+    /// The max-weight particle's answer to each test utterance, explained
+    /// ([`explain_answers`]).
+    #[serde(default)]
+    pub queries: Vec<QueryAnswer>,
     /// Final segmentation scores (max-weight particle).
     pub words: WordScores,
     /// Mean PAR of the utterances recognised with LM_{t−1} (online methods).
@@ -328,6 +333,20 @@ pub fn score_learning(
         recovery: recoveries(session, learned),
         prr_mean,
         shared_concepts: places_sharing_a_concept(&session.truth.events, &finals[learned.best]),
+        queries: {
+            let best = &learned.learners[learned.best];
+            let model = best.segmenter.model();
+            let answers = &final_answers[learned.best];
+            explain_answers(
+                session,
+                model,
+                &best.concepts,
+                scales,
+                params,
+                answers,
+                last_step,
+            )
+        },
         words: last
             .map(|s| s.words)
             .unwrap_or_else(|| word_scores(0, &[], truths, &|_| false)),

@@ -84,26 +84,14 @@ pub fn recognition_rates_of(
     answers: &[Option<[f64; 2]>],
     include: &dyn Fn(usize) -> bool,
 ) -> RecognitionRates {
-    let inside = |answer: &Option<[f64; 2]>, r: &[f64; 4]| {
-        answer.is_some_and(|[x, y]| (r[0]..=r[2]).contains(&x) && (r[1]..=r[3]).contains(&y))
-    };
     let truths = &session.truth.queries;
     let (mut current, mut retired) = ((0usize, 0usize), (0usize, 0usize));
     let asked = truths.iter().zip(answers).enumerate();
-    for (_, (truth, answer)) in asked.filter(|(q, _)| include(*q)) {
-        let [first, last] = held(session, truth);
-        if (first..=last).contains(&step) {
-            // Every place bearing this name now.
-            let rectangles: Vec<[f64; 4]> = truths
-                .iter()
-                .filter(|q| q.name == truth.name)
-                .filter(|q| (held(session, q)[0]..=held(session, q)[1]).contains(&step))
-                .filter_map(|q| place_rectangle(session, &q.place, step))
-                .collect();
-            if !rectangles.is_empty() {
-                current.1 += 1;
-                current.0 += usize::from(rectangles.iter().any(|r| inside(answer, r)));
-            }
+    for (q, (truth, answer)) in asked.filter(|(q, _)| include(*q)) {
+        let last = held(session, truth)[1];
+        if let Some(correct) = answered_correctly(session, step, q, answer) {
+            current.1 += 1;
+            current.0 += usize::from(correct);
         } else if last < step {
             if let Some(r) = place_rectangle(session, &truth.place, step) {
                 retired.1 += 1;
@@ -116,6 +104,34 @@ pub fn recognition_rates_of(
         current: rate(current),
         retired: rate(retired),
     }
+}
+
+fn inside(answer: &Option<[f64; 2]>, r: &[f64; 4]) -> bool {
+    answer.is_some_and(|[x, y]| (r[0]..=r[2]).contains(&x) && (r[1]..=r[3]).contains(&y))
+}
+
+/// Whether `answer` to test utterance `q` lies in the rectangle of a place bearing its
+/// name at step `step`; `None` if the query is not current then (its place does not
+/// bear the name, or no place bearing it was taught yet), so it does not count.
+pub fn answered_correctly(
+    session: &Session,
+    step: usize,
+    q: usize,
+    answer: &Option<[f64; 2]>,
+) -> Option<bool> {
+    let truths = &session.truth.queries;
+    let truth = &truths[q];
+    let bears = |u: &UtteranceTruth| (held(session, u)[0]..=held(session, u)[1]).contains(&step);
+    if !bears(truth) {
+        return None;
+    }
+    // Every place bearing this name now.
+    let rectangles: Vec<[f64; 4]> = truths
+        .iter()
+        .filter(|u| u.name == truth.name && bears(u))
+        .filter_map(|u| place_rectangle(session, &u.place, step))
+        .collect();
+    (!rectangles.is_empty()).then(|| rectangles.iter().any(|r| inside(answer, r)))
 }
 
 /// Answers of one particle's model to every test utterance of `session`.

@@ -1,7 +1,9 @@
 //! A self-contained `report.html` for one run: the scorecard, each method's map with its
 //! concepts (PNG embedded as base64), and per teaching step the utterance as said, as
 //! heard (the lattice's 1-best) and as segmented by the method's max-weight particle,
-//! next to the place it was said in and the concept it was assigned.
+//! next to the place it was said in and the concept it was assigned; then each test
+//! utterance as heard, the concept it was taken to name, the answer and whether it is
+//! right.
 
 use crate::eval::learning::{ConceptScores, Scorecard};
 use crate::session::Session;
@@ -49,6 +51,43 @@ fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
+}
+
+/// The test utterances ("{name} ni iqte") as the max-weight particle answered them.
+fn queries_table(card: &Scorecard) -> String {
+    let mut h = String::from(
+        "<h3>Test utterances</h3><table><tr><th>place</th><th>heard (best recognition)</th>\
+         <th>concept named, P</th><th>its commonest words</th><th>answer x, y</th><th>correct</th></tr>",
+    );
+    for q in &card.queries {
+        let concept = q
+            .concept
+            .map_or_else(String::new, |(l, p)| format!("C{l}, {p:.2}"));
+        let words: Vec<String> = q
+            .concept_words
+            .iter()
+            .map(|(w, n)| format!("{} {n}", escape(w)))
+            .collect();
+        let answer = q
+            .answer
+            .map_or_else(|| "none".to_string(), |[x, y]| format!("{x:.1}, {y:.1}"));
+        let correct = match q.correct {
+            Some(true) => "yes",
+            Some(false) => "<b>no</b>",
+            None => "-",
+        };
+        let _ = write!(
+            h,
+            "<tr><td class=\"t\">{} ({})</td><td class=\"t\">{}</td><td>{concept}</td>\
+             <td class=\"t\">{}</td><td>{answer}</td><td>{correct}</td></tr>",
+            escape(&q.place),
+            escape(&q.name),
+            escape(&q.heard.join(" | ")),
+            words.join(", ")
+        );
+    }
+    h.push_str("</table>");
+    h
 }
 
 /// The report of one run on `session`.
@@ -159,6 +198,7 @@ pub fn html_report(session: &Session, methods: &[MethodReport]) -> String {
             );
         }
         h.push_str("</table>");
+        h.push_str(&queries_table(r.card));
     }
     h.push_str("</body></html>\n");
     h

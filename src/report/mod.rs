@@ -15,4 +15,4 @@ pub use model::{
 pub use sweep::{
     sweep_curves, sweep_curves_csv, sweep_table, Curve, CurvePoint, TrialResult, CURVE_METRICS,
 };
-pub use tables::{scorecard_table, steps_csv};
+pub use tables::{missed_query, scorecard_table, steps_csv};

@@ -2,7 +2,25 @@
 //! per-step learning curves.
 
 use crate::eval::learning::{ConceptScores, Scorecard, StepScores, RECOVERED};
+use crate::eval::queries::QueryAnswer;
 use std::fmt::Write as _;
+
+/// A test utterance in words: the name, what was heard, the concept it was taken to
+/// name and that concept's commonest words.
+pub fn missed_query(q: &QueryAnswer) -> String {
+    let concept = match q.concept {
+        Some((l, p)) => {
+            let words: Vec<String> = q
+                .concept_words
+                .iter()
+                .map(|(w, n)| format!("{w} {n}"))
+                .collect();
+            format!("C{l} (P {p:.2}: {})", words.join(", "))
+        }
+        None => "no concept".to_string(),
+    };
+    format!("{} (heard {} → {concept})", q.name, q.heard.join("|"))
+}
 
 /// The scorecard as an aligned text table, one row per method (max-weight particle).
 pub fn scorecard_table(cards: &[Scorecard]) -> String {
@@ -47,6 +65,11 @@ pub fn scorecard_table(cards: &[Scorecard]) -> String {
             c.method.name(),
             pairs.join(", ")
         );
+    }
+    for c in cards {
+        for q in c.queries.iter().filter(|q| q.correct == Some(false)) {
+            let _ = writeln!(out, "{}: missed {}", c.method.name(), missed_query(q));
+        }
     }
     for c in cards.iter().filter(|c| !c.recovery.is_empty()) {
         let _ = write!(
@@ -110,4 +133,31 @@ pub fn steps_csv(steps: &[StepScores]) -> String {
 /// A CSV field: the value, or empty.
 fn optional(v: Option<f64>) -> String {
     v.map_or_else(String::new, |p| format!("{p:.6}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missed_query_reads_name_heard_words_and_concept() {
+        let mut q = QueryAnswer {
+            place: "lounge".into(),
+            name: "kyuukeijo".into(),
+            heard: vec!["kyuukeijo".into(), "niiqte".into()],
+            concept: Some((7, 0.371)),
+            concept_words: vec![("keNkyuushitsu".into(), 4), ("niimasu".into(), 3)],
+            answer: Some([4.5, 15.5]),
+            correct: Some(false),
+        };
+        assert_eq!(
+            missed_query(&q),
+            "kyuukeijo (heard kyuukeijo|niiqte → C7 (P 0.37: keNkyuushitsu 4, niimasu 3))"
+        );
+        q.concept = None;
+        assert_eq!(
+            missed_query(&q),
+            "kyuukeijo (heard kyuukeijo|niiqte → no concept)"
+        );
+    }
 }
