@@ -121,14 +121,15 @@ fn the_methods_without_images_learn_places_too() {
 
 #[test]
 fn a_shared_lexicon_search_gives_every_particle_the_most_probable_chain() {
-    use spcoslam::lexicon::{Chains, OnlineOptions};
+    use spcoslam::engine::lexicon_search_options;
+    use spcoslam::lexicon::Chains;
     use std::sync::Arc;
     let session = small_session();
     let mut p = params();
     p.lexicon_search = Some(3);
     let learned = learn(&session, Method::A, &p, &|_, _| {}).unwrap();
     // The same search run alone over the session's lattices.
-    let mut chains = Chains::new(OnlineOptions::session_search(), 3, p.seed);
+    let mut chains = Chains::new(lexicon_search_options(p.lexicon.scales), 3, p.seed);
     for o in &session.observations {
         if let Some(t) = &o.teaching {
             chains.observe(Arc::new(t.lattice.clone()));

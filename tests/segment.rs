@@ -191,14 +191,14 @@ mod session {
 
     /// The default session (50 steps, syllable error rate 0.25) searched as
     /// `segment --session` does: the most probable of 16 chains finds whole names.
-    /// Measured over seeds 1–6: 9, 8, 8, 8, 8, 8 names; words +1 % to +28 % of the
-    /// phrase segmentation; this is seed 1 (9 names, +7 %), held to the goal
-    /// (8 names, within 20 %).
+    /// Measured over seeds 1–8 (4 sweeps per step): 8 or 9 names; words −1 % to +16 % of
+    /// the phrase segmentation; this is seed 4 (8 names, +7 %; +28 % with 2 sweeps),
+    /// held to the goal (8 names, within 20 %).
     #[test]
     fn the_most_probable_chain_discovers_most_names() {
         let scenario = spcoslam::sim::Scenario::embedded_default().unwrap();
         let session = simulate(&scenario, &|_, _, _| {}).unwrap();
-        let mut chains = Chains::new(OnlineOptions::session_search(), SEARCH_CHAINS, 1);
+        let mut chains = Chains::new(OnlineOptions::session_search(), SEARCH_CHAINS, 4);
         for o in &session.observations {
             if let Some(t) = &o.teaching {
                 chains.observe(Arc::new(t.lattice.clone()));

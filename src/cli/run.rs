@@ -37,8 +37,8 @@ pub struct ModelOptions {
     pub memory: usize,
     /// Methods with the LM update ((A), A-no-images, A+): segment each utterance once
     /// for all particles, by the most probable of this many chains (as `segment
-    /// --session` does: LAG 50, β = 2, 5-step burn-in; --lag is then unused), instead
-    /// of one segmenter per particle.
+    /// --session` does: LAG 50, β = 2, 5-step burn-in, but 2 sweeps per step; --lag is
+    /// then unused), instead of one segmenter per particle.
     #[arg(long)]
     pub lexicon_search: Option<usize>,
 }

@@ -40,7 +40,7 @@ pub struct SegmentArgs {
     #[arg(long, default_value_t = OnlineOptions::session_search().pair_merges)]
     pub pair_merges: usize,
     /// Session mode: sweeps over the window per step.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = OnlineOptions::session_search().sweeps)]
     pub sweeps: usize,
     /// Session mode: exponent of the lattices' acoustic probabilities.
     #[arg(long, default_value_t = 1.0)]

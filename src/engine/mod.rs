@@ -16,7 +16,7 @@ mod online;
 pub use batch::{learn_batch, BatchParams};
 pub use learner::{Learner, StepStreams, Teaching};
 pub use method::{Features, Method, UnknownMethod};
-pub use online::learn_online;
+pub use online::{learn_online, lexicon_search_options};
 
 use crate::concepts::{ConceptParams, StudentTError};
 use crate::lexicon::OnlineOptions;

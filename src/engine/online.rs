@@ -5,7 +5,7 @@ use super::learner::{Learner, StepStreams, Teaching};
 use super::method::Method;
 use super::{EngineError, EngineParams, Learned, Snapshot, StepRecord, UpdateView};
 use crate::concepts::Image;
-use crate::lexicon::{best_lattice, Chains, OnlineOptions, OnlineSegmenter};
+use crate::lexicon::{best_lattice, Chains, OnlineOptions, OnlineSegmenter, Scales};
 use crate::math::Pose2;
 use crate::session::{Observation, Session};
 use crate::slam::ParticleFilter;
@@ -13,6 +13,18 @@ use crate::speech::Lattice;
 use rayon::prelude::*;
 use std::sync::Arc;
 use std::time::Instant;
+
+/// The settings of each chain of the shared lexicon search
+/// ([`EngineParams::lexicon_search`]): [`OnlineOptions::session_search`]'s with the
+/// learner's `scales`, but two sweeps per step, not four: over 10 trials four gave PRR
+/// 0.83 ± 0.08 and 7.2 names against two's 0.86 ± 0.08 and 7.5, and took 83 s per trial.
+pub fn lexicon_search_options(scales: Scales) -> OnlineOptions {
+    OnlineOptions {
+        scales,
+        sweeps: 2,
+        ..OnlineOptions::session_search()
+    }
+}
 
 /// Learns online from `session` with `method` (not [`Method::D`]); `progress(done,
 /// total)` is told of the frames processed and `watch` shown every filter update.
@@ -40,11 +52,11 @@ pub fn learn_online(
         .lexicon_search
         .filter(|_| method.features().lm_update);
     let mut search = searched.map(|chains| {
-        let options = OnlineOptions {
-            scales: params.lexicon.scales,
-            ..OnlineOptions::session_search()
-        };
-        Chains::new(options, chains, params.seed)
+        Chains::new(
+            lexicon_search_options(params.lexicon.scales),
+            chains,
+            params.seed,
+        )
     });
     let total = session.observations.len();
     for (k, observation) in session.observations.iter().enumerate() {

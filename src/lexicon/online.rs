@@ -86,13 +86,16 @@ impl OnlineOptions {
 
     /// What `spcoslam segment --session` searches with (each of
     /// [`super::SEARCH_CHAINS`] chains): the syllable defaults with every utterance of a
-    /// 50-step session in the window (LAG = 50), β = 2, a burn-in of 5 steps and the
-    /// 20 most frequent word pairs tried as words after each step. On the default
-    /// session one chain in five then ends with whole names and phrases; with β = 1,
-    /// LAG = 10 or no burn-in, fewer do.
+    /// 50-step session in the window (LAG = 50), 4 sweeps per step, β = 2, a burn-in of
+    /// 5 steps and the 20 most frequent word pairs tried as words after each step. On
+    /// the default session one chain in five then ends with whole names and phrases;
+    /// with β = 1, LAG = 10 or no burn-in, fewer do. With 2 sweeps one learner seed in
+    /// six kept carriers split into morphemes (`koko|wa`: 28 % more words than the
+    /// phrase segmentation); with 4, none of eight.
     pub fn session_search() -> Self {
         Self {
             lag: 50,
+            sweeps: 4,
             inverse_temperature: 2.0,
             burn_in: 5,
             pair_merges: 20,
