@@ -184,6 +184,28 @@ fn unknown_place_ids_are_rejected() {
         "scenario.toml:5:8: rename[0].step:",
         "outside 1..=4",
     );
+    let scenario = format!("{SCENARIO}[[category]]\nplace = \"c\"\ncategory = \"hall\"\n");
+    expect_error(
+        WORLD,
+        &scenario,
+        "scenario.toml:5:9: category[0].place:",
+        "unknown place id `c`",
+    );
+    let scenario = format!("{SCENARIO}[[category]]\nplace = \"a\"\ncategory = \" \"\n");
+    expect_error(
+        WORLD,
+        &scenario,
+        "scenario.toml:6:12: category[0].category:",
+        "must not be empty",
+    );
+}
+
+#[test]
+fn a_scenario_sets_a_places_scene_category() {
+    let scenario = format!("{SCENARIO}[[category]]\nplace = \"b\"\ncategory = \"hall\"\n");
+    let s = load(WORLD, &scenario).unwrap();
+    let categories: Vec<&str> = s.world.places.iter().map(|p| p.category.as_str()).collect();
+    assert_eq!(categories, ["room", "hall"]);
 }
 
 #[test]

@@ -46,6 +46,10 @@ pub const FILES: &[(&str, &str)] = &[
         "scenarios/long.toml",
         include_str!("../../scenarios/long.toml"),
     ),
+    (
+        "scenarios/distinct-offices.toml",
+        include_str!("../../scenarios/distinct-offices.toml"),
+    ),
 ];
 
 /// The shipped file at `path` (e.g. `worlds/office.toml`).
@@ -58,4 +62,27 @@ pub fn source(path: &str) -> Result<SourceFile, ConfigError> {
             path: PathBuf::from(format!("<embedded>/{path}")),
             source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file is embedded"),
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::Scenario;
+
+    #[test]
+    fn every_shipped_scenario_loads() {
+        let scenarios = FILES.iter().filter(|(p, _)| p.starts_with("scenarios/"));
+        for (path, _) in scenarios {
+            if let Err(e) = Scenario::embedded(path) {
+                panic!("{path}: {e}");
+            }
+        }
+        let s = Scenario::embedded("scenarios/distinct-offices.toml").unwrap();
+        let category = |id: &str| {
+            let i = s.world.place_index(id).unwrap();
+            s.world.places[i].category.clone()
+        };
+        assert_eq!(category("professor"), "study");
+        assert_eq!(category("admin"), "office");
+    }
 }

@@ -33,6 +33,8 @@ struct ScenarioFile {
     #[serde(default)]
     rename: Vec<RenameFile>,
     #[serde(default)]
+    category: Vec<CategoryFile>,
+    #[serde(default)]
     walls: Vec<WallFile>,
     #[serde(default)]
     boxes: Vec<BoxFile>,
@@ -95,6 +97,14 @@ impl Default for SpeechConfig {
             phrases: DEFAULT_PHRASES.iter().map(|p| p.to_string()).collect(),
         }
     }
+}
+
+/// A place's scene category set by the scenario instead of the world.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CategoryFile {
+    place: String,
+    category: String,
 }
 
 #[derive(Debug, Deserialize)]
@@ -418,6 +428,14 @@ impl Scenario {
         renames.sort_by_key(|r| r.step);
         let (speech, phrases) = validate_speech(src, &file.speech)?;
         let mut world = world;
+        for (i, c) in file.category.iter().enumerate() {
+            let field = format!("category[{i}]");
+            let place = place_index(src, &world, &format!("{field}.place"), &c.place)?;
+            if c.category.trim().is_empty() {
+                return Err(src.error(&format!("{field}.category"), "must not be empty"));
+            }
+            world.places[place].category = c.category.clone();
+        }
         world.add_obstacles(src, &file.walls, &file.boxes)?;
         let phases = phases(src, &world_source, &world, &file)?;
         if let Tour::Places(list) = &tour {
