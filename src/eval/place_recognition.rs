@@ -106,6 +106,7 @@ pub fn recognition_rates_of(
     }
 }
 
+/// Whether `answer` lies in the rectangle `r` = `[min x, min y, max x, max y]`.
 fn inside(answer: &Option<[f64; 2]>, r: &[f64; 4]) -> bool {
     answer.is_some_and(|[x, y]| (r[0]..=r[2]).contains(&x) && (r[1]..=r[3]).contains(&y))
 }
