@@ -35,6 +35,18 @@ pub struct QueryAnswer {
     pub correct: Option<bool>,
 }
 
+impl QueryAnswer {
+    /// [`QueryAnswer::concept_words`] as text: `word count, word count, …`.
+    pub fn concept_words_text(&self) -> String {
+        let words: Vec<String> = self
+            .concept_words
+            .iter()
+            .map(|(w, n)| format!("{w} {n}"))
+            .collect();
+        words.join(", ")
+    }
+}
+
 /// Every test utterance of `session` as the particle with language model `model` and
 /// concepts `state` answers it: `answers[q]` are its answers (from
 /// [`super::place_recognition::answers`]), scored at step `step`.

@@ -63,11 +63,6 @@ fn queries_table(card: &Scorecard) -> String {
         let concept = q
             .concept
             .map_or_else(String::new, |(l, p)| format!("C{l}, {p:.2}"));
-        let words: Vec<String> = q
-            .concept_words
-            .iter()
-            .map(|(w, n)| format!("{} {n}", escape(w)))
-            .collect();
         let answer = q
             .answer
             .map_or_else(|| "none".to_string(), |[x, y]| format!("{x:.1}, {y:.1}"));
@@ -83,7 +78,7 @@ fn queries_table(card: &Scorecard) -> String {
             escape(&q.place),
             escape(&q.name),
             escape(&q.heard.join(" | ")),
-            words.join(", ")
+            escape(&q.concept_words_text())
         );
     }
     h.push_str("</table>");

@@ -9,14 +9,7 @@ use std::fmt::Write as _;
 /// name and that concept's commonest words.
 pub fn missed_query(q: &QueryAnswer) -> String {
     let concept = match q.concept {
-        Some((l, p)) => {
-            let words: Vec<String> = q
-                .concept_words
-                .iter()
-                .map(|(w, n)| format!("{w} {n}"))
-                .collect();
-            format!("C{l} (P {p:.2}: {})", words.join(", "))
-        }
+        Some((l, p)) => format!("C{l} (P {p:.2}: {})", q.concept_words_text()),
         None => "no concept".to_string(),
     };
     format!("{} (heard {} → {concept})", q.name, q.heard.join("|"))
