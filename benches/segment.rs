@@ -5,7 +5,7 @@
 
 use spcoslam::lexicon::corpus::Corpus;
 use spcoslam::lexicon::{
-    segment_text, Chains, OnlineOptions, OnlineSegmenter, SegmentOptions, SEARCH_CHAINS,
+    segment_chain, Chains, OnlineOptions, OnlineSegmenter, SegmentOptions, SEARCH_CHAINS,
 };
 use spcoslam::rng::{stream, Channel};
 use spcoslam::sim::{simulate, Scenario};
@@ -16,18 +16,37 @@ fn main() {
     divan::main();
 }
 
-/// Five sweeps (the first from an empty model); divan reports time per run.
-#[divan::bench(sample_count = 3, sample_size = 1)]
-fn five_sweeps_over_br_phono(bencher: divan::Bencher) {
-    let Ok(corpus) = Corpus::read(std::path::Path::new("../shared/data/brent/br-phono.txt")) else {
+/// Times chain 0 of `options` over br-phono, if it is beside the checkout.
+fn bench_chain(bencher: divan::Bencher, options: SegmentOptions) {
+    let path = std::path::Path::new("../shared/data/brent/br-phono.txt");
+    let Ok(corpus) = Corpus::read(path) else {
         eprintln!("br-phono.txt not found beside the checkout; nothing to measure");
         return;
     };
+    bencher.bench_local(|| segment_chain(&corpus, &options, 0, &mut |_| {}));
+}
+
+/// Five plain sweeps of one chain (the first from an empty model, no rejuvenation);
+/// divan reports time per run.
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn five_sweeps_over_br_phono(bencher: divan::Bencher) {
     let options = SegmentOptions {
         iterations: 5,
+        rejuvenation: 0,
         ..SegmentOptions::default()
     };
-    bencher.bench_local(|| segment_text(&corpus, &options, &mut |_| {}));
+    bench_chain(bencher, options);
+}
+
+/// The first sweep of one chain with the default rejuvenation (2 utterances redone
+/// after each one added).
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn first_sweep_with_rejuvenation(bencher: divan::Bencher) {
+    let options = SegmentOptions {
+        iterations: 1,
+        ..SegmentOptions::default()
+    };
+    bench_chain(bencher, options);
 }
 
 /// The default session's 50 teaching lattices.

@@ -2,7 +2,7 @@
 
 use spcoslam::lexicon::corpus::Corpus;
 use spcoslam::lexicon::score::score;
-use spcoslam::lexicon::{segment_text, SegmentOptions};
+use spcoslam::lexicon::{log_joint, segment_chain, segment_text, Npylm, SegmentOptions};
 use std::path::Path;
 
 mod common;
@@ -73,35 +73,105 @@ fn small() -> Corpus {
     Corpus::parse(Path::new("small.txt"), &text).unwrap()
 }
 
+/// The plain sampler: no annealing, no rejuvenation.
+fn plain(iterations: usize, seed: u64) -> SegmentOptions {
+    SegmentOptions {
+        iterations,
+        seed,
+        anneal: 0,
+        rejuvenation: 0,
+        chains: 1,
+        ..SegmentOptions::default()
+    }
+}
+
 #[test]
 fn sweeps_improve_token_f_on_brent() {
     let Some(c) = brent() else { return };
-    let options = SegmentOptions {
-        iterations: 10,
-        seed: 2,
-        ..SegmentOptions::default()
-    };
     let mut f = Vec::new();
-    segment_text(&c, &options, &mut |r| f.push(r.scores.token.f));
+    segment_chain(&c, &plain(10, 2), 0, &mut |r| f.push(r.scores.token.f));
     // Far above the trivial segmentations (9.5 % and 2.6 %), and better after learning.
     assert!(f[0] > 0.4, "first sweep {}", f[0]);
     assert!(f[9] > f[0] + 0.02, "token F by sweep: {f:?}");
 }
 
+/// Rejuvenation redoes utterances segmented while the model was nearly empty. Measured
+/// on the default first sweep (inverse temperature 4): seed 1 token F 0.688 without,
+/// 0.789 with 2 per utterance; seed 2 0.707 and 0.734.
 #[test]
-fn same_seed_same_segmentation() {
+fn rejuvenation_lifts_the_first_sweep_on_brent() {
+    let Some(c) = brent() else { return };
+    for seed in [1, 2] {
+        let first = |rejuvenation| {
+            let options = SegmentOptions {
+                iterations: 1,
+                seed,
+                rejuvenation,
+                ..SegmentOptions::default()
+            };
+            let mut f = 0.0;
+            segment_chain(&c, &options, 0, &mut |r| f = r.scores.token.f);
+            f
+        };
+        let (without, with) = (first(0), first(2));
+        assert!(
+            with > without + 0.02,
+            "seed {seed}: {without} without, {with} with"
+        );
+    }
+}
+
+/// One utterance, one two-character word: under the empty model the word costs its
+/// base probability `G0'(w)` and the end, with one customer at one table in the
+/// unigram restaurant (d = 0.5, θ = 1), `(θ + d) / (θ + 1) · EOS_BASE`.
+#[test]
+fn the_log_joint_of_a_one_word_corpus_is_its_base_and_end() {
+    let c = Corpus::parse(Path::new("one.txt"), "ab\n").unwrap();
+    let options = SegmentOptions::default();
+    let model = Npylm::new(c.alphabet.len() as u32, options.max_len, options.char_order);
+    let expected = model.base(&c.utterances[0]).ln() + (0.75 * spcoslam::lexicon::EOS_BASE).ln();
+    let got = log_joint(&c, &[vec![2]], &options);
+    assert!((got - expected).abs() < 1e-12, "{got} against {expected}");
+    // A word longer than the longest allowed has no probability.
+    let long = Corpus::parse(Path::new("long.txt"), &format!("{}\n", "a".repeat(12))).unwrap();
+    assert_eq!(log_joint(&long, &[vec![12]], &options), f64::NEG_INFINITY);
+}
+
+#[test]
+fn same_seed_same_segmentation_and_the_most_probable_chain_is_reported() {
     let c = small();
     let options = SegmentOptions {
         iterations: 15,
         seed: 4,
+        chains: 3,
         ..SegmentOptions::default()
     };
-    let a = segment_text(&c, &options, &mut |_| {});
-    let b = segment_text(&c, &options, &mut |_| {});
+    let a = segment_text(&c, &options, &|_, _| {});
+    let b = segment_text(&c, &options, &|_, _| {});
     assert_eq!(a, b);
-    let other = segment_text(&c, &SegmentOptions { seed: 5, ..options }, &mut |_| {});
-    assert_ne!(a, other);
-    for (l, u) in a.iter().zip(&c.utterances) {
+    let other = segment_text(&c, &SegmentOptions { seed: 5, ..options }, &|_, _| {});
+    assert_ne!(a.best().lengths, other.best().lengths);
+    // Each chain is its own: a lone chain j reproduces chain j of the set.
+    for (j, chain) in a.chains.iter().enumerate() {
+        assert_eq!(segment_chain(&c, &options, j, &mut |_| {}), chain.lengths);
+        assert_eq!(chain.log_joint, log_joint(&c, &chain.lengths, &options));
+    }
+    let one = segment_text(
+        &c,
+        &SegmentOptions {
+            chains: 1,
+            ..options
+        },
+        &|_, _| {},
+    );
+    assert_eq!(one.chains[0], a.chains[0]);
+    let most = a
+        .chains
+        .iter()
+        .map(|r| r.log_joint)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(a.best().log_joint, most);
+    for (l, u) in a.best().lengths.iter().zip(&c.utterances) {
         assert_eq!(l.iter().sum::<usize>(), u.len());
         assert!(l.iter().all(|&k| k >= 1 && k <= options.max_len));
     }

@@ -23,10 +23,12 @@ pub struct SegmentArgs {
     /// step of a 50-step session).
     #[arg(long, default_value_t = OnlineOptions::session_search().lag)]
     pub lag: usize,
-    /// Session mode: independent chains of the sampler, of which the most probable
-    /// (highest log joint of lattices and segmentations) is reported at each step.
-    #[arg(long, default_value_t = SEARCH_CHAINS)]
-    pub chains: usize,
+    /// Independent chains of the sampler, of which the most probable is reported: in
+    /// session mode at each step (highest log joint of lattices and segmentations), in
+    /// text mode at the end (highest log joint of the segmentation) [default: 4 for
+    /// text, 16 for a session].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub chains: Option<u64>,
     /// Session mode: inverse temperature of the sampler (above 1: sharpened, a search
     /// for the most probable segmentation).
     #[arg(long, default_value_t = OnlineOptions::session_search().inverse_temperature)]
@@ -53,14 +55,19 @@ pub struct SegmentArgs {
     #[arg(long, default_value_t = 10)]
     pub show: usize,
     /// Sweeps of the Gibbs sampler (text mode).
-    #[arg(long, default_value_t = 150)]
+    #[arg(long, default_value_t = SegmentOptions::default().iterations)]
     pub iterations: usize,
+    /// Text mode: in the first sweep, utterances segmented again after each one is
+    /// added, drawn from those added so far (0: none).
+    #[arg(long, default_value_t = SegmentOptions::default().rejuvenation)]
+    pub rejuvenation: usize,
     /// Longest word, in characters.
     #[arg(long, default_value_t = 10)]
     pub max_len: usize,
     /// Order of the character (spelling) model: 2 or 3 [default: 2 for text (on br-phono,
-    /// mean token F 0.756 over seeds 1–8; with 3, 0.720 over seeds 1–4), 3 for lattices
-    /// (with 2 a session's segmentations swing between gluing and splitting)].
+    /// single chains without rejuvenation, mean token F 0.756 over seeds 1–8; with 3,
+    /// 0.720 over seeds 1–4), 3 for lattices (with 2 a session's segmentations swing
+    /// between gluing and splitting)].
     #[arg(long, value_parser = clap::value_parser!(u8).range(2..=3))]
     pub char_order: Option<u8>,
     /// Text mode: order of the word model, 2 (bigram) or 3 (trigram). Lattices are
@@ -72,11 +79,11 @@ pub struct SegmentArgs {
     pub seed: u64,
     /// Sweeps at the start whose inverse temperature goes linearly from --anneal-from
     /// to 1 (0: none).
-    #[arg(long, default_value_t = 15)]
+    #[arg(long, default_value_t = SegmentOptions::default().anneal)]
     pub anneal: usize,
     /// Inverse temperature of the first sweep (above 1: sharpened; on br-phono 4 gave
     /// the best token F, a hot start at 0.5 the worst).
-    #[arg(long, default_value_t = 4.0)]
+    #[arg(long, default_value_t = SegmentOptions::default().anneal_from)]
     pub anneal_from: f64,
     /// Text mode: write the final segmentation here, one utterance per line. Session
     /// mode: write the per-step scores here (CSV).
@@ -92,6 +99,16 @@ impl SegmentArgs {
     pub fn char_order(&self) -> usize {
         let default = if self.text.is_some() { 2 } else { 3 };
         self.char_order.map_or(default, usize::from)
+    }
+
+    /// The number of chains: the given one, else the default of the mode.
+    pub fn chains(&self) -> usize {
+        let default = if self.text.is_some() {
+            SegmentOptions::default().chains
+        } else {
+            SEARCH_CHAINS
+        };
+        self.chains.map_or(default, |c| c as usize)
     }
 }
 
@@ -122,22 +139,33 @@ fn run_text(args: &SegmentArgs, text: &Path) -> Result<()> {
         seed: args.seed,
         anneal: args.anneal,
         anneal_from: args.anneal_from,
+        rejuvenation: args.rejuvenation,
+        chains: args.chains(),
     };
     let every = args.every.max(1);
-    let mut report = |r: &spcoslam::lexicon::SweepReport| {
+    let report = |chain: usize, r: &spcoslam::lexicon::SweepReport| {
         if r.iteration % every == 0 || r.iteration == 1 || r.iteration == options.iterations {
             let s = &r.scores;
             eprintln!(
-                "sweep {:>4} ({:.2} s, beta {:.2}): token P/R/F {:.3}/{:.3}/{:.3}  boundary F {:.3}  lexicon F {:.3}  (λ {:.2}, word d/θ {:.2}/{:.1} {:.2}/{:.1})",
+                "chain {chain} sweep {:>4} ({:.2} s, beta {:.2}): token P/R/F {:.3}/{:.3}/{:.3}  boundary F {:.3}  lexicon F {:.3}  (λ {:.2}, word d/θ {:.2}/{:.1} {:.2}/{:.1})",
                 r.iteration, r.seconds, r.beta, s.token.precision, s.token.recall, s.token.f, s.boundary.f, s.lexicon.f,
                 r.lambda, r.word_hyperparameters[0].0, r.word_hyperparameters[0].1, r.word_hyperparameters[1].0, r.word_hyperparameters[1].1
             );
         }
     };
-    let lengths = segment_text(&corpus, &options, &mut report);
+    let result = segment_text(&corpus, &options, &report);
+    for (j, c) in result.chains.iter().enumerate() {
+        let s = &c.scores;
+        eprintln!(
+            "chain {j}: log joint {:.1}  token P/R/F {:.3}/{:.3}/{:.3}  boundary F {:.3}  lexicon F {:.3}{}",
+            c.log_joint, s.token.precision, s.token.recall, s.token.f, s.boundary.f, s.lexicon.f,
+            if j == result.best { "  <- reported (most probable)" } else { "" }
+        );
+    }
+    let lengths = &result.best().lengths;
     if let Some(out) = &args.out {
         let mut text = String::new();
-        for (chars, l) in corpus.utterances.iter().zip(&lengths) {
+        for (chars, l) in corpus.utterances.iter().zip(lengths) {
             let mut s = 0;
             let words: Vec<String> = l
                 .iter()
@@ -155,8 +183,9 @@ fn run_text(args: &SegmentArgs, text: &Path) -> Result<()> {
         write_atomic(out, text.as_bytes())?;
     }
     eprintln!(
-        "{} utterances, {} sweeps in {:.1} s",
+        "{} utterances, {} chains × {} sweeps in {:.1} s",
         corpus.utterances.len(),
+        options.chains,
         options.iterations,
         started.elapsed().as_secs_f64()
     );
@@ -193,5 +222,13 @@ mod tests {
             2
         );
         assert!(Wrapper::try_parse_from(["segment", "--text", "c", "--char-order", "4"]).is_err());
+    }
+
+    #[test]
+    fn the_chain_count_defaults_by_mode_and_a_given_one_wins() {
+        assert_eq!(parsed(&["--text", "c.txt"]).chains(), 4);
+        assert_eq!(parsed(&["--session", "s"]).chains(), super::SEARCH_CHAINS);
+        assert_eq!(parsed(&["--text", "c.txt", "--chains", "1"]).chains(), 1);
+        assert!(Wrapper::try_parse_from(["segment", "--text", "c", "--chains", "0"]).is_err());
     }
 }

@@ -56,7 +56,7 @@ pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
         pair_merges: args.pair_merges,
         ..OnlineOptions::session_search()
     };
-    let mut chains = Chains::new(options, args.chains, args.seed);
+    let mut chains = Chains::new(options, args.chains(), args.seed);
     // The chain whose model is LM_{t−1}: the most probable after the step before.
     let mut best = 0;
     let mut rows = Vec::with_capacity(teachings.len());

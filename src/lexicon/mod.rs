@@ -22,6 +22,11 @@ pub use hpylm::Hpylm;
 pub use npylm::{Npylm, BOS, EOS, EOS_BASE, UNKNOWN};
 pub use online::{OnlineOptions, OnlineSegmenter};
 pub use restaurant::Restaurant;
-pub use segment::{add_utterance, remove_utterance, sample_segmentation, words};
+pub use segment::{
+    add_utterance, add_utterance_scored, remove_utterance, sample_segmentation, words,
+};
 pub use spans::{Scales, Semiring};
-pub use text::{segment_text, SegmentOptions, SweepReport};
+pub use text::{
+    log_joint, segment_chain, segment_text, ChainResult, SegmentOptions, SweepReport,
+    TextSegmentation,
+};

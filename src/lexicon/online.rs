@@ -24,8 +24,8 @@
 //! probable segmentation (what the chains report) rather than sampling the posterior.
 
 use super::decode::{sample_lattice, Decoded};
-use super::npylm::{Npylm, BOS, EOS};
-use super::segment::{add_utterance, remove_utterance};
+use super::npylm::Npylm;
+use super::segment::{add_utterance, add_utterance_scored, remove_utterance};
 use super::spans::Scales;
 use crate::rng::{stream, Channel};
 use crate::speech::Lattice;
@@ -274,18 +274,13 @@ impl OnlineSegmenter {
         let mut total = 0.0;
         for (u, lattice) in self.lattices.iter().enumerate() {
             let mut from = 0;
-            let mut history = vec![BOS];
+            let mut ids = Vec::with_capacity(words[u].len());
             for (w, &to) in words[u].iter().zip(&ends[u]) {
                 total += o.scales.acoustic * lattice.spelling_log_prob(from, to, w);
                 from = to;
-                let id = model.intern(w);
-                history.push(id);
+                ids.push(model.intern(w));
             }
-            for (i, &w) in history[1..].iter().chain([&EOS]).enumerate() {
-                let p = model.prob(&history[..=i], w, model.base_of(w));
-                total += o.scales.lm * p.ln();
-                model.add(&history[..=i], w, &mut rng);
-            }
+            total += o.scales.lm * add_utterance_scored(&mut model, &ids, &mut rng);
             model.refresh_stale_length_mass();
         }
         total

@@ -255,6 +255,19 @@ pub fn add_utterance<R: Rng + ?Sized>(model: &mut Npylm, ids: &[u32], rng: &mut 
     }
 }
 
+/// Adds an utterance's words as [`add_utterance`] does, and returns their log
+/// probability by the chain rule: `Σ ln p(w_i | w_{<i})` over the words and the end,
+/// each predictive taken just before that word is added.
+pub fn add_utterance_scored<R: Rng + ?Sized>(model: &mut Npylm, ids: &[u32], rng: &mut R) -> f64 {
+    let history: Vec<u32> = std::iter::once(BOS).chain(ids.iter().copied()).collect();
+    let mut total = 0.0;
+    for (i, &w) in ids.iter().chain([&EOS]).enumerate() {
+        total += model.prob(&history[..=i], w, model.base_of(w)).ln();
+        model.add(&history[..=i], w, rng);
+    }
+    total
+}
+
 /// Removes an utterance's words (with its end) from the model.
 pub fn remove_utterance<R: Rng + ?Sized>(model: &mut Npylm, ids: &[u32], rng: &mut R) {
     let history: Vec<u32> = std::iter::once(BOS).chain(ids.iter().copied()).collect();

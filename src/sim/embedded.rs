@@ -27,6 +27,10 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../scenarios/noisy-odometry.toml"),
     ),
     (
+        "scenarios/clean-speech.toml",
+        include_str!("../../scenarios/clean-speech.toml"),
+    ),
+    (
         "scenarios/sparse-lidar.toml",
         include_str!("../../scenarios/sparse-lidar.toml"),
     ),
@@ -84,5 +88,17 @@ mod tests {
         };
         assert_eq!(category("professor"), "study");
         assert_eq!(category("admin"), "office");
+        let clean = Scenario::embedded("scenarios/clean-speech.toml").unwrap();
+        assert_eq!(clean.speech.channel.error_rate, 0.0);
+    }
+
+    #[test]
+    fn every_scenario_in_the_repository_is_embedded() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let name = entry.unwrap().file_name().into_string().unwrap();
+            let path = format!("scenarios/{name}");
+            assert!(source(&path).is_ok(), "{path} is not embedded");
+        }
     }
 }
