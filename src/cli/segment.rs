@@ -183,9 +183,10 @@ fn run_text(args: &SegmentArgs, text: &Path) -> Result<()> {
         write_atomic(out, text.as_bytes())?;
     }
     eprintln!(
-        "{} utterances, {} chains × {} sweeps in {:.1} s",
+        "{} utterances, {} chain{} × {} sweeps in {:.1} s",
         corpus.utterances.len(),
         options.chains,
+        if options.chains == 1 { "" } else { "s" },
         options.iterations,
         started.elapsed().as_secs_f64()
     );
