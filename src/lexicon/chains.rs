@@ -60,14 +60,20 @@ impl Chains {
     /// The index of the most probable chain (the first of equals) and its log joint.
     pub fn best(&self) -> (usize, f64) {
         let scores: Vec<f64> = self.chains.par_iter().map(|c| c.log_joint()).collect();
-        let mut best = (0, scores[0]);
-        for (j, &s) in scores.iter().enumerate() {
-            if s > best.1 {
-                best = (j, s);
-            }
-        }
-        best
+        let best = most_probable(&scores);
+        (best, scores[best])
     }
+}
+
+/// The index of the largest of `scores` (log joints; the first of equals; 0 if empty).
+pub(super) fn most_probable(scores: &[f64]) -> usize {
+    let mut best = 0;
+    for (j, &s) in scores.iter().enumerate() {
+        if s > scores[best] {
+            best = j;
+        }
+    }
+    best
 }
 
 #[cfg(test)]

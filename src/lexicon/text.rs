@@ -9,6 +9,7 @@
 //! leave. With rejuvenation the model's log joint ([`log_joint`]) ranks the regimes as
 //! token F does, so keeping the most probable of a few chains avoids the poor ones.
 
+use super::chains::most_probable;
 use super::corpus::Corpus;
 use super::npylm::Npylm;
 use super::score::{score, SegmentationScores};
@@ -72,6 +73,12 @@ impl Default for SegmentOptions {
 }
 
 impl SegmentOptions {
+    /// An empty model of these orders and longest word over `corpus`'s alphabet.
+    fn empty_model(&self, corpus: &Corpus) -> Npylm {
+        Npylm::new(corpus.alphabet.len() as u32, self.max_len, self.char_order)
+            .with_word_order(self.word_order)
+    }
+
     /// The inverse temperature of sweep `iteration` (from 1).
     fn beta(&self, iteration: usize) -> f64 {
         if iteration > self.anneal || self.anneal == 0 {
@@ -106,11 +113,25 @@ struct Sampler<'c> {
     model: Npylm,
     /// Word ids of each utterance in the model (`None` before its first draw).
     current: Vec<Option<Vec<u32>>>,
-    /// Word lengths of each utterance.
-    lengths: Vec<Vec<usize>>,
 }
 
-impl Sampler<'_> {
+impl<'c> Sampler<'c> {
+    /// The empty model of `options`, no utterance drawn yet.
+    fn new(corpus: &'c Corpus, options: &SegmentOptions) -> Self {
+        Self {
+            corpus,
+            model: options.empty_model(corpus),
+            current: vec![None; corpus.utterances.len()],
+        }
+    }
+
+    /// Every utterance's word lengths (empty before its first draw).
+    fn lengths(&self) -> Vec<Vec<usize>> {
+        let length = |&w: &u32| self.model.spelling(w).len();
+        let of = |ids: &Option<Vec<u32>>| ids.iter().flatten().map(length).collect();
+        self.current.iter().map(of).collect()
+    }
+
     /// One blocked Gibbs step on utterance `u`: its words leave the model, a
     /// segmentation is drawn given all the others (forward filtering, backward sampling
     /// at inverse temperature `beta`) and its words are added.
@@ -124,7 +145,6 @@ impl Sampler<'_> {
         let ids = words(&mut self.model, chars, &l);
         add_utterance(&mut self.model, &ids, rng);
         self.current[u] = Some(ids);
-        self.lengths[u] = l;
     }
 }
 
@@ -137,19 +157,8 @@ pub fn segment_chain(
     chain: usize,
     report: &mut dyn FnMut(&SweepReport),
 ) -> Vec<Vec<usize>> {
-    let model = Npylm::new(
-        corpus.alphabet.len() as u32,
-        options.max_len,
-        options.char_order,
-    )
-    .with_word_order(options.word_order);
+    let mut sampler = Sampler::new(corpus, options);
     let n = corpus.utterances.len();
-    let mut sampler = Sampler {
-        corpus,
-        model,
-        current: vec![None; n],
-        lengths: vec![Vec::new(); n],
-    };
     let mut order: Vec<usize> = (0..n).collect();
     for iteration in 1..=options.iterations {
         let started = Instant::now();
@@ -173,7 +182,7 @@ pub fn segment_chain(
             iteration,
             seconds: started.elapsed().as_secs_f64(),
             beta,
-            scores: scores_of(corpus, &sampler.lengths),
+            scores: scores_of(corpus, &sampler.lengths()),
             lambda: model.lambda(),
             word_hyperparameters: [
                 (wm.discount(0), wm.strength(0)),
@@ -181,7 +190,7 @@ pub fn segment_chain(
             ],
         });
     }
-    sampler.lengths
+    sampler.lengths()
 }
 
 /// The scores of the segmentation `lengths` of `corpus` against its truth.
@@ -199,16 +208,11 @@ fn scores_of(corpus: &Corpus, lengths: &[Vec<usize>]) -> SegmentationScores {
 /// `ln p(S)`, the log probability of the segmentation `lengths` of `corpus` under the
 /// model of `options` by the chain rule: the utterances' words are added in corpus
 /// order to an empty model with the initial hyperparameters, each scored by its
-/// predictive probability before it is added (the seating drawn from a fixed stream,
-/// so the figure is a function of the segmentation alone). `−∞` if a word is longer
-/// than `options.max_len`.
+/// predictive probability before it is added (the seating drawn from a stream fixed by
+/// `options.seed`, so among the chains of one run the figure is a function of the
+/// segmentation alone). `−∞` if a word is longer than `options.max_len`.
 pub fn log_joint(corpus: &Corpus, lengths: &[Vec<usize>], options: &SegmentOptions) -> f64 {
-    let mut model = Npylm::new(
-        corpus.alphabet.len() as u32,
-        options.max_len,
-        options.char_order,
-    )
-    .with_word_order(options.word_order);
+    let mut model = options.empty_model(corpus);
     let mut rng = stream(options.seed, Channel::Lexicon, u64::MAX >> 1);
     let mut total = 0.0;
     for (chars, l) in corpus.utterances.iter().zip(lengths) {
@@ -265,13 +269,8 @@ pub fn segment_text(
             }
         })
         .collect();
-    let best = (0..chains.len()).fold(0, |b, c| {
-        if chains[c].log_joint > chains[b].log_joint {
-            c
-        } else {
-            b
-        }
-    });
+    let scores: Vec<f64> = chains.iter().map(|c| c.log_joint).collect();
+    let best = most_probable(&scores);
     TextSegmentation { chains, best }
 }
 
@@ -282,7 +281,7 @@ mod tests {
 
     /// However often the first sweep redoes utterances, each is in the model once: the
     /// bigram restaurants hold one customer per word and end of every utterance, and
-    /// each utterance's stored words spell it in its stored lengths.
+    /// each utterance's stored words spell it.
     #[test]
     fn rejuvenation_keeps_every_utterance_in_the_model_once() {
         let text = "yuwanttusiD6bUk\nlUkD*z6b7\n&nd6dOgi\nyuwantIt\nlUk&tDIs\n".repeat(20);
@@ -291,14 +290,8 @@ mod tests {
             rejuvenation: 3,
             ..SegmentOptions::default()
         };
-        let model = Npylm::new(corpus.alphabet.len() as u32, 10, 2);
         let n = corpus.utterances.len();
-        let mut sampler = Sampler {
-            corpus: &corpus,
-            model,
-            current: vec![None; n],
-            lengths: vec![Vec::new(); n],
-        };
+        let mut sampler = Sampler::new(&corpus, &options);
         let mut rng = stream(1, Channel::Lexicon, 1);
         for u in 0..n {
             sampler.resample(u, 4.0, &mut rng);
@@ -313,7 +306,12 @@ mod tests {
             .restaurants_at(1)
             .map(|(_, r)| r.customers())
             .sum();
-        let tokens: usize = sampler.lengths.iter().map(|l| l.len() + 1).sum();
+        let tokens: usize = sampler
+            .current
+            .iter()
+            .flatten()
+            .map(|ids| ids.len() + 1)
+            .sum();
         assert_eq!(customers as usize, tokens);
         for u in 0..n {
             let ids = sampler.current[u].as_ref().unwrap();
@@ -322,11 +320,6 @@ mod tests {
                 .flat_map(|&w| sampler.model.spelling(w).to_vec())
                 .collect();
             assert_eq!(spelled, corpus.utterances[u]);
-            let lengths: Vec<usize> = ids
-                .iter()
-                .map(|&w| sampler.model.spelling(w).len())
-                .collect();
-            assert_eq!(lengths, sampler.lengths[u]);
         }
     }
 }
