@@ -512,3 +512,52 @@ fn world_changes_are_checked() {
     // Without the change, b can never be reached.
     expect_error(&gated, SCENARIO, "world.toml:", "cannot be reached");
 }
+
+#[test]
+fn filter_parameter_files_are_checked_by_name_and_used_by_the_learner() {
+    let dir = tempfile::tempdir().unwrap();
+    let cwd = dir.path();
+    std::fs::write(cwd.join("world.toml"), WORLD).unwrap();
+    std::fs::write(cwd.join("scenario.toml"), SCENARIO).unwrap();
+    std::fs::write(cwd.join("key.toml"), "srr = 0.05\n").unwrap();
+    std::fs::write(
+        cwd.join("value.toml"),
+        "hit_sigma = -1.0\n[motion]\nsrr = 0.05\n",
+    )
+    .unwrap();
+    let expected = [
+        ("key.toml", "key.toml:1:1: srr: unknown field"),
+        ("value.toml", "value.toml: slam parameter `hit_sigma` = -1"),
+    ];
+    for command in ["run", "sweep --trials 1"] {
+        for (file, message) in expected {
+            let (ok, err) = spcoslam(
+                &format!("{command} --scenario scenario.toml --slam-params {file} --out o"),
+                cwd,
+            );
+            assert!(!ok && err.contains(message), "{command}: {err}");
+            assert!(!err.contains("panicked"), "{err}");
+            assert!(
+                !cwd.join("o").exists(),
+                "{command} wrote output before failing"
+            );
+        }
+    }
+    // With the resampling threshold at 0 (N_eff < 0 · R never holds) the learner's
+    // filter never resamples.
+    std::fs::write(cwd.join("never.toml"), "resample_threshold = 0.0\n").unwrap();
+    let (ok, err) = spcoslam("simulate --scenario scenario.toml --out s --quiet", cwd);
+    assert!(ok, "{err}");
+    let resamplings = |out: &str, extra: &str| {
+        let (ok, err) = spcoslam(
+            &format!("learn --session s --particles 4 --out {out} --quiet {extra}"),
+            cwd,
+        );
+        assert!(ok, "{err}");
+        let card = std::fs::read_to_string(cwd.join(out).join("A/scorecard.json")).unwrap();
+        let card: serde_json::Value = serde_json::from_str(&card).unwrap();
+        card["resamplings"].as_u64().unwrap()
+    };
+    assert!(resamplings("default", "") > 0);
+    assert_eq!(resamplings("never", "--slam-params never.toml"), 0);
+}

@@ -84,23 +84,48 @@ fn localization_in_a_known_map_converges_to_the_true_pose() {
     }
 }
 
+/// The box room mapped from one exact scan of `l` at a known pose, with the laser's
+/// beam table, the beam model and the scene for further scans.
+struct MappedRoom {
+    map: OccupancyMap,
+    table: BeamTable,
+    model: BeamModel,
+    scene: Scene,
+}
+
+impl MappedRoom {
+    fn new(pose: &Pose2, l: &LidarConfig, p: &SlamParams) -> Self {
+        let world = box_room();
+        let table = BeamTable::new(l.geometry(), l.beams);
+        let scene = Scene::new(&world.obstacles, 0.2, world.start);
+        let mut map = OccupancyMap::new(p.resolution, p.occupied_threshold);
+        let ranges = as_f32(&exact_scan(&scene, pose, l));
+        let scan = PreparedScan::new(&ranges, &table, &Pose2::default(), p.usable_range, 1);
+        integrate_scan(&mut map, pose, &scan);
+        Self {
+            map,
+            table,
+            model: BeamModel::new(p),
+            scene,
+        }
+    }
+}
+
 #[test]
 fn a_bounded_evaluation_answers_exactly_whether_the_likelihood_exceeds_the_bound() {
-    let world = box_room();
     let l = lidar();
     let p = SlamParams::default();
-    let table = BeamTable::new(l.geometry(), l.beams);
-    let model = BeamModel::new(&p);
-    let scene = Scene::new(&world.obstacles, 0.2, world.start);
-    let mut map = OccupancyMap::new(p.resolution, p.occupied_threshold);
     let mapped = Pose2::new(4.0, 3.0, 0.2);
-    let scan = |pose: &Pose2, stride| {
-        let ranges = as_f32(&exact_scan(&scene, pose, &l));
-        PreparedScan::new(&ranges, &table, &Pose2::default(), p.usable_range, stride)
-    };
-    integrate_scan(&mut map, &mapped, &scan(&mapped, 1));
-    let observed = scan(&Pose2::new(4.1, 3.05, 0.25), p.beam_stride);
-    let likelihood = Likelihood::new(&map, &observed, &model);
+    let room = MappedRoom::new(&mapped, &l, &p);
+    let ranges = as_f32(&exact_scan(&room.scene, &Pose2::new(4.1, 3.05, 0.25), &l));
+    let observed = PreparedScan::new(
+        &ranges,
+        &room.table,
+        &Pose2::default(),
+        p.usable_range,
+        p.beam_stride,
+    );
+    let likelihood = Likelihood::new(&room.map, &observed, &room.model);
     for x in [
         Pose2::new(4.1, 3.05, 0.25),
         Pose2::new(4.0, 3.0, 0.2),
@@ -117,6 +142,26 @@ fn a_bounded_evaluation_answers_exactly_whether_the_likelihood_exceeds_the_bound
             }
         }
     }
+}
+
+#[test]
+fn a_scan_without_returns_stops_the_hill_climb_where_it_started() {
+    // Every beam reads the maximum range (nothing within reach, as on the sparse-lidar
+    // scenario): no beam enters the likelihood, so no move may count as an improvement.
+    let l = lidar();
+    let p = SlamParams::default();
+    let mapped = Pose2::new(4.0, 3.0, 0.2);
+    let room = MappedRoom::new(&mapped, &l, &p);
+    let empty = vec![l.max_range as f32; l.beams];
+    let scan = PreparedScan::new(&empty, &room.table, &Pose2::default(), p.usable_range, 1);
+    assert!(scan.likelihood_points.is_empty());
+    let likelihood = Likelihood::new(&room.map, &scan, &room.model);
+    assert_eq!(likelihood.evaluate(&mapped), (0.0, 0.0));
+    assert_eq!(likelihood.evaluate_above(&mapped, 0.0), None);
+    assert_eq!(likelihood.evaluate_above(&mapped, -1.0), Some((0.0, 0.0)));
+    let m = likelihood.scan_matching(mapped, &p);
+    assert_eq!(m.pose, mapped);
+    assert_eq!(m.matched, 0.0);
 }
 
 #[test]

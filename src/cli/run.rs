@@ -14,7 +14,7 @@ use spcoslam::report::{
 };
 use spcoslam::session::{load_session, Session};
 use spcoslam::sim::simulate;
-use spcoslam::slam::{map_server_grid, OccupancyMap};
+use spcoslam::slam::{map_server_grid, OccupancyMap, SlamParams};
 use spcoslam::speech::ids_to_romaji;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -41,6 +41,25 @@ pub struct ModelOptions {
     /// then unused), instead of one segmenter per particle.
     #[arg(long)]
     pub lexicon_search: Option<usize>,
+    /// A TOML file of SLAM filter parameters, as `slam --params` takes (any field of
+    /// `SlamParams`; the others keep their defaults), e.g. the motion noise of a robot
+    /// whose odometry is better or worse than gmapping's defaults assume. --particles
+    /// overrides its `particles`.
+    #[arg(long)]
+    pub slam_params: Option<PathBuf>,
+}
+
+impl ModelOptions {
+    /// The SLAM filter's parameters, checked: `--slam-params` (or the defaults) with
+    /// `--particles`.
+    pub fn slam(&self) -> Result<SlamParams> {
+        let params = SlamParams {
+            particles: self.particles,
+            ..super::slam::read_slam_params(self.slam_params.as_deref())?
+        };
+        params.validate()?;
+        Ok(params)
+    }
 }
 
 impl Default for ModelOptions {
@@ -51,6 +70,7 @@ impl Default for ModelOptions {
             lag: 10,
             memory: spcoslam::engine::DEFAULT_MEMORY,
             lexicon_search: None,
+            slam_params: None,
         }
     }
 }
@@ -131,6 +151,7 @@ pub fn parse_methods(text: &str) -> Result<Vec<Method>> {
 pub fn run(args: &RunArgs) -> Result<()> {
     let started = Instant::now();
     let methods = parse_methods(&args.learn.method)?;
+    args.learn.model.slam()?;
     let scenario = load_scenario(args.scenario.as_deref())?;
     let scenario = match args.learn.seed {
         Some(seed) => scenario.with_seed(seed),
@@ -215,16 +236,16 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
 fn unwatched(_: Method, _: &EngineParams, _: &UpdateView<'_>) {}
 
 /// The engine's parameters for `options` on `session`.
-pub fn engine_params(session: &Session, options: &LearnOptions) -> EngineParams {
+pub fn engine_params(session: &Session, options: &LearnOptions) -> Result<EngineParams> {
     let mut params = EngineParams::with_seed(options.seed.unwrap_or(session.meta.seed));
     let model = &options.model;
-    params.slam.particles = model.particles;
+    params.slam = model.slam()?;
     params.lexicon.scales.acoustic = model.acoustic_scale;
     params.lexicon.lag = model.lag.max(1);
     params.snapshots = options.snapshots.clone();
     params.memory = model.memory.max(1);
     params.lexicon_search = model.lexicon_search.map(|chains| chains.max(1));
-    params
+    Ok(params)
 }
 
 /// Learns `session` with `method` (a progress bar if `show`; every filter update shown
@@ -297,7 +318,7 @@ fn learn_all(
     out: &Path,
     watch: &dyn Fn(Method, &EngineParams, &UpdateView<'_>),
 ) -> Result<Vec<Scorecard>> {
-    let params = engine_params(session, options);
+    let params = engine_params(session, options)?;
     let mut cards = Vec::new();
     let mut pages = Vec::new();
     for &method in methods {

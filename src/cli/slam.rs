@@ -153,6 +153,19 @@ fn from_session(dir: &Path) -> Result<Input> {
     })
 }
 
+/// The filter parameters in `path` (a TOML file of any fields of `SlamParams`; the others
+/// keep their defaults), checked, or the defaults.
+pub fn read_slam_params(path: Option<&Path>) -> Result<SlamParams> {
+    let Some(path) = path else {
+        return Ok(SlamParams::default());
+    };
+    let params: SlamParams = spcoslam::config::SourceFile::read(path)?.parse()?;
+    params
+        .validate()
+        .with_context(|| format!("{}", path.display()))?;
+    Ok(params)
+}
+
 /// Runs `spcoslam slam`.
 pub fn run(args: &SlamArgs) -> Result<()> {
     let started = Instant::now();
@@ -162,10 +175,7 @@ pub fn run(args: &SlamArgs) -> Result<()> {
         (None, None) => bail!("give --log FILE or --session DIR"),
     };
     let out = StagedDir::new(&args.out, args.force)?;
-    let base: SlamParams = match &args.params {
-        Some(path) => spcoslam::config::SourceFile::read(path)?.parse()?,
-        None => SlamParams::default(),
-    };
+    let base = read_slam_params(args.params.as_deref())?;
     let params = SlamParams {
         particles: args.particles,
         resolution: args.resolution,

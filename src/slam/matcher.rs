@@ -133,8 +133,10 @@ impl<'a> Likelihood<'a> {
                 return None;
             }
         }
+        // A scan without likelihood beams (every return out of range or dropped) scores
+        // 0 everywhere; no move improves on it, or the hill climb would never stop.
         let n = points.len().max(1);
-        Some((total, matched as f64 / n as f64))
+        (total > bound).then(|| (total, matched as f64 / n as f64))
     }
 
     /// `scan_matching`: hill climbing from `start` to a local optimum of `log p(z | x)`.
