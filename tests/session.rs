@@ -184,26 +184,28 @@ fn session_directory_loads_back_and_carmen_export_parses_to_the_same_numbers() {
 #[test]
 fn out_refuses_a_non_empty_directory_unless_forced() {
     let (_, session) = default_session();
+    // The output in a directory of its own, so that only this test's staging could be
+    // left beside it.
     let tmp = tempfile::tempdir().unwrap();
-    std::fs::write(tmp.path().join("keep.txt"), "x").unwrap();
-    let err = write_session(session, tmp.path(), false)
-        .unwrap_err()
-        .to_string();
+    let out = tmp.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("keep.txt"), "x").unwrap();
+    let err = write_session(session, &out, false).unwrap_err().to_string();
     assert!(
         err.contains("not empty") && err.contains("--force"),
         "{err}"
     );
-    assert!(tmp.path().join("keep.txt").exists());
-    write_session(session, tmp.path(), true).unwrap();
-    assert!(!tmp.path().join("keep.txt").exists());
-    assert!(tmp.path().join("session.json").exists());
+    assert!(out.join("keep.txt").exists());
+    write_session(session, &out, true).unwrap();
+    assert!(!out.join("keep.txt").exists());
+    assert!(out.join("session.json").exists());
     // No staging directory is left beside the output.
-    let leftovers: Vec<_> = std::fs::read_dir(tmp.path().parent().unwrap())
+    let beside: Vec<_> = std::fs::read_dir(tmp.path())
         .unwrap()
         .filter_map(|e| e.ok())
-        .filter(|e| e.file_name().to_string_lossy().contains(".partial-"))
+        .map(|e| e.file_name())
         .collect();
-    assert!(leftovers.is_empty());
+    assert_eq!(beside, ["out"]);
 }
 
 #[test]
