@@ -560,4 +560,14 @@ fn filter_parameter_files_are_checked_by_name_and_used_by_the_learner() {
     };
     assert!(resamplings("default", "") > 0);
     assert_eq!(resamplings("never", "--slam-params never.toml"), 0);
+    // The shipped parameter file is valid.
+    let shipped = std::fs::canonicalize("params/slam-half-motion-noise.toml").unwrap();
+    let (ok, err) = spcoslam(
+        &format!(
+            "learn --session s --particles 4 --out shipped --quiet --slam-params {}",
+            shipped.display()
+        ),
+        cwd,
+    );
+    assert!(ok, "{err}");
 }
