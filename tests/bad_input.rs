@@ -560,6 +560,10 @@ fn filter_parameter_files_are_checked_by_name_and_used_by_the_learner() {
     };
     assert!(resamplings("default", "") > 0);
     assert_eq!(resamplings("never", "--slam-params never.toml"), 0);
+    // Each run records its filter parameters where --slam-params reads them.
+    let recorded = std::fs::read_to_string(cwd.join("never/slam.toml")).unwrap();
+    assert!(recorded.contains("resample_threshold = 0.0"), "{recorded}");
+    assert_eq!(resamplings("again", "--slam-params never/slam.toml"), 0);
     // The shipped parameter file is valid.
     let shipped = std::fs::canonicalize("params/slam-half-motion-noise.toml").unwrap();
     let (ok, err) = spcoslam(

@@ -310,6 +310,17 @@ fn draw_map(
     render_concepts(&grid, &model.estimates, &tour, MAP_SCALE)
 }
 
+/// Writes the learner's SLAM filter parameters to `out/slam.toml`, in the form
+/// `--slam-params` reads, so that a run can be repeated with them.
+pub fn write_slam_params(slam: &SlamParams, out: &Path) -> Result<()> {
+    let text = format!(
+        "# The SLAM filter parameters of this run (`--slam-params` reads this file).\n{}",
+        toml::to_string(slam)?
+    );
+    write_atomic(&out.join("slam.toml"), text.as_bytes())?;
+    Ok(())
+}
+
 /// Learns with every method, prints the scorecard and writes every output under `out`.
 fn learn_all(
     session: &Session,
@@ -378,6 +389,7 @@ fn learn_all(
     let table = scorecard_table(&cards);
     println!("{table}");
     write_atomic(&out.join("scorecard.txt"), table.as_bytes())?;
+    write_slam_params(&params.slam, out)?;
     let reports: Vec<MethodReport> = cards
         .iter()
         .zip(pages)

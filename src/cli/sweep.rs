@@ -2,7 +2,9 @@
 //! `spcoslam merge` (the table of trials gathered from several sweep directories).
 
 use super::output::OutputArgs;
-use super::run::{engine_params, learn_and_score, parse_methods, LearnOptions, ModelOptions};
+use super::run::{
+    engine_params, learn_and_score, parse_methods, write_slam_params, LearnOptions, ModelOptions,
+};
 use super::simulate::load_scenario;
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -99,11 +101,12 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
     let started = Instant::now();
     let methods = parse_methods(&args.methods)?;
     // A bad --slam-params file fails here, not once per trial.
-    args.model.slam()?;
+    let slam = args.model.slam()?;
     let out = out.to_path_buf();
     let trials_dir = out.join("trials");
     std::fs::create_dir_all(&trials_dir)
         .with_context(|| format!("creating {}", trials_dir.display()))?;
+    write_slam_params(&slam, &out)?;
     let (shard, shards) = args.shard.unwrap_or((1, 1));
     let mine: Vec<usize> = (0..args.trials)
         .filter(|j| j % shards == shard - 1)
