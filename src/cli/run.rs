@@ -314,7 +314,7 @@ fn draw_map(
 /// `--slam-params` reads, so that a run can be repeated with them.
 pub fn write_slam_params(slam: &SlamParams, out: &Path) -> Result<()> {
     let text = format!(
-        "# The SLAM filter parameters of this run (`--slam-params` reads this file).\n{}",
+        "# The SLAM filter parameters these results were learned with (`--slam-params`\n# reads this file).\n{}",
         toml::to_string(slam)?
     );
     write_atomic(&out.join("slam.toml"), text.as_bytes())?;
