@@ -151,7 +151,7 @@ pub fn parse_methods(text: &str) -> Result<Vec<Method>> {
 pub fn run(args: &RunArgs) -> Result<()> {
     let started = Instant::now();
     let methods = parse_methods(&args.learn.method)?;
-    args.learn.model.slam()?;
+    let slam = args.learn.model.slam()?;
     let scenario = load_scenario(args.scenario.as_deref())?;
     let scenario = match args.learn.seed {
         Some(seed) => scenario.with_seed(seed),
@@ -197,7 +197,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 let _ = failed.set(e);
             }
         };
-        learn_all(&session, &methods, &args.learn, staged.path(), &watch)?;
+        learn_all(&session, &methods, &args.learn, slam, staged.path(), &watch)?;
         if let Some(e) = failed.into_inner() {
             eprintln!("warning: the rerun stream stopped: {e:#}");
         }
@@ -207,7 +207,14 @@ pub fn run(args: &RunArgs) -> Result<()> {
         }
     }
     #[cfg(not(feature = "rerun"))]
-    learn_all(&session, &methods, &args.learn, staged.path(), &unwatched)?;
+    learn_all(
+        &session,
+        &methods,
+        &args.learn,
+        slam,
+        staged.path(),
+        &unwatched,
+    )?;
     let dir = staged.commit()?;
     eprintln!(
         "whole run {:.1} s -> {}",
@@ -220,13 +227,21 @@ pub fn run(args: &RunArgs) -> Result<()> {
 /// Runs `spcoslam learn`.
 pub fn run_learn(args: &LearnArgs) -> Result<()> {
     let methods = parse_methods(&args.learn.method)?;
+    let slam = args.learn.model.slam()?;
     let session = load_session(&args.session)?;
     let out = args.learn.output.dir_or_fresh(&format!(
         "runs/{}-seed{}-learn",
         session.meta.scenario, session.meta.seed
     ));
     let staged = StagedDir::new(&out, args.learn.output.force)?;
-    learn_all(&session, &methods, &args.learn, staged.path(), &unwatched)?;
+    learn_all(
+        &session,
+        &methods,
+        &args.learn,
+        slam,
+        staged.path(),
+        &unwatched,
+    )?;
     let dir = staged.commit()?;
     eprintln!("-> {}", dir.display());
     Ok(())
@@ -235,17 +250,18 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
 /// No one watches the filter updates.
 fn unwatched(_: Method, _: &EngineParams, _: &UpdateView<'_>) {}
 
-/// The engine's parameters for `options` on `session`.
-pub fn engine_params(session: &Session, options: &LearnOptions) -> Result<EngineParams> {
+/// The engine's parameters for `options` on `session`, with the SLAM filter's `slam`
+/// (from [`ModelOptions::slam`], read once per command).
+pub fn engine_params(session: &Session, options: &LearnOptions, slam: SlamParams) -> EngineParams {
     let mut params = EngineParams::with_seed(options.seed.unwrap_or(session.meta.seed));
     let model = &options.model;
-    params.slam = model.slam()?;
+    params.slam = slam;
     params.lexicon.scales.acoustic = model.acoustic_scale;
     params.lexicon.lag = model.lag.max(1);
     params.snapshots = options.snapshots.clone();
     params.memory = model.memory.max(1);
     params.lexicon_search = model.lexicon_search.map(|chains| chains.max(1));
-    Ok(params)
+    params
 }
 
 /// Learns `session` with `method` (a progress bar if `show`; every filter update shown
@@ -326,10 +342,11 @@ fn learn_all(
     session: &Session,
     methods: &[Method],
     options: &LearnOptions,
+    slam: SlamParams,
     out: &Path,
     watch: &dyn Fn(Method, &EngineParams, &UpdateView<'_>),
 ) -> Result<Vec<Scorecard>> {
-    let params = engine_params(session, options)?;
+    let params = engine_params(session, options, slam);
     let mut cards = Vec::new();
     let mut pages = Vec::new();
     for &method in methods {

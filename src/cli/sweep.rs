@@ -100,7 +100,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
 fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<()> {
     let started = Instant::now();
     let methods = parse_methods(&args.methods)?;
-    // A bad --slam-params file fails here, not once per trial.
+    // Read once: a bad --slam-params file fails here, before any trial.
     let slam = args.model.slam()?;
     let out = out.to_path_buf();
     let trials_dir = out.join("trials");
@@ -139,7 +139,7 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
                 model: args.model.clone(),
                 ..LearnOptions::default()
             };
-            let params = engine_params(&session, &options)?;
+            let params = engine_params(&session, &options, slam);
             let mut results = Vec::new();
             for &m in &methods {
                 let (_, card, steps) = learn_and_score(&session, m, &params, false, &|_| {})?;
