@@ -434,15 +434,21 @@ fn malformed_laser_logs_are_reported_by_line_or_skipped_when_lenient() {
     assert!(!ok && err.contains("particles"), "{err}");
 }
 
-#[test]
-fn sessions_and_models_of_another_format_version_are_refused_by_name() {
+/// The small scenario simulated and written to `session/` in a fresh directory.
+fn small_session() -> (tempfile::TempDir, Scenario, spcoslam::session::Session) {
     let tmp = tempfile::tempdir().unwrap();
     std::fs::write(tmp.path().join("world.toml"), WORLD).unwrap();
     std::fs::write(tmp.path().join("s.toml"), SCENARIO).unwrap();
     let scenario = Scenario::load(&tmp.path().join("s.toml")).unwrap();
     let session = spcoslam::sim::simulate(&scenario, &|_, _, _| {}).unwrap();
+    spcoslam::session::write_session(&session, &tmp.path().join("session"), false).unwrap();
+    (tmp, scenario, session)
+}
+
+#[test]
+fn sessions_and_models_of_another_format_version_are_refused_by_name() {
+    let (tmp, _, _) = small_session();
     let dir = tmp.path().join("session");
-    spcoslam::session::write_session(&session, &dir, false).unwrap();
     assert!(spcoslam::session::load_session(&dir).is_ok());
     let meta = dir.join("session.json");
     let text = std::fs::read_to_string(&meta).unwrap();
@@ -468,6 +474,210 @@ fn sessions_and_models_of_another_format_version_are_refused_by_name() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("model.json:1"), "{e}");
+}
+
+#[test]
+fn sessions_whose_files_disagree_with_session_json_are_refused_by_line() {
+    let (tmp, scenario, session) = small_session();
+    let (frames, beams) = (session.observations.len(), session.meta.lidar.beams);
+    let dir = tmp.path().join("session");
+    let edited = |file: &str, edit: &dyn Fn(String) -> String| {
+        let copy = tmp.path().join("copy");
+        let _ = std::fs::remove_dir_all(&copy);
+        std::fs::create_dir_all(copy.join("truth")).unwrap();
+        for entry in walk(&dir) {
+            let to = copy.join(entry.strip_prefix(&dir).unwrap());
+            std::fs::create_dir_all(to.parent().unwrap()).unwrap();
+            std::fs::copy(&entry, &to).unwrap();
+        }
+        let path = copy.join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        std::fs::write(&path, edit(text)).unwrap();
+        spcoslam::session::load_session(&copy)
+            .unwrap_err()
+            .to_string()
+    };
+    let json = |from: String, to: String| {
+        move |t: String| {
+            assert!(t.contains(&from), "{from}");
+            t.replacen(&from, &to, 1)
+        }
+    };
+    let steps = format!("\"steps\": {}", scenario.steps);
+    let e = edited("session.json", &json(steps, "\"steps\": 9".into()));
+    let tail = format!(
+        "observations.jsonl:{frames}: teaching steps: 4 teaching steps; session.json declares 9"
+    );
+    assert!(e.ends_with(&tail), "{e}");
+    let e = edited(
+        "session.json",
+        &json(format!("\"beams\": {beams}"), "\"beams\": 7".into()),
+    );
+    let tail =
+        format!("observations.jsonl:1: ranges: {beams} ranges; session.json says lidar.beams = 7");
+    assert!(e.ends_with(&tail), "{e}");
+    let e = edited(
+        "session.json",
+        &json("\"dimensions\": 205".into(), "\"dimensions\": 3".into()),
+    );
+    assert!(
+        e.contains("teaching.image: 205 image dimensions; session.json says vision.dimensions = 3"),
+        "{e}"
+    );
+    let drop_line = |n: usize| {
+        move |t: String| {
+            let lines: Vec<&str> = t.lines().collect();
+            [&lines[..n - 1], &lines[n..]].concat().join("\n")
+        }
+    };
+    let e = edited("observations.jsonl", &drop_line(3));
+    assert!(
+        e.ends_with("observations.jsonl:3: frame: frame 3 where frame 2 was due"),
+        "{e}"
+    );
+    let e = edited("truth/teaching.jsonl", &drop_line(2));
+    assert!(
+        e.ends_with(
+            "teaching.jsonl:3: teaching events: 3 teaching events; session.json declares 4"
+        ),
+        "{e}"
+    );
+    let e = edited("truth/poses.tum", &|t: String| {
+        t.lines().take(10).collect::<Vec<_>>().join("\n")
+    });
+    assert!(
+        e.contains("poses.tum:10: poses:")
+            && e.ends_with(&format!("session.json declares {frames}")),
+        "{e}"
+    );
+}
+
+/// Every file under `dir`.
+fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            files.extend(walk(&path));
+        } else {
+            files.push(path);
+        }
+    }
+    files
+}
+
+/// A hand-made model: concept 0 with the word `toire` and two positions in
+/// distribution 0; distribution 1 left without events (as when its events were moved).
+fn small_model() -> spcoslam::report::ModelFile {
+    use spcoslam::concepts::{ConceptParams, PositionStats};
+    use spcoslam::report::{ConceptEntry, ModelFile, MODEL_FORMAT_VERSION};
+    let mut used = PositionStats::default();
+    used.add([1.0, 2.0]);
+    used.add([1.5, 2.5]);
+    let mut model = ModelFile {
+        format_version: MODEL_FORMAT_VERSION,
+        generator: "test".into(),
+        method: spcoslam::engine::Method::A,
+        params: ConceptParams::default(),
+        lexicon: vec![("toire".into(), 2)],
+        concepts: vec![ConceptEntry {
+            n: 2,
+            words: vec![(0, 2)],
+            image: vec![3, 1],
+            positions: vec![(0, 2)],
+        }],
+        positions: vec![used, PositionStats::default()],
+        assignments: vec![(0, 0), (0, 0)],
+        estimates: Default::default(),
+    };
+    let state = model.concept_state();
+    model.estimates = spcoslam::report::estimates(&state, &model.params, 1, &|_| "toire".into());
+    model
+}
+
+#[test]
+fn a_model_with_an_empty_position_distribution_is_written_and_read_back() {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("model.json");
+    let model = small_model();
+    // Σ_k's posterior mean V_k / (ν_k − 3) exists only with events: null, not NaN.
+    assert!(model.estimates.positions[0].covariance.is_some());
+    assert_eq!(model.estimates.positions[1].covariance, None);
+    spcoslam::report::write_model(&path, &model).unwrap();
+    let back = spcoslam::report::read_model(&path).unwrap();
+    assert_eq!(back, model);
+    let (ok, err) = spcoslam("ask --model model.json toireniiqte", tmp.path());
+    assert!(ok, "{err}");
+}
+
+#[test]
+fn models_whose_parameters_or_counts_cannot_be_are_refused_by_field() {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("model.json");
+    type Edit = dyn Fn(&mut spcoslam::report::ModelFile);
+    let refused = |edit: &Edit| {
+        let mut model = small_model();
+        edit(&mut model);
+        spcoslam::report::write_model(&path, &model).unwrap();
+        spcoslam::report::read_model(&path).unwrap_err().to_string()
+    };
+    let cases: [(&Edit, &str); 9] = [
+        (
+            &|m| m.params.alpha = 0.0,
+            "params.alpha: must be positive, got 0",
+        ),
+        (
+            &|m| m.params.beta = -0.2,
+            "params.beta: must be positive, got -0.2",
+        ),
+        (
+            &|m| m.params.niw.nu = 1.0,
+            "params.niw.nu: must exceed d − 1 = 1, got 1",
+        ),
+        (
+            &|m| m.params.niw.kappa = 0.0,
+            "params.niw.kappa: must be positive, got 0",
+        ),
+        (
+            &|m| m.params.niw.scale = [[1.0, 2.0], [2.0, 1.0]],
+            "params.niw.scale[1][1]: V0 must be positive definite, got 1",
+        ),
+        (
+            &|m| m.concepts[0].n = 3,
+            "concepts[0].n: 3 events, but 2 assignments name concept 0",
+        ),
+        (
+            &|m| m.concepts[0].positions = vec![(0, 1), (1, 1)],
+            "concepts[0].positions: are not the assignments' position distributions",
+        ),
+        (
+            &|m| m.positions[1].n = 1,
+            "positions[1].n: 1 positions, but 0 assignments",
+        ),
+        (
+            &|m| m.positions[0].scatter = [[0.0, 0.0], [0.0, 0.0]],
+            "positions[0].scatter: scatter is not the Σ x xᵀ",
+        ),
+    ];
+    for (edit, needle) in cases {
+        let e = refused(edit);
+        assert!(
+            e.starts_with(&format!("{}: ", path.display())) && e.contains(needle),
+            "{e}"
+        );
+    }
+    let e = refused(&|m| {
+        let mut other = m.concepts[0].clone();
+        other.image = vec![1, 1, 1];
+        m.concepts.push(other);
+        m.assignments.extend([(1, 0), (1, 0)]);
+        m.positions[0].add([1.0, 2.0]);
+        m.positions[0].add([1.5, 2.5]);
+    });
+    assert!(
+        e.contains("concepts[1].image: 3 dimensions; concepts[0] has 2"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -114,12 +114,9 @@ pub fn log_update(
     let strips: Vec<Vec<(f32, f32)>> = e
         .positions
         .iter()
-        .filter(|p| p.covariance.iter().flatten().all(|v| v.is_finite()))
-        .map(|p| {
-            ellipse(p.mean, p.covariance, 48)
-                .into_iter()
-                .map(|[x, y]| (x as f32, y as f32))
-                .collect()
+        .filter_map(|p| {
+            let points = ellipse(p.mean, p.covariance?, 48).into_iter();
+            Some(points.map(|[x, y]| (x as f32, y as f32)).collect())
         })
         .collect();
     rec.log(

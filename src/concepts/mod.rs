@@ -6,6 +6,7 @@
 pub mod crp;
 pub mod multinomial;
 pub mod niw;
+mod params;
 mod recognize;
 mod state;
 pub mod student_t;

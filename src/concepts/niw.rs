@@ -88,10 +88,12 @@ pub struct NiwPosterior {
 
 impl NiwPosterior {
     /// The posterior mean of the covariance, `V_k / (ν_k − d − 1)` (d = 2): Σ_k of Θ.
-    pub fn covariance_mean(&self) -> [[f64; 2]; 2] {
+    /// `None` where it does not exist, `ν_k ≤ d + 1` (with the paper's ν0 = 3, a
+    /// distribution without events).
+    pub fn covariance_mean(&self) -> Option<[[f64; 2]; 2]> {
         let f = 1.0 / (self.nu - D - 1.0);
         let v = self.scale;
-        [[v[0][0] * f, v[0][1] * f], [v[1][0] * f, v[1][1] * f]]
+        (self.nu > D + 1.0).then(|| [[v[0][0] * f, v[0][1] * f], [v[1][0] * f, v[1][1] * f]])
     }
 }
 

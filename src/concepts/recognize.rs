@@ -178,7 +178,7 @@ pub fn recognize_place<R: Rng + ?Sized>(
         .iter()
         .map(|s| {
             let p = params.niw.posterior(s);
-            Gaussian::new(p.mean, p.covariance_mean())
+            Gaussian::new(p.mean, p.covariance_mean()?)
         })
         .collect();
     // ln ψ_lk.

@@ -84,10 +84,12 @@ pub fn render_concepts(
     };
     for (k, p) in estimates.positions.iter().enumerate() {
         // A distribution no concept uses any more (its events were moved) is not drawn.
-        let Some(l) = owner(k) else { continue };
+        let (Some(l), Some(covariance)) = (owner(k), p.covariance) else {
+            continue;
+        };
         let l = Some(l);
         let colour = l.map_or(TEXT, concept_colour);
-        let points: Vec<[f64; 2]> = ellipse(p.mean, p.covariance, 72)
+        let points: Vec<[f64; 2]> = ellipse(p.mean, covariance, 72)
             .into_iter()
             .map(|q| view.px(q))
             .collect();
@@ -136,7 +138,7 @@ mod tests {
             positions: vec![PositionEstimate {
                 events: 3,
                 mean: [5.0, 3.0],
-                covariance: [[0.25, 0.0], [0.0, 0.09]],
+                covariance: Some([[0.25, 0.0], [0.0, 0.09]]),
             }],
             concepts: vec![
                 ConceptEstimate {

@@ -15,8 +15,10 @@ pub struct PositionEstimate {
     pub events: u32,
     /// μ_k: the NIW posterior mean m_k.
     pub mean: [f64; 2],
-    /// Σ_k: the inverse-Wishart posterior mean `V_k / (ν_k − 3)`.
-    pub covariance: [[f64; 2]; 2],
+    /// Σ_k: the inverse-Wishart posterior mean `V_k / (ν_k − 3)`; `None` (null) for a
+    /// distribution left without events (its events were moved), whose `ν_k` = ν0 = 3
+    /// gives it no mean.
+    pub covariance: Option<[[f64; 2]; 2]>,
 }
 
 /// One concept.
@@ -138,6 +140,7 @@ mod tests {
         // m_k = (Σx + κ0 m0) / (n + κ0) with m0 = 0.
         let k = &e.positions[0];
         assert!((k.mean[0] - 4.0 / (2.0 + p.niw.kappa)).abs() < 1e-12);
-        assert!(k.covariance[0][0] > 0.0 && k.covariance[1][1] > 0.0);
+        let c = k.covariance.unwrap();
+        assert!(c[0][0] > 0.0 && c[1][1] > 0.0);
     }
 }

@@ -202,6 +202,10 @@ impl ModelFile {
             field,
             message,
         };
+        self.params.validate().map_err(|e| {
+            let message = format!("{}, got {}", e.reason, e.value);
+            invalid(format!("params.{}", e.name), message)
+        })?;
         for (i, (w, _)) in self.lexicon.iter().enumerate() {
             parse_romaji(w).map_err(|e| invalid(format!("lexicon[{i}]"), e.to_string()))?;
         }
@@ -230,8 +234,71 @@ impl ModelFile {
                 "refers to a missing concept or position".into(),
             ));
         }
+        self.check_counts()
+            .map_err(|(field, message)| invalid(field, message))
+    }
+
+    /// Whether the concepts' and position distributions' counts are those of the
+    /// assignments, every concept's image histogram has one length, and the position
+    /// statistics are finite: `Err((field, message))` otherwise.
+    fn check_counts(&self) -> Result<(), (String, String)> {
+        let mut per_concept = vec![DetHashMap::<usize, u32>::default(); self.concepts.len()];
+        let mut per_position = vec![0u32; self.positions.len()];
+        for &(l, k) in &self.assignments {
+            *per_concept[l].entry(k).or_default() += 1;
+            per_position[k] += 1;
+        }
+        let dimensions = self.concepts.first().map_or(0, |c| c.image.len());
+        for (l, (c, assigned)) in self.concepts.iter().zip(&per_concept).enumerate() {
+            let events: u32 = assigned.values().sum();
+            if c.n != events {
+                let message = format!("{} events, but {events} assignments name concept {l}", c.n);
+                return Err((format!("concepts[{l}].n"), message));
+            }
+            let listed: DetHashMap<usize, u32> = c.positions.iter().copied().collect();
+            if listed != *assigned || listed.len() != c.positions.len() {
+                let message = "are not the assignments' position distributions of this concept";
+                return Err((format!("concepts[{l}].positions"), message.into()));
+            }
+            if c.image.len() != dimensions {
+                let message = format!("{} dimensions; concepts[0] has {dimensions}", c.image.len());
+                return Err((format!("concepts[{l}].image"), message));
+            }
+        }
+        for (k, (p, &assigned)) in self.positions.iter().zip(&per_position).enumerate() {
+            if p.n != assigned {
+                let message = format!(
+                    "{} positions, but {assigned} assignments name distribution {k}",
+                    p.n
+                );
+                return Err((format!("positions[{k}].n"), message));
+            }
+            if !scatter_fits_sum(p) {
+                let message = "scatter is not the Σ x xᵀ of positions whose sum is sum";
+                return Err((format!("positions[{k}].scatter"), message.into()));
+            }
+        }
         Ok(())
     }
+}
+
+/// Whether `stats` could be the statistics of `n` real positions: finite, and the
+/// scatter about their mean, `Σ x xᵀ − s sᵀ / n`, positive semi-definite (to rounding);
+/// without positions, zero.
+fn scatter_fits_sum(stats: &PositionStats) -> bool {
+    let [[a, b], [c, d]] = stats.scatter;
+    let [sx, sy] = stats.sum;
+    if ![a, b, c, d, sx, sy].iter().all(|v| v.is_finite()) || b != c {
+        return false;
+    }
+    if stats.n == 0 {
+        return [a, b, d, sx, sy].iter().all(|&v| v == 0.0);
+    }
+    let n = f64::from(stats.n);
+    let (xx, xy, yy) = (a - sx * sx / n, b - sx * sy / n, d - sy * sy / n);
+    let scale = a.abs().max(d.abs()).max(1.0);
+    let tolerance = 1e-9 * scale;
+    xx >= -tolerance && yy >= -tolerance && xx * yy - xy * xy >= -tolerance * scale
 }
 
 /// Writes `model` to `path` atomically.
@@ -249,7 +316,7 @@ pub fn read_model(path: &Path) -> Result<ModelFile, ModelError> {
         format_version: u32,
     }
     let v: Version = serde_json::from_str(&text)
-        .map_err(|e| FileError::parse(path, e.line(), "format_version", e.to_string()))?;
+        .map_err(|e| FileError::parse(path, e.line(), "model", e.to_string()))?;
     if v.format_version != MODEL_FORMAT_VERSION {
         return Err(ModelError::Version {
             path: path.display().to_string(),

@@ -201,10 +201,12 @@ pub fn load_session(dir: &Path) -> Result<Session, FileError> {
     check_version(&meta_path, &text)?;
     let meta: SessionMeta = serde_json::from_str(&text)
         .map_err(|e| FileError::parse(&meta_path, e.line(), "session", e.to_string()))?;
-    let records: Vec<ObservationRecord> = read_jsonl(&dir.join("observations.jsonl"))?;
+    let observations_path = dir.join("observations.jsonl");
+    let records: Vec<(usize, ObservationRecord)> = read_jsonl_lines(&observations_path)?;
+    check_observations(&observations_path, &meta, &records)?;
     let observations = records
         .into_iter()
-        .map(|r| {
+        .map(|(_, r)| {
             let teaching = match r.teaching {
                 None => None,
                 Some(t) => Some(Teaching {
@@ -226,12 +228,33 @@ pub fn load_session(dir: &Path) -> Result<Session, FileError> {
     let queries = (0..query_truth.len())
         .map(|k| read_fst(&dir.join(query_file(k, query_truth.len()))))
         .collect::<Result<Vec<_>, _>>()?;
-    let events: Vec<TruthEvent> = read_jsonl(&dir.join("truth/teaching.jsonl"))?;
+    let events_path = dir.join("truth/teaching.jsonl");
+    let events: Vec<(usize, TruthEvent)> = read_jsonl_lines(&events_path)?;
+    check_count(
+        &events_path,
+        end_line(&events),
+        "teaching events",
+        events.len(),
+        meta.steps,
+    )?;
     let poses_path = dir.join("truth/poses.tum");
-    let poses = tum::parse_trajectory(&poses_path, &read_text(&poses_path)?)?
+    let poses_text = read_text(&poses_path)?;
+    let poses: Vec<Pose2> = tum::parse_trajectory(&poses_path, &poses_text)?
         .into_iter()
         .map(|(_, p)| p)
         .collect();
+    let lines = poses_text.lines().count().max(1);
+    check_count(&poses_path, lines, "poses", poses.len(), meta.frames)?;
+    let utterances_path = dir.join("truth/utterances.jsonl");
+    let utterances: Vec<(usize, UtteranceTruth)> = read_jsonl_lines(&utterances_path)?;
+    let end = end_line(&utterances);
+    check_count(
+        &utterances_path,
+        end,
+        "utterances",
+        utterances.len(),
+        meta.steps,
+    )?;
     let pgm_path = dir.join("truth/map.pgm");
     let pgm = std::fs::read(&pgm_path).map_err(|e| FileError::io(&pgm_path, e))?;
     let raster = map_server::parse(&pgm_path, &pgm, &read_text(&dir.join("truth/map.yaml"))?)?;
@@ -253,22 +276,101 @@ pub fn load_session(dir: &Path) -> Result<Session, FileError> {
         queries,
         truth: GroundTruth {
             poses,
-            events,
+            events: events.into_iter().map(|(_, e)| e).collect(),
             map,
-            utterances: read_jsonl(&dir.join("truth/utterances.jsonl"))?,
+            utterances: utterances.into_iter().map(|(_, u)| u).collect(),
             queries: query_truth,
         },
         sources,
     })
 }
 
+/// Fails unless the observation records agree with `session.json` (`meta`): one per
+/// frame, numbered in order, every scan of the lidar's beam count, the teaching steps
+/// 1, 2, … `meta.steps` in order, every image of the vision's dimensions. A session
+/// edited by hand or cut short is refused, naming the line, rather than learned from.
+fn check_observations(
+    path: &Path,
+    meta: &SessionMeta,
+    records: &[(usize, ObservationRecord)],
+) -> Result<(), FileError> {
+    let mut steps = 0;
+    for (k, (line, r)) in records.iter().enumerate() {
+        let bad = |field: &str, message: String| Err(FileError::parse(path, *line, field, message));
+        if r.frame != k {
+            return bad(
+                "frame",
+                format!("frame {} where frame {k} was due", r.frame),
+            );
+        }
+        if r.ranges.len() != meta.lidar.beams {
+            let message = format!(
+                "{} ranges; session.json says lidar.beams = {}",
+                r.ranges.len(),
+                meta.lidar.beams
+            );
+            return bad("ranges", message);
+        }
+        if let Some(t) = &r.teaching {
+            steps += 1;
+            if t.step != steps {
+                return bad(
+                    "teaching.step",
+                    format!("step {} where step {steps} was due", t.step),
+                );
+            }
+            if t.image.len() != meta.vision.dimensions {
+                let message = format!(
+                    "{} image dimensions; session.json says vision.dimensions = {}",
+                    t.image.len(),
+                    meta.vision.dimensions
+                );
+                return bad("teaching.image", message);
+            }
+        }
+    }
+    let end = end_line(records);
+    check_count(path, end, "frames", records.len(), meta.frames)?;
+    check_count(path, end, "teaching steps", steps, meta.steps)
+}
+
+/// Fails unless `path`, which ends at line `end`, holds as many `what` (`found`) as
+/// `session.json` declares.
+fn check_count(
+    path: &Path,
+    end: usize,
+    what: &str,
+    found: usize,
+    declared: usize,
+) -> Result<(), FileError> {
+    if found == declared {
+        return Ok(());
+    }
+    let message = format!("{found} {what}; session.json declares {declared}");
+    Err(FileError::parse(path, end, what, message))
+}
+
+/// The line of the last of `records` (1 if there are none).
+fn end_line<T>(records: &[(usize, T)]) -> usize {
+    records.last().map_or(1, |(line, _)| *line)
+}
+
 fn read_jsonl<T: DeserializeOwned>(path: &Path) -> Result<Vec<T>, FileError> {
+    Ok(read_jsonl_lines(path)?
+        .into_iter()
+        .map(|(_, r)| r)
+        .collect())
+}
+
+/// The records of a JSON-lines file with their line numbers (blank lines skipped).
+fn read_jsonl_lines<T: DeserializeOwned>(path: &Path) -> Result<Vec<(usize, T)>, FileError> {
     read_text(path)?
         .lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty())
         .map(|(k, l)| {
             serde_json::from_str(l)
+                .map(|r| (k + 1, r))
                 .map_err(|e| FileError::parse(path, k + 1, "record", e.to_string()))
         })
         .collect()

@@ -3,9 +3,10 @@
 use super::map::OccupancyMap;
 use super::matcher::{fit_proposal, BeamModel, Likelihood, PoseGaussian};
 use super::motion::{motion_log_prior, sample_motion_model};
-use super::params::{ParamError, SlamParams};
+use super::params::SlamParams;
 use super::resample::{effective_sample_size, normalized_weights, systematic_resample};
 use super::scan::{BeamTable, PreparedScan};
+use crate::config::ParamError;
 use crate::io::carmen::LaserGeometry;
 use crate::math::Pose2;
 use crate::rng::{stream, Channel};

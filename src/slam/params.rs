@@ -1,5 +1,6 @@
 //! Parameters of the SLAM filter, with gmapping's defaults where it has one.
 
+use crate::config::{ParamCheck, ParamError};
 use crate::math::MotionNoise;
 use serde::{Deserialize, Serialize};
 
@@ -68,21 +69,10 @@ impl Default for SlamParams {
     }
 }
 
-/// A parameter that cannot work.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("slam parameter `{name}` = {value}: {reason}")]
-pub struct ParamError {
-    /// The parameter.
-    pub name: &'static str,
-    /// Its value.
-    pub value: f64,
-    /// Why it is refused.
-    pub reason: &'static str,
-}
-
 impl SlamParams {
     /// Checks every parameter.
     pub fn validate(&self) -> Result<(), ParamError> {
+        let check = ParamCheck("slam");
         let positive = [
             ("resolution", self.resolution),
             ("usable_range", self.usable_range),
@@ -95,28 +85,11 @@ impl SlamParams {
             ("proposal_step[1]", self.proposal_step[1]),
         ];
         for (name, value) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(ParamError {
-                    name,
-                    value,
-                    reason: "must be positive",
-                });
-            }
+            check.positive(name, value)?;
         }
-        if self.particles == 0 {
-            return Err(ParamError {
-                name: "particles",
-                value: 0.0,
-                reason: "at least one particle is needed",
-            });
-        }
-        if self.beam_stride == 0 {
-            return Err(ParamError {
-                name: "beam_stride",
-                value: 0.0,
-                reason: "must be at least 1",
-            });
-        }
+        let particles = "at least one particle is needed";
+        check.at_least_one("particles", self.particles, particles)?;
+        check.at_least_one("beam_stride", self.beam_stride, "must be at least 1")?;
         let fractions = [
             ("resample_threshold", self.resample_threshold),
             ("random_weight", self.random_weight),
@@ -124,26 +97,9 @@ impl SlamParams {
             ("min_matched", self.min_matched),
         ];
         for (name, value) in fractions {
-            if !(0.0..=1.0).contains(&value) {
-                return Err(ParamError {
-                    name,
-                    value,
-                    reason: "must be in [0, 1]",
-                });
-            }
+            check.fraction(name, value)?;
         }
-        for (name, value) in [
-            ("linear_update", self.linear_update),
-            ("angular_update", self.angular_update),
-        ] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(ParamError {
-                    name,
-                    value,
-                    reason: "must be zero or positive",
-                });
-            }
-        }
-        Ok(())
+        check.non_negative("linear_update", self.linear_update)?;
+        check.non_negative("angular_update", self.angular_update)
     }
 }
