@@ -406,6 +406,47 @@ fn the_command_line_reports_errors_without_panicking() {
     assert!(ok, "{err}");
     let png = std::fs::read(cwd.join("w.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
+
+    // Counts that must be at least 1 are refused by name before anything runs
+    // (`--max-len 0` used to panic in the segmenter).
+    std::fs::write(cwd.join("corpus.txt"), "a b\nc\n").unwrap();
+    for args in [
+        "segment --text corpus.txt --max-len 0",
+        "sweep --scenario scenario.toml --trials 0",
+        "sweep --scenario scenario.toml --parallel 0",
+        "run --scenario scenario.toml --memory 0",
+        "run --scenario scenario.toml --lexicon-search 0",
+    ] {
+        let (ok, err) = spcoslam(args, cwd);
+        let option = args.split_whitespace().rev().nth(1).unwrap();
+        assert!(!ok && !err.contains("panicked"), "{args}: {err}");
+        assert!(
+            err.contains(&format!("'0' for '{option} ")) && err.contains("must be at least 1"),
+            "{err}"
+        );
+    }
+    // And reals that must be positive (`--max-range nan` used to run, every update a
+    // fallback to odometry).
+    for (args, value) in [
+        (
+            "slam --log bad.clf --out o --max-range nan",
+            "'nan' for '--max-range ",
+        ),
+        (
+            "run --scenario scenario.toml --acoustic-scale 0",
+            "'0' for '--acoustic-scale ",
+        ),
+        (
+            "segment --text corpus.txt --anneal-from inf",
+            "'inf' for '--anneal-from ",
+        ),
+    ] {
+        let (ok, err) = spcoslam(args, cwd);
+        assert!(
+            !ok && err.contains(value) && err.contains("must be a positive number"),
+            "{args}: {err}"
+        );
+    }
 }
 
 #[test]

@@ -176,7 +176,7 @@ pub struct RelationsArgs {
     #[arg(long)]
     pub relations: PathBuf,
     /// Time-stamp tolerance when matching (s).
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = 1e-3, value_parser = super::positive)]
     pub tolerance: f64,
     /// Print JSON.
     #[arg(long)]

@@ -55,6 +55,24 @@ enum Command {
     Speech(speech::SpeechCommand),
 }
 
+/// Parses a count that must be at least 1 (clap `value_parser`).
+fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("must be at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// Parses a finite real number above zero (clap `value_parser`).
+fn positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        Ok(_) => Err("must be a positive number".into()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
 /// Parses arguments and runs; errors are printed with their causes.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();

@@ -26,20 +26,20 @@ pub struct ModelOptions {
     #[arg(long, default_value_t = 30)]
     pub particles: usize,
     /// Exponent of the lattices' acoustic probabilities in word segmentation.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = super::positive)]
     pub acoustic_scale: f64,
     /// Utterances the word segmenter rejuvenates at each step (fixed lag).
     #[arg(long, default_value_t = 10)]
     pub lag: usize,
     /// Methods that forget (A+): the latest events per concept whose words and image
     /// features count.
-    #[arg(long, default_value_t = spcoslam::engine::DEFAULT_MEMORY)]
+    #[arg(long, default_value_t = spcoslam::engine::DEFAULT_MEMORY, value_parser = super::at_least_one)]
     pub memory: usize,
     /// Methods with the LM update ((A), A-no-images, A+): segment each utterance once
     /// for all particles, by the most probable of this many chains (as `segment
     /// --session` does: LAG 50, β = 2, 5-step burn-in, but 2 sweeps per step; --lag is
     /// then unused), instead of one segmenter per particle.
-    #[arg(long)]
+    #[arg(long, value_parser = super::at_least_one)]
     pub lexicon_search: Option<usize>,
     /// A TOML file of SLAM filter parameters, as `slam --params` takes (any field of
     /// `SlamParams`; the others keep their defaults), e.g. the motion noise of a robot

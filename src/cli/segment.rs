@@ -31,7 +31,7 @@ pub struct SegmentArgs {
     pub chains: Option<u64>,
     /// Session mode: inverse temperature of the sampler (above 1: sharpened, a search
     /// for the most probable segmentation).
-    #[arg(long, default_value_t = OnlineOptions::session_search().inverse_temperature)]
+    #[arg(long, default_value_t = OnlineOptions::session_search().inverse_temperature, value_parser = super::positive)]
     pub beta: f64,
     /// Session mode: steps during which the hyperparameters stay at their initial
     /// values.
@@ -45,7 +45,7 @@ pub struct SegmentArgs {
     #[arg(long, default_value_t = OnlineOptions::session_search().sweeps)]
     pub sweeps: usize,
     /// Session mode: exponent of the lattices' acoustic probabilities.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = super::positive)]
     pub acoustic_scale: f64,
     /// Session mode: segment only each lattice's acoustic 1-best path, i.e. recognition
     /// without the learned language model.
@@ -62,7 +62,7 @@ pub struct SegmentArgs {
     #[arg(long, default_value_t = SegmentOptions::default().rejuvenation)]
     pub rejuvenation: usize,
     /// Longest word, in characters.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = super::at_least_one)]
     pub max_len: usize,
     /// Order of the character (spelling) model: 2 or 3 [default: 2 for text (on br-phono,
     /// single chains without rejuvenation, mean token F 0.756 over seeds 1–8; with 3,
@@ -83,7 +83,7 @@ pub struct SegmentArgs {
     pub anneal: usize,
     /// Inverse temperature of the first sweep (above 1: sharpened; on br-phono 4 gave
     /// the best token F, a hot start at 0.5 the worst).
-    #[arg(long, default_value_t = SegmentOptions::default().anneal_from)]
+    #[arg(long, default_value_t = SegmentOptions::default().anneal_from, value_parser = super::positive)]
     pub anneal_from: f64,
     /// Text mode: write the final segmentation here, one utterance per line. Session
     /// mode: write the per-step scores here (CSV).

@@ -43,7 +43,7 @@ pub struct SlamArgs {
     #[arg(long, default_value_t = 180.0)]
     pub fov_deg: f64,
     /// Maximum range of FLASER scans (m): readings at or above it are "no return".
-    #[arg(long, default_value_t = 80.0)]
+    #[arg(long, default_value_t = 80.0, value_parser = super::positive)]
     pub max_range: f64,
     /// A TOML file of filter parameters (any field of `SlamParams`; others keep their
     /// defaults). --particles and --resolution override it.

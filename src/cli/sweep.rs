@@ -25,7 +25,7 @@ pub struct SweepArgs {
     #[arg(long, value_delimiter = ',')]
     pub scenario: Vec<PathBuf>,
     /// Trials: trial j uses seed (scenario seed + j) for the session and the learners.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = super::at_least_one)]
     pub trials: usize,
     /// Methods, comma-separated, or `all`.
     #[arg(long, default_value = "all")]
@@ -36,7 +36,7 @@ pub struct SweepArgs {
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<(usize, usize)>,
     /// Trials run at once (each also uses every core for its particles).
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = super::at_least_one)]
     pub parallel: usize,
     #[command(flatten)]
     pub output: OutputArgs,
