@@ -36,7 +36,7 @@ fn ok(cmd: &mut Command) -> String {
 fn two_shards_merge_into_the_table_of_one_sweep() {
     let tmp = tempfile::tempdir().unwrap();
     let s = scenario(tmp.path());
-    let sweep = |out: &str, shard: Option<&str>| {
+    let sweep_with = |out: &str, shard: Option<&str>, more: &[&str]| {
         let mut c = bin();
         c.args([
             "sweep",
@@ -50,11 +50,20 @@ fn two_shards_merge_into_the_table_of_one_sweep() {
         ])
         .arg(&s)
         .arg("--out")
-        .arg(tmp.path().join(out));
+        .arg(tmp.path().join(out))
+        .args(more);
         if let Some(sh) = shard {
             c.args(["--shard", sh]);
         }
-        ok(&mut c);
+        c.output().unwrap()
+    };
+    let sweep = |out: &str, shard: Option<&str>| {
+        let out = sweep_with(out, shard, &[]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     };
     sweep("whole", None);
     sweep("a", Some("1/2"));
@@ -83,16 +92,34 @@ fn two_shards_merge_into_the_table_of_one_sweep() {
     assert!(png::Decoder::new(std::io::Cursor::new(png))
         .read_info()
         .is_ok());
+    let merge = |a: &str, b: &str, out: &str| {
+        let (a, b, out) = (tmp.path().join(a), tmp.path().join(b), tmp.path().join(out));
+        bin()
+            .arg("merge")
+            .arg(a)
+            .arg(b)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap()
+    };
     // Merging a shard twice is refused.
-    let twice = bin()
-        .arg("merge")
-        .arg(tmp.path().join("a"))
-        .arg(tmp.path().join("whole"))
-        .arg("--out")
-        .arg(tmp.path().join("bad"))
-        .output()
-        .unwrap();
-    assert!(!twice.status.success());
+    assert!(!merge("a", "whole", "bad").status.success());
+
+    // Each trial records its setup; a shard run otherwise (here another lag) is
+    // refused by merge, naming the difference, and so is a sweep into a directory
+    // whose kept trials were run otherwise.
+    let other = sweep_with("c", Some("2/2"), &["--lag", "4"]);
+    assert!(other.status.success());
+    let mixed = merge("a", "c", "mixed");
+    let err = String::from_utf8_lossy(&mixed.stderr);
+    let says = "run with lag = 4, not 10 as";
+    assert!(!mixed.status.success() && err.contains(says), "{err}");
+    assert!(!tmp.path().join("mixed/table.txt").exists());
+    let kept = sweep_with("a", Some("1/2"), &["--acoustic-scale", "2"]);
+    let err = String::from_utf8_lossy(&kept.stderr);
+    let says = "kept trial was run with acoustic_scale = 1, not 2 as now";
+    assert!(!kept.status.success() && err.contains(says), "{err}");
 }
 
 #[test]

@@ -50,6 +50,23 @@ pub struct ModelOptions {
 }
 
 impl ModelOptions {
+    /// The settings that shape what is learned, as `(name, value)`: these options but
+    /// the file name, then every SLAM parameter of `slam` (`slam.motion.srr`, …).
+    pub fn settings(&self, slam: &SlamParams) -> Vec<(String, String)> {
+        let search = self.lexicon_search.map_or("none".into(), |n| n.to_string());
+        let mut settings = vec![
+            (
+                "acoustic_scale".to_string(),
+                self.acoustic_scale.to_string(),
+            ),
+            ("lag".into(), self.lag.to_string()),
+            ("memory".into(), self.memory.to_string()),
+            ("lexicon_search".into(), search),
+        ];
+        flatten("slam", &serde_json::json!(slam), &mut settings);
+        settings
+    }
+
     /// The SLAM filter's parameters, checked: `--slam-params` (or the defaults) with
     /// `--particles`.
     pub fn slam(&self) -> Result<SlamParams> {
@@ -423,4 +440,16 @@ fn learn_all(
         html_report(session, &reports).as_bytes(),
     )?;
     Ok(cards)
+}
+
+/// The leaves of `value` as `(prefix.key.key…, value)`.
+fn flatten(prefix: &str, value: &serde_json::Value, out: &mut Vec<(String, String)>) {
+    match value {
+        serde_json::Value::Object(fields) => {
+            for (key, v) in fields {
+                flatten(&format!("{prefix}.{key}"), v, out);
+            }
+        }
+        leaf => out.push((prefix.to_string(), leaf.to_string())),
+    }
 }

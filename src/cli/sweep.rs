@@ -11,7 +11,7 @@ use clap::Args;
 use rayon::prelude::*;
 use spcoslam::io::{read_text, write_atomic};
 use spcoslam::render::render_curves;
-use spcoslam::report::{sweep_curves, sweep_curves_csv, sweep_table, TrialResult};
+use spcoslam::report::{sweep_curves, sweep_curves_csv, sweep_table, SweepSetup, TrialResult};
 use spcoslam::sim::{simulate, Scenario};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -107,6 +107,15 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
     std::fs::create_dir_all(&trials_dir)
         .with_context(|| format!("creating {}", trials_dir.display()))?;
     write_slam_params(&slam, &out)?;
+    let setup = SweepSetup {
+        scenario: scenario.name.clone(),
+        sources: SweepSetup::digest(&[scenario.world_source.text(), scenario.source.text()]),
+        seed: scenario.seed,
+        trials: args.trials,
+        methods: methods.iter().map(|m| m.name().to_string()).collect(),
+        settings: args.model.settings(&slam),
+        generator: format!("spcoslam {}", env!("CARGO_PKG_VERSION")),
+    };
     let (shard, shards) = args.shard.unwrap_or((1, 1));
     let mine: Vec<usize> = (0..args.trials)
         .filter(|j| j % shards == shard - 1)
@@ -129,6 +138,13 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
         mine.par_iter().try_for_each(|&j| -> Result<()> {
             let path = trials_dir.join(format!("trial-{j:03}.json"));
             if path.exists() && !args.output.force {
+                let kept = read_trial(&path)?;
+                if let Some(difference) = setup_difference(Some(&setup), kept.setup.as_ref()) {
+                    bail!(
+                        "{}: this kept trial was run with {difference} as now; --force runs it again",
+                        path.display()
+                    );
+                }
                 eprintln!("trial {j}: kept {}", path.display());
                 return Ok(());
             }
@@ -152,6 +168,7 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
             let trial = TrialResult {
                 trial: j,
                 seed,
+                setup: Some(setup.clone()),
                 methods: results,
             };
             write_atomic(&path, serde_json::to_string(&trial)?.as_bytes())?;
@@ -179,10 +196,12 @@ pub fn run_merge(args: &MergeArgs) -> Result<()> {
     Ok(())
 }
 
-/// Every `trials/trial-*.json` under `dirs`, by trial index (a trial found twice is an
-/// error: two sweeps ran the same seed).
+/// Every `trials/trial-*.json` under `dirs`, by trial index. A trial found twice is an
+/// error (two sweeps ran the same seed), and so are trials of different setups
+/// ([`SweepSetup`]: another scenario, methods or settings), which one table cannot hold.
 fn read_trials(dirs: &[PathBuf]) -> Result<Vec<TrialResult>> {
     let mut trials: Vec<TrialResult> = Vec::new();
+    let mut first: Option<(PathBuf, Option<SweepSetup>)> = None;
     for dir in dirs {
         let folder = dir.join("trials");
         let entries = std::fs::read_dir(&folder)
@@ -193,8 +212,15 @@ fn read_trials(dirs: &[PathBuf]) -> Result<Vec<TrialResult>> {
             .collect();
         paths.sort();
         for p in paths {
-            let t: TrialResult = serde_json::from_str(&read_text(&p)?)
-                .with_context(|| format!("{}: not a trial result", p.display()))?;
+            let t = read_trial(&p)?;
+            let (first_path, setup) = first.get_or_insert_with(|| (p.clone(), t.setup.clone()));
+            if let Some(difference) = setup_difference(setup.as_ref(), t.setup.as_ref()) {
+                bail!(
+                    "{}: run with {difference} as {}: trials of different setups cannot share a table",
+                    p.display(),
+                    first_path.display()
+                );
+            }
             if trials.iter().any(|u| u.trial == t.trial) {
                 bail!(
                     "{}: trial {} was already read from another directory",
@@ -207,6 +233,30 @@ fn read_trials(dirs: &[PathBuf]) -> Result<Vec<TrialResult>> {
     }
     trials.sort_by_key(|t| t.trial);
     Ok(trials)
+}
+
+/// One trial file.
+fn read_trial(path: &Path) -> Result<TrialResult> {
+    serde_json::from_str(&read_text(path)?)
+        .with_context(|| format!("{}: not a trial result", path.display()))
+}
+
+/// How the setup `b` of a trial differs from `a`: `field = b's value, not a's` (a trial
+/// file written before setups were recorded differs from one that records it).
+fn setup_difference(a: Option<&SweepSetup>, b: Option<&SweepSetup>) -> Option<String> {
+    let recorded = |s: Option<&SweepSetup>| {
+        if s.is_some() {
+            "recorded"
+        } else {
+            "unrecorded"
+        }
+    };
+    let (field, a, b) = match (a, b) {
+        (Some(a), Some(b)) => a.difference(b)?,
+        (None, None) => return None,
+        _ => ("setup".into(), recorded(a).into(), recorded(b).into()),
+    };
+    Some(format!("{field} = {b}, not {a}"))
 }
 
 fn write_aggregate(trials: &[TrialResult], out: &Path) -> Result<()> {

@@ -13,6 +13,7 @@ pub use model::{
     read_model, write_model, ConceptEntry, ModelError, ModelFile, MODEL_FORMAT_VERSION,
 };
 pub use sweep::{
-    sweep_curves, sweep_curves_csv, sweep_table, Curve, CurvePoint, TrialResult, CURVE_METRICS,
+    sweep_curves, sweep_curves_csv, sweep_table, Curve, CurvePoint, SweepSetup, TrialResult,
+    CURVE_METRICS,
 };
 pub use tables::{missed_query, scorecard_table, steps_csv};

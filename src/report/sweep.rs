@@ -13,8 +13,76 @@ pub struct TrialResult {
     pub trial: usize,
     /// The seed of its session and learners.
     pub seed: u64,
+    /// What it was run with (`None` in trial files written before it was recorded).
+    #[serde(default)]
+    pub setup: Option<SweepSetup>,
     /// Per method, its scorecard and per-step scores.
     pub methods: Vec<(Scorecard, Vec<StepScores>)>,
+}
+
+/// What the trials of a sweep were run with. One table holds the trials of one setup:
+/// shards merged, or trials kept from an earlier run into the same directory, must
+/// agree on every field.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepSetup {
+    /// The scenario's name.
+    pub scenario: String,
+    /// A digest of the scenario's and its world's file texts
+    /// ([`SweepSetup::digest`]).
+    pub sources: String,
+    /// The seed of trial 0 (trial j uses this + j).
+    pub seed: u64,
+    /// Trials in the whole sweep (of all shards).
+    pub trials: usize,
+    /// The methods, in order.
+    pub methods: Vec<String>,
+    /// The learner's settings and the SLAM filter's parameters, as `name = value`.
+    pub settings: Vec<(String, String)>,
+    /// The program that ran it (`spcoslam x.y.z`).
+    pub generator: String,
+}
+
+impl SweepSetup {
+    /// A digest of `texts` (hex of [`crate::det::MixHasher`], which is ours and so
+    /// the same on every machine and toolchain).
+    pub fn digest(texts: &[&str]) -> String {
+        use std::hash::Hasher as _;
+        let mut h = crate::det::MixHasher::default();
+        for text in texts {
+            h.write(text.as_bytes());
+            h.write_usize(text.len());
+        }
+        format!("{:016x}", h.finish())
+    }
+
+    /// Every field as `(name, value)`, the settings last.
+    fn fields(&self) -> Vec<(String, String)> {
+        let mut fields: Vec<(String, String)> = [
+            ("scenario", self.scenario.clone()),
+            ("scenario files", self.sources.clone()),
+            ("seed", self.seed.to_string()),
+            ("trials", self.trials.to_string()),
+            ("methods", self.methods.join(",")),
+            ("program", self.generator.clone()),
+        ]
+        .map(|(name, value)| (name.to_string(), value))
+        .into();
+        fields.extend(self.settings.iter().cloned());
+        fields
+    }
+
+    /// The first field in which `other` differs from `self`: `(field, self's value,
+    /// other's)`; `None` if they agree.
+    pub fn difference(&self, other: &Self) -> Option<(String, String, String)> {
+        let (mine, theirs) = (self.fields(), other.fields());
+        let value = |fields: &[(String, String)], name: &str| {
+            let found = fields.iter().find(|(n, _)| n == name);
+            found.map_or_else(|| "(none)".to_string(), |(_, v)| v.clone())
+        };
+        let differs = |name: &&String| value(&mine, name) != value(&theirs, name);
+        let name = mine.iter().chain(&theirs).map(|(n, _)| n).find(differs)?;
+        Some((name.clone(), value(&mine, name), value(&theirs, name)))
+    }
 }
 
 /// Mean and sample standard deviation.
