@@ -209,6 +209,31 @@ fn a_scenario_sets_a_places_scene_category() {
 }
 
 #[test]
+fn walls_and_boxes_outside_the_bounds_or_at_no_angle_are_rejected() {
+    let long = WORLD.replace("to = [5.0, 4.0]", "to = [50.0, 4.0]");
+    expect_error(
+        &long,
+        SCENARIO,
+        "world.toml:7:6: walls[0].to:",
+        "[50.0, 4.0] lies outside the bounds [0.0, 0.0] to [10.0, 6.0]",
+    );
+    let with_box =
+        |keys: &str| WORLD.replace("[[walls]]", &format!("[[boxes]]\n{keys}\n[[walls]]"));
+    expect_error(
+        &with_box("center = [18.0, 5.5]\nsize = [0.5, 0.5]"),
+        SCENARIO,
+        "world.toml:6:10: boxes[0].center:",
+        "lies outside the bounds",
+    );
+    expect_error(
+        &with_box("center = [8.0, 5.5]\nsize = [0.5, 0.5]\nangle_deg = inf"),
+        SCENARIO,
+        "world.toml:8:13: boxes[0].angle_deg:",
+        "must be a finite number",
+    );
+}
+
+#[test]
 fn inconsistent_places_are_rejected() {
     let overlapping = WORLD.replace("center = [8.0, 3.0]", "center = [2.5, 3.0]");
     expect_error(

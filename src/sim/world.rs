@@ -184,13 +184,18 @@ impl World {
                     "a wall needs distinct `from` and `to`",
                 ));
             }
+            for (key, end) in [("from", w.from), ("to", w.to)] {
+                self.check_inside(src, &format!("{field}.{key}"), end)?;
+            }
             let wall = Obstacle::wall(w.from, w.to, w.thickness);
             add(self, &field, &w.id, w.present, wall)?;
         }
         for (i, b) in boxes.iter().enumerate() {
             let field = format!("boxes[{i}]");
             check_finite(src, &format!("{field}.center"), &b.center)?;
+            self.check_inside(src, &format!("{field}.center"), b.center)?;
             check_positive(src, &format!("{field}.size"), b.size[0].min(b.size[1]))?;
+            check_finite(src, &format!("{field}.angle_deg"), &[b.angle_deg])?;
             let solid = Obstacle {
                 center: b.center,
                 half: [b.size[0] / 2.0, b.size[1] / 2.0],
@@ -199,6 +204,16 @@ impl World {
             add(self, &field, &b.id, b.present, solid)?;
         }
         self.check_free_space(src)
+    }
+
+    /// Fails unless the point `p` of `field` lies inside the bounds.
+    fn check_inside(&self, src: &SourceFile, field: &str, p: [f64; 2]) -> Result<(), ConfigError> {
+        if self.bounds.contains(p) {
+            return Ok(());
+        }
+        let [min, max] = [self.bounds.min, self.bounds.max];
+        let message = format!("{p:?} lies outside the bounds {min:?} to {max:?}");
+        Err(src.error(field, message))
     }
 
     /// Index of the wall or box with identifier `id`.
