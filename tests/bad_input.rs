@@ -184,6 +184,14 @@ fn unknown_place_ids_are_rejected() {
         "scenario.toml:5:8: rename[0].step:",
         "outside 1..=4",
     );
+    let rename = "[[rename]]\nstep = 2\nplace = \"a\"\nname = \"asoko\"\n";
+    let scenario = format!("{SCENARIO}{rename}{}", rename.replace("asoko", "doko"));
+    expect_error(
+        WORLD,
+        &scenario,
+        "scenario.toml:8:1: rename[1]:",
+        "rename[0] already renames `a` at step 2",
+    );
     let scenario = format!("{SCENARIO}[[category]]\nplace = \"c\"\ncategory = \"hall\"\n");
     expect_error(
         WORLD,

@@ -419,6 +419,16 @@ impl Scenario {
             }
             check_name(src, &format!("{field}.name"), &r.name)?;
             let place = place_index(src, &world, &format!("{field}.place"), &r.place)?;
+            let twice = |q: &Rename| q.place == place && q.step == r.step;
+            if let Some(earlier) = renames.iter().position(twice) {
+                return Err(src.error(
+                    &field,
+                    format!(
+                        "rename[{earlier}] already renames `{}` at step {}",
+                        r.place, r.step
+                    ),
+                ));
+            }
             renames.push(Rename {
                 step: r.step,
                 place,
