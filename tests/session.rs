@@ -277,3 +277,44 @@ fn renamed_places_are_taught_and_queried_by_their_new_names() {
     let kitchen = scenario.world.place_index("kitchen").unwrap();
     assert_eq!(session.truth.queries[kitchen].name, "kafe");
 }
+
+/// Issue guidance (output written atomically): a run stopped by Ctrl-C removes its
+/// staging directory and exits with 130, leaving nothing half-written behind.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_run_leaves_no_staging_behind() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_spcoslam"))
+        .args(["run", "--method", "A", "--quiet", "--out", "out"])
+        .current_dir(tmp.path())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // The staging directory appears once the session is simulated; learning it takes
+    // many seconds more, in which the signal arrives.
+    let staging = || {
+        std::fs::read_dir(tmp.path())
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .any(|e| e.file_name().to_string_lossy().starts_with(".out.partial-"))
+    };
+    let started = std::time::Instant::now();
+    while !staging() {
+        assert!(started.elapsed().as_secs() < 60, "no staging directory");
+        assert!(child.try_wait().unwrap().is_none(), "the run ended early");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    let left: Vec<_> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name())
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}

@@ -76,6 +76,14 @@ fn positive(s: &str) -> Result<f64, String> {
 /// Parses arguments and runs; errors are printed with their causes.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Stopped by Ctrl-C or a termination signal, a run leaves what it completed and
+    // takes its unfinished output (staging directories, temporary files) with it.
+    // Without the handler (it cannot be installed), they stay behind as hidden files.
+    let _ = ctrlc::set_handler(|| {
+        spcoslam::io::remove_unfinished();
+        eprintln!("\ninterrupted: unfinished output removed");
+        std::process::exit(130);
+    });
     let result = match cli.command {
         None => run::run(&run::RunArgs::default()),
         Some(Command::Run(args)) => run::run(&args),

@@ -1,11 +1,40 @@
 //! Writing files so that an interrupted run never leaves a half-written one: each file
 //! goes to a temporary name and is renamed into place; a whole output directory is built
-//! under a temporary name and renamed when complete.
+//! under a temporary name and renamed when complete. The temporary files and
+//! directories in use are listed, so that a run stopped by a signal can remove them
+//! ([`remove_unfinished`]) and leave only what it completed.
 
 use super::FileError;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
+
+/// Temporary files and staging directories of this process not yet renamed into place.
+static UNFINISHED: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn unfinished() -> MutexGuard<'static, Vec<PathBuf>> {
+    UNFINISHED
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+fn forget(path: &Path) {
+    unfinished().retain(|p| p != path);
+}
+
+/// Removes every temporary file and staging directory still in use, for a run that is
+/// being stopped (a signal handler's job: outputs being renamed into place finish
+/// first, and nothing can be written after this but through a new temporary).
+pub fn remove_unfinished() {
+    for path in unfinished().drain(..) {
+        let _ = if path.is_dir() {
+            fs::remove_dir_all(&path)
+        } else {
+            fs::remove_file(&path)
+        };
+    }
+}
 
 /// Writes `bytes` to `path` atomically (temporary file in the same directory, then rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
@@ -13,12 +42,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
         .file_name()
         .map_or("out".into(), |n| n.to_string_lossy().into_owned());
     let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    unfinished().push(tmp.clone());
     let result = (|| {
         let mut f = fs::File::create(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
+        let _renaming = unfinished();
         fs::rename(&tmp, path)
     })();
+    forget(&tmp);
     result.map_err(|e| {
         let _ = fs::remove_file(&tmp);
         FileError::io(path, e)
@@ -67,6 +99,7 @@ impl StagedDir {
         if staging.exists() {
             fs::remove_dir_all(&staging).map_err(|e| FileError::io(&staging, e))?;
         }
+        unfinished().push(staging.clone());
         fs::create_dir_all(&staging).map_err(|e| FileError::io(&staging, e))?;
         Ok(Self {
             target: target.to_path_buf(),
@@ -91,10 +124,12 @@ impl StagedDir {
 
     /// Moves the finished directory onto the target, replacing what was there.
     pub fn commit(mut self) -> Result<PathBuf, FileError> {
+        let mut list = unfinished();
         if self.target.exists() {
             fs::remove_dir_all(&self.target).map_err(|e| FileError::io(&self.target, e))?;
         }
         fs::rename(&self.staging, &self.target).map_err(|e| FileError::io(&self.target, e))?;
+        list.retain(|p| *p != self.staging);
         self.committed = true;
         Ok(self.target.clone())
     }
@@ -104,6 +139,7 @@ impl Drop for StagedDir {
     fn drop(&mut self) {
         if !self.committed {
             let _ = fs::remove_dir_all(&self.staging);
+            forget(&self.staging);
         }
     }
 }
