@@ -506,6 +506,36 @@ fn malformed_laser_logs_are_reported_by_line_or_skipped_when_lenient() {
         cwd,
     );
     assert!(!ok && err.contains("particles"), "{err}");
+    std::fs::write(
+        cwd.join("nan.clf"),
+        format!("{good}FLASER 4 1.0 nan 1.2 1.3 0 0 0 0 0 0 3.0 h 3.0\n"),
+    )
+    .unwrap();
+    let (ok, err) = spcoslam("slam --log nan.clf --out out3 --quiet", cwd);
+    assert!(
+        !ok && err.contains("nan.clf:3: range[1]: `NaN` is not a range"),
+        "{err}"
+    );
+}
+
+#[test]
+fn relations_that_match_no_pose_of_the_trajectory_are_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let cwd = dir.path();
+    std::fs::write(cwd.join("t.tum"), "1.0 0 0 0 0 0 0 1\n2.0 1 0 0 0 0 0 1\n").unwrap();
+    std::fs::write(cwd.join("r.txt"), "1.0 2.0 1 0 0 0 0 0\n").unwrap();
+    let (ok, err) = spcoslam("eval relations --trajectory t.tum --relations r.txt", cwd);
+    assert!(ok, "{err}");
+    std::fs::write(cwd.join("other.txt"), "5.0 6.0 1 0 0 0 0 0\n").unwrap();
+    let (ok, err) = spcoslam(
+        "eval relations --trajectory t.tum --relations other.txt",
+        cwd,
+    );
+    assert!(
+        !ok && err.contains("t.tum: none of the 1 relations of other.txt"),
+        "{err}"
+    );
+    assert!(err.contains("t = 1.000 … 2.000 s"), "{err}");
 }
 
 /// The small scenario simulated and written to `session/` in a fresh directory.

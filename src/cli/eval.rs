@@ -204,6 +204,19 @@ pub fn run(cmd: &EvalCommand) -> Result<()> {
     let trajectory = tum::parse_trajectory(&args.trajectory, &read_text(&args.trajectory)?)?;
     let relations = parse_relations(&args.relations, &read_text(&args.relations)?)?;
     let s = score_relations(&trajectory, &relations, args.tolerance);
+    if s.relations == 0 {
+        let span = match (trajectory.first(), trajectory.last()) {
+            (Some((a, _)), Some((b, _))) => format!("its poses span t = {a:.3} … {b:.3} s"),
+            _ => "it has no poses".into(),
+        };
+        bail!(
+            "{}: none of the {} relations of {} has both times among its poses within --tolerance {} s ({span}): a trajectory of another log?",
+            args.trajectory.display(),
+            s.unmatched,
+            args.relations.display(),
+            args.tolerance
+        );
+    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&s)?);
     } else {

@@ -27,14 +27,14 @@ pub fn parse_relations(path: &Path, text: &str) -> Result<Vec<Relation>, FileErr
             continue;
         }
         let mut f = Fields::new(path, k + 1, line);
-        let t1 = f.next("t1")?;
-        let t2 = f.next("t2")?;
-        let x = f.next("x")?;
-        let y = f.next("y")?;
-        let _z: f64 = f.next("z")?;
-        let _roll: f64 = f.next("roll")?;
-        let _pitch: f64 = f.next("pitch")?;
-        let yaw = f.next("yaw")?;
+        let t1 = f.real("t1")?;
+        let t2 = f.real("t2")?;
+        let x = f.real("x")?;
+        let y = f.real("y")?;
+        let _z: f64 = f.real("z")?;
+        let _roll: f64 = f.real("roll")?;
+        let _pitch: f64 = f.real("pitch")?;
+        let yaw = f.real("yaw")?;
         f.end()?;
         out.push(Relation {
             t1,

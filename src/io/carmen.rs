@@ -87,19 +87,29 @@ pub fn parse_log(path: &Path, text: &str) -> Result<Vec<Record>, FileError> {
 }
 
 fn pose(f: &mut Fields, name: &str) -> Result<Pose2, FileError> {
-    let x = f.next(&format!("{name}_x"))?;
-    let y = f.next(&format!("{name}_y"))?;
-    let theta = f.next(&format!("{name}_theta"))?;
+    let x = f.real(&format!("{name}_x"))?;
+    let y = f.real(&format!("{name}_y"))?;
+    let theta = f.real(&format!("{name}_theta"))?;
     Ok(Pose2::new(x, y, theta))
 }
 
 fn ranges(f: &mut Fields) -> Result<Vec<f32>, FileError> {
     let n: usize = f.next("num_readings")?;
-    (0..n).map(|i| f.next(&format!("range[{i}]"))).collect()
+    // A range may be infinite (no return), but not NaN.
+    (0..n)
+        .map(|i| {
+            let field = format!("range[{i}]");
+            let r: f32 = f.next(&field)?;
+            if r.is_nan() {
+                return Err(f.error(&field, "`NaN` is not a range"));
+            }
+            Ok(r)
+        })
+        .collect()
 }
 
 fn trailer(mut f: Fields) -> Result<f64, FileError> {
-    let timestamp = f.next("ipc_timestamp")?;
+    let timestamp = f.real("ipc_timestamp")?;
     f.word("ipc_hostname")?;
     f.next::<f64>("logger_timestamp")?;
     f.end()?;

@@ -82,36 +82,43 @@ impl<'a> Fields<'a> {
         }
     }
 
+    /// An error about `field` on this line.
+    pub fn error(&self, field: &str, message: impl Into<String>) -> FileError {
+        FileError::parse(self.path, self.line, field, message)
+    }
+
     /// The next field as text.
     pub fn word(&mut self, field: &str) -> Result<&'a str, FileError> {
-        self.tokens
-            .next()
-            .ok_or_else(|| FileError::parse(self.path, self.line, field, "missing"))
+        let word = self.tokens.next();
+        word.ok_or_else(|| self.error(field, "missing"))
     }
 
     /// The next field parsed as `T`.
     pub fn next<T: std::str::FromStr>(&mut self, field: &str) -> Result<T, FileError> {
         let w = self.word(field)?;
-        w.parse().map_err(|_| {
-            FileError::parse(
-                self.path,
-                self.line,
-                field,
-                format!("`{w}` is not a valid {}", std::any::type_name::<T>()),
-            )
-        })
+        let kind = std::any::type_name::<T>();
+        w.parse()
+            .map_err(|_| self.error(field, format!("`{w}` is not a valid {kind}")))
+    }
+
+    /// The next field as a finite real number (`NaN` and infinities are refused).
+    pub fn real<T>(&mut self, field: &str) -> Result<T, FileError>
+    where
+        T: std::str::FromStr + Into<f64> + Copy,
+    {
+        let value: T = self.next(field)?;
+        let x: f64 = value.into();
+        if x.is_finite() {
+            return Ok(value);
+        }
+        Err(self.error(field, format!("`{x}` is not a finite number")))
     }
 
     /// Fails if fields remain.
     pub fn end(mut self) -> Result<(), FileError> {
         match self.tokens.next() {
             None => Ok(()),
-            Some(w) => Err(FileError::parse(
-                self.path,
-                self.line,
-                "end of line",
-                format!("unexpected `{w}`"),
-            )),
+            Some(w) => Err(self.error("end of line", format!("unexpected `{w}`"))),
         }
     }
 }
