@@ -92,6 +92,13 @@ pub fn parse_fst_text(path: &Path, text: &str) -> Result<Lattice, FileError> {
                         "epsilon arcs are not supported in syllable lattices".into(),
                     ));
                 }
+                if fields[3] != label {
+                    let message = format!(
+                        "`{}` differs from isym `{label}`: a lattice is an acceptor",
+                        fields[3]
+                    );
+                    return Err(bad("osym", message));
+                }
                 let syllables = parse_syllables(label).map_err(|e| bad("isym", e.to_string()))?;
                 raw.push((from, to, syllables, cost(fields.get(4))?, number));
             }
@@ -269,6 +276,10 @@ mod tests {
             ("0 1 ka\n1\n", "t.fst:1: line: 3 fields"),
             ("0 1 ka ka\n", "no final state"),
             ("0 1 <eps> <eps>\n1\n", "t.fst:1: isym: epsilon"),
+            (
+                "0 1 ka ki\n1\n",
+                "t.fst:1: osym: `ki` differs from isym `ka`",
+            ),
         ];
         for (text, want) in cases {
             let e = parse_fst_text(Path::new("t.fst"), text)
