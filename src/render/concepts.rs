@@ -15,6 +15,7 @@ const FREE_COLOUR: Rgb = [255, 255, 255];
 const OCCUPIED_COLOUR: Rgb = [30, 30, 30];
 const TOUR: Rgb = [120, 160, 230];
 const TEXT: Rgb = [0, 0, 0];
+const LABEL_BOX: Rgb = [255, 255, 255];
 
 /// The concept colour of concept `l`.
 pub fn concept_colour(l: usize) -> Rgb {
@@ -82,6 +83,7 @@ pub fn render_concepts(
             .max_by(|a, b| a.1.total_cmp(&b.1))
             .map(|(l, _)| l)
     };
+    let mut labels = Vec::new();
     for (k, p) in estimates.positions.iter().enumerate() {
         // A distribution no concept uses any more (its events were moved) is not drawn.
         let (Some(l), Some(covariance)) = (owner(k), p.covariance) else {
@@ -106,14 +108,41 @@ pub fn render_concepts(
                 .collect();
             format!(" C{l}: {}", top.join(" "))
         });
-        let at = view.px(p.mean);
-        c.text(
-            at[0] as i64 + 6,
-            at[1] as i64 - 4,
-            &format!("{k}{words}"),
-            colour,
-            1,
-        );
+        labels.push((view.px(p.mean), format!("{k}{words}"), colour));
+    }
+    // Labels over every ellipse, on a light box, inside the picture and clear of each
+    // other where they can be: right of their mean, else left, else a line above or
+    // below on either side (the first of these that fits).
+    let mut placed: Vec<[i64; 4]> = Vec::new();
+    for (at, text, colour) in labels {
+        let [x, y] = [at[0] as i64, at[1] as i64];
+        let width = Canvas::text_width(&text, 1);
+        let (right, left) = (x + 6, x - 6 - width);
+        let candidates = [
+            [right, y - 4],
+            [left, y - 4],
+            [right, y - 14],
+            [left, y - 14],
+            [right, y + 6],
+            [left, y + 6],
+        ];
+        let fits = |&[x, y]: &[i64; 2]| {
+            x >= 0 && y >= 0 && x + width < c.width() as i64 && y + 8 < c.height() as i64
+        };
+        let clear = |&[x, y]: &[i64; 2]| {
+            placed
+                .iter()
+                .all(|b| x + width < b[0] || b[2] < x || y + 9 < b[1] || b[3] < y - 1)
+        };
+        let [x, y] = candidates
+            .iter()
+            .find(|p| fits(p) && clear(p))
+            .or_else(|| candidates.iter().find(|p| fits(p)))
+            .copied()
+            .unwrap_or([right.max(0), (y - 4).max(0)]);
+        c.fill_rect(x - 1, y - 1, x + width, y + 8, LABEL_BOX, 0.75);
+        c.text(x, y, &text, colour, 1);
+        placed.push([x - 1, y - 1, x + width, y + 8]);
     }
     c
 }
@@ -159,19 +188,37 @@ mod tests {
         let c = render_concepts(&map, &estimates, &[[1.0, 1.0], [9.0, 5.0]], scale);
         let view = View::new([0.0, 0.0], [10.0, 6.0], scale);
         assert_eq!([c.width(), c.height()], view.size());
-        // 2σ along x is 1 m: the ellipse passes through (6, 3) and (4, 3).
-        for x in [6.0, 4.0] {
-            let p = view.px([x, 3.0]);
+        // 2σ along x is 1 m, along y 0.6 m: the ellipse passes through (4, 3) (left of
+        // its mean: its label is to the right) and (5, 3 ± 0.6).
+        for q in [[4.0, 3.0], [5.0, 3.6], [5.0, 2.4]] {
+            let p = view.px(q);
             assert_eq!(
                 c.pixel(p[0] as usize, p[1] as usize),
                 concept_colour(1),
-                "x = {x}"
+                "{q:?}"
             );
         }
+        // Its label "0 C1: toire" starts 6 pixels right of the mean.
+        let label = |c: &Canvas, x0: i64, y0: i64| {
+            (x0..x0 + Canvas::text_width("0 C1: toire", 1))
+                .flat_map(|x| (y0..y0 + 8).map(move |y| (x, y)))
+                .filter(|&(x, y)| c.pixel(x as usize, y as usize) == concept_colour(1))
+                .count()
+        };
+        let mean = view.px([5.0, 3.0]);
+        assert!(label(&c, mean[0] as i64 + 6, mean[1] as i64 - 4) > 20);
         let inside = view.px([5.0, 3.5]);
         assert_eq!(c.pixel(inside[0] as usize, inside[1] as usize), FREE_COLOUR);
         let wall = view.px([8.05, 5.05]);
         assert_eq!(c.pixel(wall[0] as usize, wall[1] as usize), OCCUPIED_COLOUR);
+        // Near the right edge the label goes left of the mean, inside the picture.
+        let mut near_edge = estimates.clone();
+        near_edge.positions[0].mean = [9.5, 3.0];
+        let e = render_concepts(&map, &near_edge, &[], scale);
+        let mean = view.px([9.5, 3.0]);
+        let width = Canvas::text_width("0 C1: toire", 1);
+        assert!(mean[0] as i64 + 6 + width > e.width() as i64);
+        assert!(label(&e, mean[0] as i64 - 6 - width, mean[1] as i64 - 4) > 20);
         // The PNG encodes and decodes to the same size.
         let png = c.to_png().unwrap();
         let decoder = png::Decoder::new(std::io::Cursor::new(png));
