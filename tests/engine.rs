@@ -94,9 +94,12 @@ fn the_batch_baseline_labels_every_event() {
     p.batch.segment_sweeps = 20;
     p.batch.truncation = 30;
     let learned = learn(&session, Method::D, &p, &|_, _| {}).unwrap();
-    let (card, _) = score_learning(&session, &learned, &p.concepts, p.lexicon.scales, 5);
+    let (card, steps) = score_learning(&session, &learned, &p.concepts, p.lexicon.scales, 5);
     assert_eq!(learned.learners[0].concepts.assignments.len(), 16);
     assert!(card.best.nmi_i > 0.5, "NMI(i) {}", card.best.nmi_i);
+    // One record, at the end, and no online path to score (it was drawn at 0 m).
+    assert_eq!(steps.len(), 1);
+    assert_eq!(steps[0].ate_online, None);
 }
 
 #[test]

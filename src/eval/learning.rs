@@ -152,8 +152,9 @@ pub struct StepScores {
     /// Fraction of retired names still answered with their old place.
     pub prr_retired: Option<f64>,
     /// ATE RMSE (m, after SE(2) alignment) of the online pose estimates at the teaching
-    /// events so far (each the max-weight particle's pose at its event).
-    pub ate_online: f64,
+    /// events so far (each the max-weight particle's pose at its event); `None` for
+    /// batch (D), which estimates no path online.
+    pub ate_online: Option<f64>,
     /// Concepts L and position distributions K of the max-weight particle.
     pub counts: [usize; 2],
     /// Distinct names and places taught so far (the true L and K).
@@ -253,7 +254,8 @@ pub fn score_learning(
                 online.push(r.pose);
                 truth_at.push(truth);
             }
-            let ate_online = ate_rmse(&online, &truth_at);
+            // Batch (D) has no online estimate of the path: its one record is the end.
+            let ate_online = (learned.method != Method::D).then(|| ate_rmse(&online, &truth_at));
             let best = &labels[r.best];
             let ls: Vec<usize> = best.iter().map(|z| z.0).collect();
             let ks: Vec<usize> = best.iter().map(|z| z.1).collect();

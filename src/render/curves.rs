@@ -65,12 +65,9 @@ pub fn render_curves(curves: &[Curve]) -> Canvas {
                 })
                 .filter(|v| v.is_finite())
                 .fold(0.0f64, f64::max);
-            if top <= 1.0 {
-                [0.0, (top * 1.1).max(0.01)]
-            } else {
-                [0.0, (top * 1.1).ceil()]
-            }
+            [0.0, TICKS as f64 * tick_step(top / TICKS as f64)]
         });
+        let step = (y_max - y_min) / TICKS as f64;
         let (x0, y0) = (origin[0] + INSET[0], origin[1] + INSET[1]);
         let (x1, y1) = (
             origin[0] + PANEL[0] - INSET[2],
@@ -82,14 +79,14 @@ pub fn render_curves(curves: &[Curve]) -> Canvas {
                 y1 as f64 - ((v - y_min) / (y_max - y_min)).clamp(0.0, 1.0) * (y1 - y0) as f64,
             ]
         };
-        for k in 0..=4 {
-            let v = y_min + (y_max - y_min) * f64::from(k) / 4.0;
+        for k in 0..=TICKS {
+            let v = y_min + step * k as f64;
             let a = px(0.0, v);
             c.line(a, px(steps as f64, v), GRID, 1.0);
             c.text(
                 origin[0] + 2,
                 a[1] as i64 - 4,
-                &format!("{v:.4}").chars().take(5).collect::<String>(),
+                &tick_label(v, step),
                 AXIS,
                 1,
             );
@@ -101,6 +98,15 @@ pub fn render_curves(curves: &[Curve]) -> Canvas {
             c.text(a[0] as i64 - 4, y1 + 6, &s.to_string(), AXIS, 1);
         }
         c.text(x0, origin[1] + 8, title, TEXT, 1);
+        let defined_anywhere = curves
+            .iter()
+            .flat_map(|cu| cu.values.iter())
+            .any(|v| v.2[metric].0.is_finite());
+        if !defined_anywhere {
+            let note = "(none in these trials)";
+            let x = (x0 + x1 - Canvas::text_width(note, 1)) / 2;
+            c.text(x, (y0 + y1) / 2 - 4, note, AXIS, 1);
+        }
         for &m in references {
             let line = curves.first().map_or(&[][..], |cu| cu.values.as_slice());
             for w in line.windows(2) {
@@ -149,14 +155,53 @@ pub fn render_curves(curves: &[Curve]) -> Canvas {
                 // A batch method has one point, at the end.
                 c.disc(px(only.0 as f64, only.2[metric].0), 4.0, colour);
             }
-            if p == 0 {
+        }
+        if p == 0 {
+            // The legend, on a white box in the lower right of the first panel.
+            let width = curves
+                .iter()
+                .map(|cu| Canvas::text_width(cu.method.name(), 1))
+                .max()
+                .unwrap_or(0);
+            let top = y1 - 14 * curves.len() as i64 - 4;
+            c.fill_rect(x1 - 22 - width, top, x1 - 2, y1 - 4, [255, 255, 255], 0.85);
+            for (i, cu) in curves.iter().enumerate() {
                 let y = y1 - 14 * (curves.len() - i) as i64;
-                c.fill_rect(x1 - 60, y, x1 - 50, y + 6, colour, 1.0);
-                c.text(x1 - 46, y - 1, cu.method.name(), TEXT, 1);
+                let x = x1 - 18 - width;
+                c.fill_rect(x, y, x + 10, y + 6, method_colour(i), 1.0);
+                c.text(x + 14, y - 1, cu.method.name(), TEXT, 1);
             }
         }
     }
     c
+}
+
+/// Intervals on the y axis.
+const TICKS: usize = 4;
+
+/// The smallest tick interval of 1, 2, 2.5 or 5 × 10^k at least `at_least` (a hundredth
+/// for an empty or zero range).
+fn tick_step(at_least: f64) -> f64 {
+    if !(at_least.is_finite() && at_least > 0.0) {
+        return 0.0025;
+    }
+    let power = 10f64.powf(at_least.log10().floor());
+    [1.0, 2.0, 2.5, 5.0, 10.0]
+        .iter()
+        .map(|m| m * power)
+        .find(|&s| s >= at_least * (1.0 - 1e-9))
+        .unwrap_or(10.0 * power)
+}
+
+/// `v` with as many decimals as ticks `step` apart need.
+fn tick_label(v: f64, step: f64) -> String {
+    let decimals = (0..4)
+        .find(|&d| {
+            let scaled = step * 10f64.powi(d);
+            (scaled - scaled.round()).abs() < 1e-6
+        })
+        .unwrap_or(4);
+    format!("{v:.*}", decimals as usize)
 }
 
 #[cfg(test)]
@@ -183,7 +228,8 @@ mod tests {
             [c.width(), c.height()],
             [3 * PANEL[0] as usize, 3 * PANEL[1] as usize]
         );
-        // In the NMI(C) panel, at step 10, the lines sit at 0.8 and 0.3 of the plot height.
+        // In the NMI(C) panel, at step 10 (left of the legend), the lines sit at 0.8 and
+        // 0.3 of the plot height.
         let (x0, y0) = (INSET[0] as f64, INSET[1] as f64);
         let (x1, y1) = ((PANEL[0] - INSET[2]) as f64, (PANEL[1] - INSET[3]) as f64);
         let x = (x0 + 0.5 * (x1 - x0)) as usize;
@@ -191,5 +237,20 @@ mod tests {
             let y = (y1 - v * (y1 - y0)) as usize;
             assert_eq!(c.pixel(x, y), method_colour(i), "method {i}");
         }
+    }
+
+    #[test]
+    fn ticks_are_round_and_labelled_with_the_decimals_they_need() {
+        assert_eq!(tick_step(0.9 / 4.0), 0.25);
+        assert_eq!(tick_step(314.0 / 4.0), 100.0);
+        assert_eq!(tick_step(2.2 / 4.0), 1.0);
+        assert_eq!(tick_step(0.094 / 4.0), 0.025);
+        assert_eq!(tick_step(0.0), 0.0025);
+        let labels: Vec<String> = (0..=4)
+            .map(|k| tick_label(0.025 * f64::from(k), 0.025))
+            .collect();
+        assert_eq!(labels, ["0.000", "0.025", "0.050", "0.075", "0.100"]);
+        assert_eq!(tick_label(300.0, 100.0), "300");
+        assert_eq!(tick_label(0.5, 0.25), "0.50");
     }
 }

@@ -215,7 +215,7 @@ fn curve_values(s: &StepScores) -> [Option<f64>; CURVE_METRICS.len()] {
         Some(s.words.names_found as f64),
         s.prr,
         s.prr_retired,
-        Some(s.ate_online),
+        s.ate_online,
         Some(s.words.morphemes as f64),
         Some(s.words.phrase_words as f64),
     ]
