@@ -183,6 +183,23 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
             .arg(out.join("A"))
             .args(["toireniiqte", "--nbest", "3"]));
     assert!(answer.contains("position: ("), "{answer}");
+    // The run directory itself holds one model per method: the error names them, and
+    // a session directory named as a model or a run directory as a session is explained.
+    let err = |cmd: &mut Command| {
+        let out = cmd.output().unwrap();
+        assert!(!out.status.success());
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let e = err(bin().args(["ask", "--model"]).arg(&out).arg("toireniiqte"));
+    assert!(
+        e.contains("a run directory with one model per method (A): name one"),
+        "{e}"
+    );
+    let e = err(bin().args(["learn", "--session"]).arg(&out));
+    assert!(
+        e.contains("not a session directory (no session.json"),
+        "{e}"
+    );
     // Three ranked recognitions, best first, each spelling the whole utterance.
     let ranked: Vec<&str> = answer.lines().filter(|l| l.contains("(ln score")).collect();
     assert_eq!(ranked.len(), 3, "{answer}");

@@ -1,6 +1,6 @@
 //! `spcoslam ask --model DIR "<utterance>"`: place recognition on a saved model.
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::Args;
 use spcoslam::concepts::{concept_posterior, hypotheses, recognize_place, WordChannel};
 use spcoslam::concepts::{query_error_rate, RECOGNITION_NBEST};
@@ -8,7 +8,7 @@ use spcoslam::lexicon::{nbest_lattice, Scales, UNKNOWN};
 use spcoslam::report::{read_model, ModelFile};
 use spcoslam::rng::{stream, Channel};
 use spcoslam::speech::{ids_to_romaji, parse_romaji, Lattice};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `spcoslam ask`.
 #[derive(Debug, Args)]
@@ -27,13 +27,40 @@ pub struct AskArgs {
     pub nbest: usize,
 }
 
+/// The model file that `model` names: itself, or the `model.json` in it. A run
+/// directory, which holds one per method, is refused with the methods it holds.
+pub fn model_path(model: &Path) -> Result<PathBuf> {
+    if !model.is_dir() {
+        return Ok(model.to_path_buf());
+    }
+    let path = model.join("model.json");
+    if path.exists() {
+        return Ok(path);
+    }
+    let mut methods: Vec<String> = std::fs::read_dir(model)
+        .with_context(|| format!("{}: cannot read", model.display()))?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().join("model.json").exists())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    methods.sort();
+    if methods.is_empty() {
+        bail!(
+            "{}: no model.json here (`run` and `learn` write one per method)",
+            model.display()
+        );
+    }
+    bail!(
+        "{}: a run directory with one model per method ({}): name one, e.g. {}",
+        model.display(),
+        methods.join(", "),
+        model.join(&methods[0]).display()
+    )
+}
+
 /// Runs `spcoslam ask`.
 pub fn run(args: &AskArgs) -> Result<()> {
-    let path = if args.model.is_dir() {
-        args.model.join("model.json")
-    } else {
-        args.model.clone()
-    };
+    let path = model_path(&args.model)?;
     let model = read_model(&path)?;
     let syllables = parse_romaji(&args.utterance)
         .with_context(|| format!("the utterance `{}`", args.utterance))?;

@@ -48,11 +48,7 @@ pub struct ModelEvalArgs {
 /// figure `run` reports, which uses the particle's full language model).
 fn score_model(args: &ModelEvalArgs) -> Result<()> {
     let session = load_session(&args.session)?;
-    let path = if args.model.is_dir() {
-        args.model.join("model.json")
-    } else {
-        args.model.clone()
-    };
+    let path = super::ask::model_path(&args.model)?;
     let model = read_model(&path)?;
     let events = session.truth.events.len();
     if model.assignments.len() != events {

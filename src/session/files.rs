@@ -197,6 +197,15 @@ fn check_version(path: &Path, text: &str) -> Result<(), FileError> {
 /// Reads a session directory written by [`write_session`].
 pub fn load_session(dir: &Path) -> Result<Session, FileError> {
     let meta_path = dir.join("session.json");
+    if !meta_path.exists() {
+        let message = if dir.is_dir() {
+            "not a session directory (no session.json; `spcoslam simulate --out DIR` writes one)"
+        } else {
+            "no such session directory (`spcoslam simulate --out DIR` writes one)"
+        };
+        let e = std::io::Error::new(std::io::ErrorKind::NotFound, message);
+        return Err(FileError::io(dir, e));
+    }
     let text = read_text(&meta_path)?;
     check_version(&meta_path, &text)?;
     let meta: SessionMeta = serde_json::from_str(&text)
