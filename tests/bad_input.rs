@@ -458,6 +458,16 @@ fn the_command_line_reports_errors_without_panicking() {
             "{err}"
         );
     }
+    // Snapshot steps must be teaching steps of the session (none were drawn).
+    let (ok, err) = spcoslam(
+        "run --scenario scenario.toml --snapshots 2,9 --out snap",
+        cwd,
+    );
+    assert!(
+        !ok && err.contains("--snapshots: step 9 is outside the session's teaching steps 1..=4"),
+        "{err}"
+    );
+    assert!(!cwd.join("snap").exists());
     // And reals that must be positive (`--max-range nan` used to run, every update a
     // fallback to odometry).
     for (args, value) in [

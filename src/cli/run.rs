@@ -2,7 +2,7 @@
 
 use super::output::OutputArgs;
 use super::simulate::load_scenario;
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use spcoslam::engine::{learn_watched, EngineParams, Learned, Method, UpdateView};
@@ -363,6 +363,10 @@ fn learn_all(
     out: &Path,
     watch: &dyn Fn(Method, &EngineParams, &UpdateView<'_>),
 ) -> Result<Vec<Scorecard>> {
+    let steps = session.meta.steps;
+    if let Some(&s) = options.snapshots.iter().find(|&&s| s == 0 || s > steps) {
+        bail!("--snapshots: step {s} is outside the session's teaching steps 1..={steps}");
+    }
     let params = engine_params(session, options, slam);
     let mut cards = Vec::new();
     let mut pages = Vec::new();
