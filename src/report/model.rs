@@ -255,8 +255,10 @@ impl ModelFile {
                 let message = format!("{} events, but {events} assignments name concept {l}", c.n);
                 return Err((format!("concepts[{l}].n"), message));
             }
-            let listed: DetHashMap<usize, u32> = c.positions.iter().copied().collect();
-            if listed != *assigned || listed.len() != c.positions.len() {
+            // (An entry counting 0 events is harmless.)
+            let used: Vec<(usize, u32)> = c.positions.iter().copied().filter(|p| p.1 > 0).collect();
+            let listed: DetHashMap<usize, u32> = used.iter().copied().collect();
+            if listed != *assigned || listed.len() != used.len() {
                 let message = "are not the assignments' position distributions of this concept";
                 return Err((format!("concepts[{l}].positions"), message.into()));
             }
