@@ -449,6 +449,7 @@ fn the_command_line_reports_errors_without_panicking() {
         "sweep --scenario scenario.toml --parallel 0",
         "run --scenario scenario.toml --memory 0",
         "run --scenario scenario.toml --lexicon-search 0",
+        "speech sample -n 0",
     ] {
         let (ok, err) = spcoslam(args, cwd);
         let option = args.split_whitespace().rev().nth(1).unwrap();

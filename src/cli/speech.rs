@@ -22,7 +22,7 @@ pub struct SampleArgs {
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// Number of utterances.
-    #[arg(short = 'n', default_value_t = 10)]
+    #[arg(short = 'n', default_value_t = 10, value_parser = super::at_least_one)]
     pub count: usize,
     /// Syllable error rate of the channel [default: the scenario's].
     #[arg(long)]
