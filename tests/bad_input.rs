@@ -530,6 +530,36 @@ fn malformed_laser_logs_are_reported_by_line_or_skipped_when_lenient() {
 }
 
 #[test]
+fn a_slam_run_is_scored_only_against_its_own_session() {
+    let dir = tempfile::tempdir().unwrap();
+    let cwd = dir.path();
+    std::fs::write(cwd.join("world.toml"), WORLD).unwrap();
+    std::fs::write(cwd.join("long.toml"), SCENARIO).unwrap();
+    std::fs::write(
+        cwd.join("short.toml"),
+        SCENARIO.replace("steps = 4", "steps = 2"),
+    )
+    .unwrap();
+    for name in ["long", "short"] {
+        let (ok, err) = spcoslam(
+            &format!("simulate --scenario {name}.toml --out {name} --quiet"),
+            cwd,
+        );
+        assert!(ok, "{err}");
+    }
+    let (ok, err) = spcoslam("slam --session short --out run --particles 2 --quiet", cwd);
+    assert!(ok, "{err}");
+    let (ok, err) = spcoslam("eval slam --session short --run run", cwd);
+    assert!(ok, "{err}");
+    // The short session's frame times are a prefix of the long one's.
+    let (ok, err) = spcoslam("eval slam --session long --run run", cwd);
+    assert!(
+        !ok && err.contains("poses, but long has") && err.contains("a run of another session?"),
+        "{err}"
+    );
+}
+
+#[test]
 fn relations_that_match_no_pose_of_the_trajectory_are_an_error() {
     let dir = tempfile::tempdir().unwrap();
     let cwd = dir.path();

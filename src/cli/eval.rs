@@ -147,6 +147,16 @@ fn score_slam(args: &SlamEvalArgs) -> Result<SlamScores> {
         Ok((est, truth))
     };
     let (final_est, final_truth) = paired("scans.tum")?;
+    // A run of another session can share a prefix of frame times with this one.
+    if final_est.len() != session.observations.len() {
+        bail!(
+            "{}: {} poses, but {} has {} frames: a run of another session?",
+            args.run.join("scans.tum").display(),
+            final_est.len(),
+            args.session.display(),
+            session.observations.len()
+        );
+    }
     let (online_est, online_truth) = paired("online.tum")?;
     let odometry: Vec<Pose2> = session.observations.iter().map(|o| o.odometry).collect();
     let map_path = args.run.join("map.pgm");
