@@ -439,6 +439,9 @@ fn the_command_line_reports_errors_without_panicking() {
     assert!(ok, "{err}");
     let png = std::fs::read(cwd.join("w.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
+    // Into a directory not there yet, as --out directories are.
+    let (ok, err) = spcoslam("world render world.toml --png pictures/w.png", cwd);
+    assert!(ok && cwd.join("pictures/w.png").exists(), "{err}");
 
     // Counts that must be at least 1 are refused by name before anything runs
     // (`--max-len 0` used to panic in the segmenter).

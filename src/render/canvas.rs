@@ -161,11 +161,14 @@ impl Canvas {
         Ok(out)
     }
 
-    /// Writes the PNG to `path` atomically.
+    /// Writes the PNG to `path` atomically, creating its directory if need be.
     pub fn save_png(&self, path: &Path) -> Result<(), FileError> {
         let bytes = self
             .to_png()
             .map_err(|e| FileError::io(path, std::io::Error::other(e)))?;
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| FileError::io(dir, e))?;
+        }
         write_atomic(path, &bytes)
     }
 }
