@@ -429,6 +429,12 @@ fn the_command_line_reports_errors_without_panicking() {
     );
     assert!(ok, "{err}");
     assert!(cwd.join("full/session.json").exists() && !cwd.join("full/x").exists());
+    // `run` checks its output directory before it simulates anything.
+    let (ok, err) = spcoslam("run --scenario scenario.toml --out full", cwd);
+    assert!(
+        !ok && err.contains("--force") && !err.contains("simulated"),
+        "{err}"
+    );
 
     let (ok, err) = spcoslam("world render missing.toml --png w.png", cwd);
     assert!(!ok && err.contains("missing.toml: cannot read"), "{err}");

@@ -290,8 +290,8 @@ fn an_interrupted_run_leaves_no_staging_behind() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    // The staging directory appears once the session is simulated; learning it takes
-    // many seconds more, in which the signal arrives.
+    // The staging directory appears before the session is simulated; simulating and
+    // learning take many seconds more, in which the signal arrives.
     let staging = || {
         std::fs::read_dir(tmp.path())
             .unwrap()

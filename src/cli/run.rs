@@ -174,6 +174,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
         Some(seed) => scenario.with_seed(seed),
         None => scenario,
     };
+    // The output directory first: one that cannot be written fails before any work.
+    let out = args
+        .learn
+        .output
+        .dir_or_fresh(&format!("runs/{}-seed{}-run", scenario.name, scenario.seed));
+    let staged = StagedDir::new(&out, args.learn.output.force)?;
     let session = simulate(&scenario, &|_, _, _| {})
         .with_context(|| format!("simulating {}", scenario.source.path().display()))?;
     eprintln!(
@@ -184,11 +190,6 @@ pub fn run(args: &RunArgs) -> Result<()> {
         session.meta.frames,
         started.elapsed().as_secs_f64()
     );
-    let out = args
-        .learn
-        .output
-        .dir_or_fresh(&format!("runs/{}-seed{}-run", scenario.name, scenario.seed));
-    let staged = StagedDir::new(&out, args.learn.output.force)?;
     if args.keep_session {
         spcoslam::session::write_session(&session, &staged.path().join("session"), false)?;
     }
