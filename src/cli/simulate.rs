@@ -4,6 +4,7 @@ use super::output::OutputArgs;
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use spcoslam::io::StagedDir;
 use spcoslam::session::write_session;
 use spcoslam::sim::{simulate, Scenario};
 use std::path::{Path, PathBuf};
@@ -41,6 +42,8 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let out = args
         .output
         .dir_or_fresh(&format!("runs/{}-seed{}", scenario.name, scenario.seed));
+    // A non-empty output without --force fails before the simulation, not after.
+    StagedDir::check(&out, args.output.force)?;
     let show = args.output.shows_progress();
     let bar = Mutex::new(show.then(|| {
         let b = ProgressBar::new(1);

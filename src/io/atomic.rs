@@ -69,24 +69,7 @@ impl StagedDir {
     /// Starts building `target`. Fails if `target` exists and is not empty, unless `force`
     /// (then it is replaced at commit).
     pub fn new(target: &Path, force: bool) -> Result<Self, FileError> {
-        if !force && is_non_empty_dir(target) {
-            return Err(FileError::io(
-                target,
-                std::io::Error::new(
-                    std::io::ErrorKind::AlreadyExists,
-                    "the output directory is not empty (pass --force to replace it)",
-                ),
-            ));
-        }
-        if target.exists() && !target.is_dir() {
-            return Err(FileError::io(
-                target,
-                std::io::Error::new(
-                    std::io::ErrorKind::AlreadyExists,
-                    "exists and is not a directory",
-                ),
-            ));
-        }
+        Self::check(target, force)?;
         let parent = target
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
@@ -106,6 +89,30 @@ impl StagedDir {
             staging,
             committed: false,
         })
+    }
+
+    /// Whether [`StagedDir::new`] would accept `target` (not a file; empty, unless
+    /// `force`): for commands that check their output before long work.
+    pub fn check(target: &Path, force: bool) -> Result<(), FileError> {
+        if !force && is_non_empty_dir(target) {
+            return Err(FileError::io(
+                target,
+                std::io::Error::new(
+                    std::io::ErrorKind::AlreadyExists,
+                    "the output directory is not empty (pass --force to replace it)",
+                ),
+            ));
+        }
+        if target.exists() && !target.is_dir() {
+            return Err(FileError::io(
+                target,
+                std::io::Error::new(
+                    std::io::ErrorKind::AlreadyExists,
+                    "exists and is not a directory",
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// The staging directory, where files go until [`StagedDir::commit`].
