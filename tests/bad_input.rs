@@ -429,6 +429,23 @@ fn the_command_line_reports_errors_without_panicking() {
     );
     assert!(ok, "{err}");
     assert!(cwd.join("full/session.json").exists() && !cwd.join("full/x").exists());
+    // An output that is an input, or holds one, is refused even with --force (it
+    // would be deleted before the output replaced it).
+    let (ok, err) = spcoslam("learn --session full --out full --force", cwd);
+    assert!(
+        !ok && err.contains("full: is an input, which writing the output here would destroy"),
+        "{err}"
+    );
+    assert!(cwd.join("full/session.json").exists());
+    let (ok, err) = spcoslam(
+        "simulate --scenario scenario.toml --out . --force --quiet",
+        cwd,
+    );
+    assert!(
+        !ok && err.contains(".: holds the input scenario.toml"),
+        "{err}"
+    );
+    assert!(cwd.join("world.toml").exists());
     // `run` checks its output directory before it simulates anything.
     let (ok, err) = spcoslam("run --scenario scenario.toml --out full", cwd);
     assert!(

@@ -7,7 +7,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use spcoslam::engine::{learn_watched, EngineParams, Learned, Method, UpdateView};
 use spcoslam::eval::learning::{score_learning, Scorecard, StepScores};
-use spcoslam::io::{write_atomic, StagedDir};
+use spcoslam::io::{check_inputs_survive, write_atomic, StagedDir};
 use spcoslam::render::{render_concepts, Canvas};
 use spcoslam::report::{
     html_report, scorecard_table, steps_csv, write_model, MethodReport, ModelFile,
@@ -179,6 +179,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .learn
         .output
         .dir_or_fresh(&format!("runs/{}-seed{}-run", scenario.name, scenario.seed));
+    let mut inputs = vec![scenario.source.path(), scenario.world_source.path()];
+    inputs.extend(args.learn.model.slam_params.as_deref());
+    check_inputs_survive(&out, &inputs)?;
     let staged = StagedDir::new(&out, args.learn.output.force)?;
     let session = simulate(&scenario, &|_, _, _| {})
         .with_context(|| format!("simulating {}", scenario.source.path().display()))?;
@@ -251,6 +254,9 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
         "runs/{}-seed{}-learn",
         session.meta.scenario, session.meta.seed
     ));
+    let mut inputs = vec![args.session.as_path()];
+    inputs.extend(args.learn.model.slam_params.as_deref());
+    check_inputs_survive(&out, &inputs)?;
     let staged = StagedDir::new(&out, args.learn.output.force)?;
     learn_all(
         &session,

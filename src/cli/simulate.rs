@@ -4,7 +4,7 @@ use super::output::OutputArgs;
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use spcoslam::io::StagedDir;
+use spcoslam::io::{check_inputs_survive, StagedDir};
 use spcoslam::session::write_session;
 use spcoslam::sim::{simulate, Scenario};
 use std::path::{Path, PathBuf};
@@ -44,6 +44,10 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         .dir_or_fresh(&format!("runs/{}-seed{}", scenario.name, scenario.seed));
     // A non-empty output without --force fails before the simulation, not after.
     StagedDir::check(&out, args.output.force)?;
+    check_inputs_survive(
+        &out,
+        &[scenario.source.path(), scenario.world_source.path()],
+    )?;
     let show = args.output.shows_progress();
     let bar = Mutex::new(show.then(|| {
         let b = ProgressBar::new(1);

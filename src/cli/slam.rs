@@ -4,7 +4,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use spcoslam::io::carmen::{read_log, LaserGeometry, Record};
-use spcoslam::io::{map_server, tum, StagedDir};
+use spcoslam::io::{check_inputs_survive, map_server, tum, StagedDir};
 use spcoslam::math::Pose2;
 use spcoslam::render::Canvas;
 use spcoslam::session::load_session;
@@ -174,6 +174,12 @@ pub fn run(args: &SlamArgs) -> Result<()> {
         (None, Some(dir)) => from_session(dir)?,
         (None, None) => bail!("give --log FILE or --session DIR"),
     };
+    let inputs: Vec<&Path> = [&args.log, &args.session, &args.params]
+        .into_iter()
+        .flatten()
+        .map(PathBuf::as_path)
+        .collect();
+    check_inputs_survive(&args.out, &inputs)?;
     let out = StagedDir::new(&args.out, args.force)?;
     let base = read_slam_params(args.params.as_deref())?;
     let params = SlamParams {

@@ -57,6 +57,34 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     })
 }
 
+/// Fails if writing `target` would destroy one of `inputs`: `target` is an input or
+/// holds one (an output directory replaced with `--force` is deleted first, an output
+/// file overwritten). Paths that do not exist are no danger.
+pub fn check_inputs_survive(target: &Path, inputs: &[&Path]) -> Result<(), FileError> {
+    let Ok(out) = target.canonicalize() else {
+        return Ok(());
+    };
+    for input in inputs {
+        let Ok(inside) = input.canonicalize() else {
+            continue;
+        };
+        if inside.starts_with(&out) {
+            let message = if inside == out {
+                "is an input, which writing the output here would destroy; choose another output"
+                    .to_string()
+            } else {
+                format!(
+                    "holds the input {}, which writing the output here would delete; choose another output",
+                    input.display()
+                )
+            };
+            let e = std::io::Error::new(std::io::ErrorKind::InvalidInput, message);
+            return Err(FileError::io(target, e));
+        }
+    }
+    Ok(())
+}
+
 /// An output directory under construction: files go into a hidden sibling directory,
 /// which [`StagedDir::commit`] renames onto the target.
 pub struct StagedDir {
