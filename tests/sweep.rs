@@ -253,6 +253,16 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
     assert!(!bad.status.success());
     let e = String::from_utf8_lossy(&bad.stderr);
     assert!(e.contains("toirexniiqte") && e.contains('x'), "{e}");
+    // Spaces between words are not syllables, and not an error: the same answer.
+    let spaced = ok(bin()
+        .args(["ask", "--model"])
+        .arg(out.join("A"))
+        .arg("toire ni iqte"));
+    let unspaced = ok(bin()
+        .args(["ask", "--model"])
+        .arg(out.join("A"))
+        .arg("toireniiqte"));
+    assert_eq!(spaced, unspaced);
     let bad = bin().args(["run", "--method", "E"]).output().unwrap();
     let e = String::from_utf8_lossy(&bad.stderr);
     assert!(!bad.status.success() && e.contains("A, B, C, D"), "{e}");

@@ -16,7 +16,8 @@ pub struct AskArgs {
     /// A method's output directory (holding `model.json`) or the model file itself.
     #[arg(long)]
     pub model: PathBuf,
-    /// The utterance, in romaji syllables (e.g. "kyuukeijoniiqte").
+    /// The utterance, in romaji syllables (e.g. "kyuukeijoniiqte"; spaces between
+    /// words, as in "kyuukeijo ni iqte", are ignored: the recognizer hears syllables).
     pub utterance: String,
     /// Seed of the candidate positions.
     #[arg(long, default_value_t = 1)]
@@ -62,8 +63,9 @@ pub fn model_path(model: &Path) -> Result<PathBuf> {
 pub fn run(args: &AskArgs) -> Result<()> {
     let path = model_path(&args.model)?;
     let model = read_model(&path)?;
-    let syllables = parse_romaji(&args.utterance)
-        .with_context(|| format!("the utterance `{}`", args.utterance))?;
+    let spoken: String = args.utterance.split_whitespace().collect();
+    let syllables =
+        parse_romaji(&spoken).with_context(|| format!("the utterance `{}`", args.utterance))?;
     let lattice = Lattice::from_sequence(&syllables)
         .with_context(|| format!("the utterance `{}`", args.utterance))?;
     let lm = model.language_model();
