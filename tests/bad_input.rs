@@ -403,6 +403,17 @@ fn spcoslam(args: &str, cwd: &Path) -> (bool, String) {
     )
 }
 
+/// Runs the binary with `args` in `cwd` and asserts that it fails, without panicking,
+/// with an error containing `needle`: the error.
+fn refused(args: &str, cwd: &Path, needle: &str) -> String {
+    let (ok, err) = spcoslam(args, cwd);
+    assert!(
+        !ok && !err.contains("panicked") && err.contains(needle),
+        "{args}: {err}"
+    );
+    err
+}
+
 #[test]
 fn the_command_line_reports_errors_without_panicking() {
     let dir = tempfile::tempdir().unwrap();
@@ -421,8 +432,11 @@ fn the_command_line_reports_errors_without_panicking() {
     std::fs::write(cwd.join("scenario.toml"), SCENARIO).unwrap();
     std::fs::create_dir(cwd.join("full")).unwrap();
     std::fs::write(cwd.join("full/x"), "keep").unwrap();
-    let (ok, err) = spcoslam("simulate --scenario scenario.toml --out full --quiet", cwd);
-    assert!(!ok && err.contains("--force"), "{err}");
+    refused(
+        "simulate --scenario scenario.toml --out full --quiet",
+        cwd,
+        "--force",
+    );
     let (ok, err) = spcoslam(
         "simulate --scenario scenario.toml --out full --force --quiet",
         cwd,
@@ -431,30 +445,27 @@ fn the_command_line_reports_errors_without_panicking() {
     assert!(cwd.join("full/session.json").exists() && !cwd.join("full/x").exists());
     // An output that is an input, or holds one, is refused even with --force (it
     // would be deleted before the output replaced it).
-    let (ok, err) = spcoslam("learn --session full --out full --force", cwd);
-    assert!(
-        !ok && err.contains("full: is an input, which writing the output here would destroy"),
-        "{err}"
+    refused(
+        "learn --session full --out full --force",
+        cwd,
+        "full: is an input, which writing the output here would destroy",
     );
     assert!(cwd.join("full/session.json").exists());
-    let (ok, err) = spcoslam(
+    refused(
         "simulate --scenario scenario.toml --out . --force --quiet",
         cwd,
-    );
-    assert!(
-        !ok && err.contains(".: holds the input scenario.toml"),
-        "{err}"
+        ".: holds the input scenario.toml",
     );
     assert!(cwd.join("world.toml").exists());
     // `run` checks its output directory before it simulates anything.
-    let (ok, err) = spcoslam("run --scenario scenario.toml --out full", cwd);
-    assert!(
-        !ok && err.contains("--force") && !err.contains("simulated"),
-        "{err}"
-    );
+    let err = refused("run --scenario scenario.toml --out full", cwd, "--force");
+    assert!(!err.contains("simulated"), "{err}");
 
-    let (ok, err) = spcoslam("world render missing.toml --png w.png", cwd);
-    assert!(!ok && err.contains("missing.toml: cannot read"), "{err}");
+    refused(
+        "world render missing.toml --png w.png",
+        cwd,
+        "missing.toml: cannot read",
+    );
     let (ok, err) = spcoslam(
         "world render world.toml --png w.png --scenario scenario.toml",
         cwd,
@@ -486,13 +497,10 @@ fn the_command_line_reports_errors_without_panicking() {
         );
     }
     // Snapshot steps must be teaching steps of the session (none were drawn).
-    let (ok, err) = spcoslam(
+    refused(
         "run --scenario scenario.toml --snapshots 2,9 --out snap",
         cwd,
-    );
-    assert!(
-        !ok && err.contains("--snapshots: step 9 is outside the session's teaching steps 1..=4"),
-        "{err}"
+        "--snapshots: step 9 is outside the session's teaching steps 1..=4",
     );
     assert!(!cwd.join("snap").exists());
     // And reals that must be positive (`--max-range nan` used to run, every update a
@@ -526,10 +534,10 @@ fn malformed_laser_logs_are_reported_by_line_or_skipped_when_lenient() {
     let good = "FLASER 4 1.0 1.1 1.2 1.3 0 0 0 0 0 0 1.0 h 1.0\nFLASER 4 1.0 1.1 1.2 1.3 0.1 0 0 0.1 0 0 2.0 h 2.0\n";
     let bad = format!("{good}FLASER 4 1.0 1.1 x 1.3 0.2 0 0 0.2 0 0 3.0 h 3.0\nFLASER 4 1.0\n");
     std::fs::write(cwd.join("bad.clf"), bad).unwrap();
-    let (ok, err) = spcoslam("slam --log bad.clf --out out --quiet", cwd);
-    assert!(
-        !ok && err.contains("bad.clf:3: range[2]: `x` is not"),
-        "{err}"
+    refused(
+        "slam --log bad.clf --out out --quiet",
+        cwd,
+        "bad.clf:3: range[2]: `x` is not",
     );
     let (ok, err) = spcoslam(
         "slam --log bad.clf --out out --quiet --lenient --particles 2",
@@ -538,20 +546,20 @@ fn malformed_laser_logs_are_reported_by_line_or_skipped_when_lenient() {
     assert!(ok, "{err}");
     assert!(err.contains("skipped 2 malformed lines"), "{err}");
     assert!(cwd.join("out/scans.tum").exists());
-    let (ok, err) = spcoslam(
+    refused(
         "slam --log bad.clf --out out2 --quiet --lenient --particles 0",
         cwd,
+        "particles",
     );
-    assert!(!ok && err.contains("particles"), "{err}");
     std::fs::write(
         cwd.join("nan.clf"),
         format!("{good}FLASER 4 1.0 nan 1.2 1.3 0 0 0 0 0 0 3.0 h 3.0\n"),
     )
     .unwrap();
-    let (ok, err) = spcoslam("slam --log nan.clf --out out3 --quiet", cwd);
-    assert!(
-        !ok && err.contains("nan.clf:3: range[1]: `NaN` is not a range"),
-        "{err}"
+    refused(
+        "slam --log nan.clf --out out3 --quiet",
+        cwd,
+        "nan.clf:3: range[1]: `NaN` is not a range",
     );
 }
 
@@ -578,11 +586,12 @@ fn a_slam_run_is_scored_only_against_its_own_session() {
     let (ok, err) = spcoslam("eval slam --session short --run run", cwd);
     assert!(ok, "{err}");
     // The short session's frame times are a prefix of the long one's.
-    let (ok, err) = spcoslam("eval slam --session long --run run", cwd);
-    assert!(
-        !ok && err.contains("poses, but long has") && err.contains("a run of another session?"),
-        "{err}"
+    let err = refused(
+        "eval slam --session long --run run",
+        cwd,
+        "poses, but long has",
     );
+    assert!(err.contains("a run of another session?"), "{err}");
 }
 
 #[test]
@@ -594,13 +603,10 @@ fn relations_that_match_no_pose_of_the_trajectory_are_an_error() {
     let (ok, err) = spcoslam("eval relations --trajectory t.tum --relations r.txt", cwd);
     assert!(ok, "{err}");
     std::fs::write(cwd.join("other.txt"), "5.0 6.0 1 0 0 0 0 0\n").unwrap();
-    let (ok, err) = spcoslam(
+    let err = refused(
         "eval relations --trajectory t.tum --relations other.txt",
         cwd,
-    );
-    assert!(
-        !ok && err.contains("t.tum: none of the 1 relations of other.txt"),
-        "{err}"
+        "t.tum: none of the 1 relations of other.txt",
     );
     assert!(err.contains("t = 1.000 … 2.000 s"), "{err}");
 }

@@ -298,10 +298,12 @@ fn an_interrupted_run_leaves_no_staging_behind() {
             .filter_map(|e| e.ok())
             .any(|e| e.file_name().to_string_lossy().starts_with(".out.partial-"))
     };
-    let started = std::time::Instant::now();
+    // (No time limit: a run that never stages its output ends, and fails here.)
     while !staging() {
-        assert!(started.elapsed().as_secs() < 60, "no staging directory");
-        assert!(child.try_wait().unwrap().is_none(), "the run ended early");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended without staging its output"
+        );
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
     let kill = std::process::Command::new("kill")

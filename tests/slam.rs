@@ -109,6 +109,17 @@ impl MappedRoom {
             scene,
         }
     }
+
+    /// `ranges` prepared for matching in this room, every `stride`-th beam.
+    fn prepare(&self, ranges: &[f32], p: &SlamParams, stride: usize) -> PreparedScan {
+        PreparedScan::new(
+            ranges,
+            &self.table,
+            &Pose2::default(),
+            p.usable_range,
+            stride,
+        )
+    }
 }
 
 #[test]
@@ -118,13 +129,7 @@ fn a_bounded_evaluation_answers_exactly_whether_the_likelihood_exceeds_the_bound
     let mapped = Pose2::new(4.0, 3.0, 0.2);
     let room = MappedRoom::new(&mapped, &l, &p);
     let ranges = as_f32(&exact_scan(&room.scene, &Pose2::new(4.1, 3.05, 0.25), &l));
-    let observed = PreparedScan::new(
-        &ranges,
-        &room.table,
-        &Pose2::default(),
-        p.usable_range,
-        p.beam_stride,
-    );
+    let observed = room.prepare(&ranges, &p, p.beam_stride);
     let likelihood = Likelihood::new(&room.map, &observed, &room.model);
     for x in [
         Pose2::new(4.1, 3.05, 0.25),
@@ -153,7 +158,7 @@ fn a_scan_without_returns_stops_the_hill_climb_where_it_started() {
     let mapped = Pose2::new(4.0, 3.0, 0.2);
     let room = MappedRoom::new(&mapped, &l, &p);
     let empty = vec![l.max_range as f32; l.beams];
-    let scan = PreparedScan::new(&empty, &room.table, &Pose2::default(), p.usable_range, 1);
+    let scan = room.prepare(&empty, &p, 1);
     assert!(scan.likelihood_points.is_empty());
     let likelihood = Likelihood::new(&room.map, &scan, &room.model);
     assert_eq!(likelihood.evaluate(&mapped), (0.0, 0.0));

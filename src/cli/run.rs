@@ -179,10 +179,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .learn
         .output
         .dir_or_fresh(&format!("runs/{}-seed{}-run", scenario.name, scenario.seed));
-    let mut inputs = vec![scenario.source.path(), scenario.world_source.path()];
-    inputs.extend(args.learn.model.slam_params.as_deref());
-    check_inputs_survive(&out, &inputs)?;
-    let staged = StagedDir::new(&out, args.learn.output.force)?;
+    let inputs = [scenario.source.path(), scenario.world_source.path()];
+    let staged = stage(&out, &args.learn, &inputs)?;
     let session = simulate(&scenario, &|_, _, _| {})
         .with_context(|| format!("simulating {}", scenario.source.path().display()))?;
     eprintln!(
@@ -254,10 +252,7 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
         "runs/{}-seed{}-learn",
         session.meta.scenario, session.meta.seed
     ));
-    let mut inputs = vec![args.session.as_path()];
-    inputs.extend(args.learn.model.slam_params.as_deref());
-    check_inputs_survive(&out, &inputs)?;
-    let staged = StagedDir::new(&out, args.learn.output.force)?;
+    let staged = stage(&out, &args.learn, &[args.session.as_path()])?;
     learn_all(
         &session,
         &methods,
@@ -269,6 +264,14 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
     let dir = staged.commit()?;
     eprintln!("-> {}", dir.display());
     Ok(())
+}
+
+/// The output directory `out` staged, once it is known not to be, nor to hold, one of
+/// `inputs` or the `--slam-params` file.
+fn stage(out: &Path, learn: &LearnOptions, inputs: &[&Path]) -> Result<StagedDir> {
+    let slam_params = learn.model.slam_params.as_deref();
+    check_inputs_survive(out, inputs.iter().copied().chain(slam_params))?;
+    Ok(StagedDir::new(out, learn.output.force)?)
 }
 
 /// No one watches the filter updates.

@@ -115,12 +115,8 @@ impl SegmentArgs {
 /// Runs `spcoslam segment`.
 pub fn run(args: &SegmentArgs) -> Result<()> {
     if let Some(out) = &args.out {
-        let inputs: Vec<&Path> = [&args.text, &args.session]
-            .into_iter()
-            .flatten()
-            .map(PathBuf::as_path)
-            .collect();
-        spcoslam::io::check_inputs_survive(out, &inputs)?;
+        let inputs = [&args.text, &args.session].into_iter().flatten();
+        spcoslam::io::check_inputs_survive(out, inputs)?;
     }
     match (&args.text, &args.session) {
         (Some(text), _) => run_text(args, text),

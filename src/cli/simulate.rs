@@ -44,10 +44,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         .dir_or_fresh(&format!("runs/{}-seed{}", scenario.name, scenario.seed));
     // A non-empty output without --force fails before the simulation, not after.
     StagedDir::check(&out, args.output.force)?;
-    check_inputs_survive(
-        &out,
-        &[scenario.source.path(), scenario.world_source.path()],
-    )?;
+    check_inputs_survive(&out, [scenario.source.path(), scenario.world_source.path()])?;
     let show = args.output.shows_progress();
     let bar = Mutex::new(show.then(|| {
         let b = ProgressBar::new(1);

@@ -174,12 +174,10 @@ pub fn run(args: &SlamArgs) -> Result<()> {
         (None, Some(dir)) => from_session(dir)?,
         (None, None) => bail!("give --log FILE or --session DIR"),
     };
-    let inputs: Vec<&Path> = [&args.log, &args.session, &args.params]
+    let inputs = [&args.log, &args.session, &args.params]
         .into_iter()
-        .flatten()
-        .map(PathBuf::as_path)
-        .collect();
-    check_inputs_survive(&args.out, &inputs)?;
+        .flatten();
+    check_inputs_survive(&args.out, inputs)?;
     let out = StagedDir::new(&args.out, args.force)?;
     let base = read_slam_params(args.params.as_deref())?;
     let params = SlamParams {

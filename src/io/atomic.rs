@@ -60,11 +60,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
 /// Fails if writing `target` would destroy one of `inputs`: `target` is an input or
 /// holds one (an output directory replaced with `--force` is deleted first, an output
 /// file overwritten). Paths that do not exist are no danger.
-pub fn check_inputs_survive(target: &Path, inputs: &[&Path]) -> Result<(), FileError> {
+pub fn check_inputs_survive<P: AsRef<Path>>(
+    target: &Path,
+    inputs: impl IntoIterator<Item = P>,
+) -> Result<(), FileError> {
     let Ok(out) = target.canonicalize() else {
         return Ok(());
     };
     for input in inputs {
+        let input = input.as_ref();
         let Ok(inside) = input.canonicalize() else {
             continue;
         };

@@ -305,37 +305,23 @@ fn check_observations(
 ) -> Result<(), FileError> {
     let mut steps = 0;
     for (k, (line, r)) in records.iter().enumerate() {
-        let bad = |field: &str, message: String| Err(FileError::parse(path, *line, field, message));
-        if r.frame != k {
-            return bad(
-                "frame",
-                format!("frame {} where frame {k} was due", r.frame),
-            );
-        }
-        if r.ranges.len() != meta.lidar.beams {
-            let message = format!(
-                "{} ranges; session.json says lidar.beams = {}",
-                r.ranges.len(),
-                meta.lidar.beams
-            );
-            return bad("ranges", message);
-        }
+        let line = *line;
+        let frame = || format!("frame {} where frame {k} was due", r.frame);
+        require_equal(path, line, "frame", r.frame, k, frame)?;
+        let (beams, ranges) = (meta.lidar.beams, r.ranges.len());
+        let says = || format!("{ranges} ranges; session.json says lidar.beams = {beams}");
+        require_equal(path, line, "ranges", ranges, beams, says)?;
         if let Some(t) = &r.teaching {
             steps += 1;
-            if t.step != steps {
-                return bad(
-                    "teaching.step",
-                    format!("step {} where step {steps} was due", t.step),
-                );
-            }
-            if t.image.len() != meta.vision.dimensions {
-                let message = format!(
-                    "{} image dimensions; session.json says vision.dimensions = {}",
-                    t.image.len(),
-                    meta.vision.dimensions
-                );
-                return bad("teaching.image", message);
-            }
+            let step = || format!("step {} where step {steps} was due", t.step);
+            require_equal(path, line, "teaching.step", t.step, steps, step)?;
+            let (dimensions, image) = (meta.vision.dimensions, t.image.len());
+            let says = || {
+                format!(
+                    "{image} image dimensions; session.json says vision.dimensions = {dimensions}"
+                )
+            };
+            require_equal(path, line, "teaching.image", image, dimensions, says)?;
         }
     }
     let end = end_line(records);
@@ -352,11 +338,23 @@ fn check_count(
     found: usize,
     declared: usize,
 ) -> Result<(), FileError> {
-    if found == declared {
+    let says = || format!("{found} {what}; session.json declares {declared}");
+    require_equal(path, end, what, found, declared, says)
+}
+
+/// Fails with `message()` about `field` at `line` of `path` unless `found == due`.
+fn require_equal(
+    path: &Path,
+    line: usize,
+    field: &str,
+    found: usize,
+    due: usize,
+    message: impl FnOnce() -> String,
+) -> Result<(), FileError> {
+    if found == due {
         return Ok(());
     }
-    let message = format!("{found} {what}; session.json declares {declared}");
-    Err(FileError::parse(path, end, what, message))
+    Err(FileError::parse(path, line, field, message()))
 }
 
 /// The line of the last of `records` (1 if there are none).
