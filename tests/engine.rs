@@ -59,6 +59,51 @@ fn method_a_learns_and_the_same_seed_gives_the_same_scorecard() {
 }
 
 #[test]
+fn the_learner_gives_the_same_result_on_one_and_two_threads() {
+    // Each particle draws from its own streams, so the parallel stages (particles,
+    // the lexicon search's chains, the batch sampler's segmentation) must not depend
+    // on how many threads run them: A+ (rejuvenation and forgetting), D (batch) and
+    // A with the shared search, each in a pool of one thread and of two.
+    let session = small_session();
+    let mut searched = params();
+    searched.lexicon_search = Some(3);
+    let mut batch = params();
+    batch.batch.iterations = 10;
+    batch.batch.segment_sweeps = 10;
+    batch.batch.truncation = 30;
+    for (method, p) in [
+        (Method::APlus, params()),
+        (Method::D, batch),
+        (Method::A, searched),
+    ] {
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let learned = learn(&session, method, &p, &|_, _| {}).unwrap();
+                let (mut card, steps) =
+                    score_learning(&session, &learned, &p.concepts, p.lexicon.scales, 5);
+                card.seconds = 0.0;
+                let best = &learned.learners[learned.best];
+                let model = (
+                    best.concepts.assignments.clone(),
+                    best.segmenter.segmentations().to_vec(),
+                    learned.path.clone(),
+                );
+                let prr: Vec<Option<f64>> = steps.iter().map(|s| s.prr).collect();
+                (card, model, prr)
+            })
+        };
+        let (one, two) = (run(1), run(2));
+        assert_eq!(one.0, two.0, "{method}: scorecards differ");
+        assert!(one.1 == two.1, "{method}: learned models differ");
+        assert_eq!(one.2, two.2, "{method}: per-step PRR differs");
+    }
+}
+
+#[test]
 fn learners_follow_their_particles_through_resampling() {
     let session = small_session();
     let p = params();
