@@ -251,7 +251,7 @@ fn decode(
 /// partial hypothesis (the words after a state) is bounded by the state's forward
 /// Viterbi score, which is exact, so complete hypotheses come out in order. An unknown
 /// word's spellings are enumerated lazily, best first, inside its span
-/// ([`Spans::next_spelling`]); a hypothesis using the r-th best spelling of a span puts
+/// (`Spans::next_spelling`); a hypothesis using the r-th best spelling of a span puts
 /// its sibling with the (r+1)-th on the queue when it is taken.
 pub fn nbest_lattice(model: &Npylm, lattice: &Lattice, scales: Scales, n: usize) -> Vec<Decoded> {
     let Forward {

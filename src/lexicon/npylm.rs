@@ -278,7 +278,7 @@ impl Npylm {
     }
 
     /// Recomputes `P_char(k)` if the character model has changed by more than
-    /// [`STALE_FRACTION`] of its base draws since it was last computed, so that `G0`
+    /// 1 % (`STALE_FRACTION`) of its base draws since it was last computed, so that `G0`
     /// stays a distribution (summing to `1 − EOS_BASE`) while a corpus is being learned:
     /// with `P_char(k)` of an earlier character model it is not, and in a first sweep
     /// over br-phono, with `P_char(k)` of the empty model, it inflated short new words

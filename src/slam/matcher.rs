@@ -106,7 +106,7 @@ impl<'a> Likelihood<'a> {
     }
 
     /// [`Likelihood::evaluate`] if `log p(z | x) > bound`, else `None` — decided as soon
-    /// as the beams left, each adding at most [`BeamModel::max_log_hit`], cannot lift the
+    /// as the beams left, each adding at most the log-likelihood of a hit at distance zero, cannot lift the
     /// sum above `bound`. The hill climb only needs to know whether a move improves, and
     /// most moves are clearly worse.
     pub fn evaluate_above(&self, x: &Pose2, bound: f64) -> Option<(f64, f64)> {

@@ -1,11 +1,4 @@
-//! Syllable lattices: acyclic graphs of syllable arcs with acoustic log-probabilities,
-//! one start node (0) and one final node (the last), numbered in topological order.
-//!
-//! Probability convention: an arc's `log_prob` is the natural log of the probability of
-//! taking it from its source node; the arcs leaving each non-final node sum to 1, so the
-//! lattice is a distribution over its start-to-final paths and a path's score (the sum
-//! of its arcs' `log_prob`) is its log-probability. [`Lattice::normalized`] brings any
-//! valid lattice to this form without changing the ranking of paths.
+//! Syllable lattices (the conventions are on [`Lattice`]).
 
 use super::Syllable;
 use serde::{Deserialize, Serialize};
@@ -49,7 +42,15 @@ pub enum LatticeError {
     NoPath,
 }
 
-/// A syllable lattice (see the [module docs](self) for its conventions).
+/// A syllable lattice: an acyclic graph of syllable arcs with acoustic
+/// log-probabilities, one start node (0) and one final node (the last), numbered in
+/// topological order.
+///
+/// Probability convention: an arc's `log_prob` is the natural log of the probability of
+/// taking it from its source node; the arcs leaving each non-final node sum to 1, so the
+/// lattice is a distribution over its start-to-final paths and a path's score (the sum
+/// of its arcs' `log_prob`) is its log-probability. [`Lattice::normalized`] brings any
+/// valid lattice to this form without changing the ranking of paths.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Lattice {
     nodes: usize,
