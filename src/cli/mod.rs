@@ -1,19 +1,19 @@
 //! Command-line interface: argument parsing (clap) validates only; each subcommand's
 //! `run` does the work. `spcoslam` with no subcommand runs the main job.
 
-mod ask;
-mod eval;
+pub mod ask;
+pub mod eval;
 #[cfg(feature = "rerun")]
-mod live;
-mod output;
-mod run;
-mod segment;
-mod segment_session;
-mod simulate;
-mod slam;
-mod speech;
-mod sweep;
-mod world;
+pub mod live;
+pub mod output;
+pub mod run;
+pub mod segment;
+pub mod segment_session;
+pub mod simulate;
+pub mod slam;
+pub mod speech;
+pub mod sweep;
+pub mod world;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

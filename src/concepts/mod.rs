@@ -6,9 +6,9 @@
 pub mod crp;
 pub mod multinomial;
 pub mod niw;
-mod params;
-mod recognize;
-mod state;
+pub mod params;
+pub mod recognize;
+pub mod state;
 pub mod student_t;
 
 pub use crp::{ln_prior, Choice, ConceptCounts};

@@ -1,7 +1,7 @@
 //! Reading hand-written TOML files with errors that name file, line, column and field.
 
-mod param;
-mod source;
+pub mod param;
+pub mod source;
 
 pub use param::{ParamCheck, ParamError};
 pub use source::SourceFile;

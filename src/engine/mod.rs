@@ -8,10 +8,10 @@
 //! uses, not a lossy N-best handed to the segmenter. Without the LM update, particles
 //! segment only each lattice's acoustic 1-best string.
 
-mod batch;
-mod learner;
-mod method;
-mod online;
+pub mod batch;
+pub mod learner;
+pub mod method;
+pub mod online;
 
 pub use batch::{learn_batch, BatchParams};
 pub use learner::{Learner, StepStreams, Teaching};

@@ -1,7 +1,7 @@
 //! Regular square grids over the plane: their geometry, rasterisation of a world, and
 //! the exact Euclidean distance transform used for path planning (and likelihood fields).
 
-mod edt;
+pub mod edt;
 
 pub use edt::distance_transform;
 

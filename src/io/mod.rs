@@ -1,7 +1,7 @@
 //! File formats shared by every stage: atomic writes, CARMEN logs, TUM trajectories,
 //! ROS map_server occupancy maps.
 
-mod atomic;
+pub mod atomic;
 pub mod carmen;
 pub mod map_server;
 pub mod tum;

@@ -2,18 +2,18 @@
 //! language model (a hierarchical Pitman-Yor word model over a character model), by
 //! blocked Gibbs sampling with exact forward filtering and backward sampling.
 
-mod chains;
+pub mod chains;
 pub mod corpus;
-mod decode;
-mod edit_channel;
-mod hpylm;
-mod npylm;
-mod online;
-mod restaurant;
+pub mod decode;
+pub mod edit_channel;
+pub mod hpylm;
+pub mod npylm;
+pub mod online;
+pub mod restaurant;
 pub mod score;
-mod segment;
-mod spans;
-mod text;
+pub mod segment;
+pub mod spans;
+pub mod text;
 
 pub use chains::{Chains, SEARCH_CHAINS};
 pub use decode::{best_lattice, nbest_lattice, sample_lattice, Decoded};

@@ -1,7 +1,7 @@
 //! Plain geometry shared by every stage: planar poses and the odometry noise model.
 
-mod motion;
-mod pose;
+pub mod motion;
+pub mod pose;
 
 pub use motion::MotionNoise;
 pub use pose::{normalize_angle, Pose2};

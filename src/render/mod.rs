@@ -1,11 +1,11 @@
 //! Pictures: a small RGB canvas written as PNG, the world drawing, and the learned
 //! concepts drawn on the learned map.
 
-mod canvas;
-mod concepts;
-mod curves;
-mod view;
-mod world;
+pub mod canvas;
+pub mod concepts;
+pub mod curves;
+pub mod view;
+pub mod world;
 
 pub use canvas::{Canvas, Rgb};
 pub use concepts::{ellipse, render_concepts};

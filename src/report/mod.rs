@@ -1,11 +1,11 @@
 //! Reports for people and for programs: the scorecard table, per-step CSV, the learned
 //! model as JSON, and a self-contained HTML page of a run.
 
-mod estimates;
-mod html;
-mod model;
-mod sweep;
-mod tables;
+pub mod estimates;
+pub mod html;
+pub mod model;
+pub mod sweep;
+pub mod tables;
 
 pub use estimates::{estimates, ConceptEstimate, Estimates, PositionEstimate};
 pub use html::{base64, html_report, MethodReport};

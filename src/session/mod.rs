@@ -15,7 +15,7 @@
 //! - `session.clf` — the observations as a CARMEN log (FLASER lines with odometry);
 //! - `world.toml`, `scenario.toml` — the input files as written, for provenance.
 
-mod files;
+pub mod files;
 
 pub use files::{lattice_file, load_session, query_file, write_session, SessionFileError};
 

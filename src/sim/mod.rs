@@ -1,7 +1,7 @@
 //! The simulator: a rapier2d world, a robot driving a tour of teaching places, and its
 //! sensors (lidar, odometry, image features), producing a [`Session`](crate::session::Session).
 //!
-//! Stages of [`simulate`], in order:
+//! Stages of [`simulate()`], in order:
 //! 1. `tour` — the place taught at each step (`scenario.tour`);
 //! 2. `goal` — a reachable free spot inside each place's rectangle;
 //! 3. `plan_path` + `follow` — A* on the inflated raster, then a unicycle controller:
@@ -10,18 +10,18 @@
 //! 5. `exact_scan` + `noisy_scan` — lidar rays through rapier, in parallel over frames;
 //! 6. `prototype` + `view` — image-feature histograms at teaching events.
 
-mod drive;
-mod embedded;
-mod geometry;
-mod lidar;
-mod odometry;
-mod planner;
-mod raster;
-mod scenario;
-mod scene;
-mod simulate;
-mod vision;
-mod world;
+pub mod drive;
+pub mod embedded;
+pub mod geometry;
+pub mod lidar;
+pub mod odometry;
+pub mod planner;
+pub mod raster;
+pub mod scenario;
+pub mod scene;
+pub mod simulate;
+pub mod vision;
+pub mod world;
 
 pub use drive::{command_towards, follow, integrate, Command, ARRIVAL_TOLERANCE};
 pub use geometry::{Obstacle, Rect};

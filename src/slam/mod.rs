@@ -12,14 +12,14 @@
 //!
 //! Then other weight factors may be added, and [`ParticleFilter::resample_if_needed`].
 
-mod filter;
-mod map;
-mod matcher;
-mod motion;
-mod params;
-mod resample;
-mod run;
-mod scan;
+pub mod filter;
+pub mod map;
+pub mod matcher;
+pub mod motion;
+pub mod params;
+pub mod resample;
+pub mod run;
+pub mod scan;
 
 pub use crate::config::ParamError;
 pub use filter::{integrate_scan, FilterStats, Particle, ParticleFilter, PathNode, SlamError};

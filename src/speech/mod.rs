@@ -4,14 +4,14 @@
 //! The learner never hears words, only [`Lattice`]s; the truth of each utterance
 //! ([`Spoken`]) goes to the ground truth.
 
-mod builder;
-mod channel;
-mod edit;
-mod fst;
-mod lattice;
-mod phonetics;
-mod phrases;
-mod syllabary;
+pub mod builder;
+pub mod channel;
+pub mod edit;
+pub mod fst;
+pub mod lattice;
+pub mod phonetics;
+pub mod phrases;
+pub mod syllabary;
 
 pub use builder::LatticeBuilder;
 pub use channel::{confuse, hear, ChannelConfig};
