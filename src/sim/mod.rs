@@ -3,12 +3,17 @@
 //!
 //! Stages of [`simulate()`], in order:
 //! 1. `tour` — the place taught at each step (`scenario.tour`);
-//! 2. `goal` — a reachable free spot inside each place's rectangle;
-//! 3. `plan_path` + `follow` — A* on the inflated raster, then a unicycle controller:
-//!    the true pose of every frame;
-//! 4. `integrate_odometry` — drifting wheel odometry;
-//! 5. `exact_scan` + `noisy_scan` — lidar rays through rapier, in parallel over frames;
-//! 6. `prototype` + `view` — image-feature histograms at teaching events.
+//! 2. [`plan_tour`] — a reachable free spot inside each place's rectangle, and an A*
+//!    path to it on the inflated raster;
+//! 3. `drive_tour` — a unicycle controller ([`drive::follow`]) along each path: the true
+//!    pose of every frame, the world's layout changing where the scenario says;
+//! 4. [`integrate_odometry`] — drifting wheel odometry;
+//! 5. `scan_frames` — lidar rays through rapier ([`lidar::exact_scan`] +
+//!    [`lidar::noisy_scan`]), in parallel over frames;
+//! 6. `teach` — at each teaching event the image-feature histogram
+//!    ([`vision::prototype`] + [`vision::view`]) and the utterance heard (a carrier phrase
+//!    with the place's name through the speech channel, [`crate::speech::hear`]);
+//! 7. `test_utterances` — a place-recognition test utterance per place and name.
 
 pub mod drive;
 pub mod embedded;

@@ -8,6 +8,7 @@ use super::scenario::{Scenario, Tour};
 use super::scene::Scene;
 use super::vision::{prototype, view};
 use super::SimError;
+use crate::math::Pose2;
 use crate::rng::{stream, Channel};
 use crate::session::{
     GroundTruth, Observation, Session, SessionMeta, Sources, Teaching, TruthEvent, UtteranceTruth,
@@ -103,21 +104,78 @@ pub fn plan_tour(scenario: &Scenario) -> Result<Vec<Leg>, SimError> {
 /// Simulates `scenario` into a session. `progress` is told of each stage's advance.
 pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, SimError> {
     let legs = plan_tour(scenario)?;
-    let dt = 1.0 / scenario.lidar.rate_hz;
-    let robot = &scenario.robot;
     let mut scene = Scene::new(
         &scenario.world.obstacles,
-        robot.radius,
+        scenario.robot.radius,
         scenario.world.start,
     );
+    let drive = drive_tour(scenario, &legs, &mut scene, progress)?;
+    let odometry = integrate_odometry(&drive.poses, &scenario.odometry, scenario.seed);
+    let ranges = scan_frames(scenario, &mut scene, &drive, progress);
+    let dt = frame_period(scenario);
+    let mut observations: Vec<Observation> = odometry
+        .into_iter()
+        .zip(ranges)
+        .enumerate()
+        .map(|(frame, (odometry, ranges))| Observation {
+            frame,
+            time: frame as f64 * dt,
+            odometry,
+            ranges,
+            teaching: None,
+        })
+        .collect();
+    let (events, utterances) = teach(scenario, &legs, &drive, &mut observations)?;
+    let (queries, query_truth) = test_utterances(scenario)?;
+    Ok(Session {
+        meta: session_meta(scenario, drive.poses.len()),
+        observations,
+        queries,
+        truth: GroundTruth {
+            poses: drive.poses,
+            events,
+            map: scenario.final_phase().terrain.occupancy.clone(),
+            utterances,
+            queries: query_truth,
+        },
+        sources: Sources {
+            world: scenario.world_source.text().to_string(),
+            scenario: scenario.source.text().to_string(),
+        },
+    })
+}
 
-    // Stage 3: drive each leg; the last frame of a leg is its teaching event. The world
-    // changes (if the scenario says so) as the drive to a step begins.
+/// Seconds between frames: one frame per lidar scan.
+fn frame_period(scenario: &Scenario) -> f64 {
+    1.0 / scenario.lidar.rate_hz
+}
+
+/// The tour as driven: the true pose of every frame.
+struct Drive {
+    /// True pose per frame, the start first.
+    poses: Vec<Pose2>,
+    /// The frame of each teaching event (the last frame of its leg).
+    teaching_frames: Vec<usize>,
+    /// `(first frame, phase index)` of each layout the frames were driven in.
+    layouts: Vec<(usize, usize)>,
+}
+
+/// Stage 3: drives each leg within the robot's speed limits; the last frame of a leg is
+/// its teaching event. The world changes (if the scenario says so) as the drive to a
+/// step begins. A leg that takes far longer than its length and turns allow, or a pose
+/// overlapping a wall, is an error.
+fn drive_tour(
+    scenario: &Scenario,
+    legs: &[Leg],
+    scene: &mut Scene,
+    progress: Progress<'_>,
+) -> Result<Drive, SimError> {
+    let dt = frame_period(scenario);
+    let robot = &scenario.robot;
     let mut poses = vec![scenario.world.start];
     let mut teaching_frames = Vec::with_capacity(legs.len());
-    // (first frame, phase index) of each layout the frames were driven in.
     let mut layouts: Vec<(usize, usize)> = Vec::new();
-    for leg in &legs {
+    for leg in legs {
         let phase = scenario.phase_index(leg.step);
         if layouts.last().map(|l| l.1) != Some(phase) {
             scene.set_layout(&scenario.phases[phase].layout);
@@ -164,35 +222,56 @@ pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, 
         teaching_frames.push(poses.len() - 1);
     }
     progress("driving", legs.len(), legs.len());
+    Ok(Drive {
+        poses,
+        teaching_frames,
+        layouts,
+    })
+}
 
-    // Stage 4: odometry.
-    let odometry = integrate_odometry(&poses, &scenario.odometry, scenario.seed);
-
-    // Stage 5: lidar, in parallel, in the layout each frame was driven in; frame k
-    // always draws from its own stream.
-    let lidar = &scenario.lidar;
+/// Stage 5: the lidar scan of every frame, in parallel, in the layout the frame was
+/// driven in; frame k always draws from its own stream.
+fn scan_frames(
+    scenario: &Scenario,
+    scene: &mut Scene,
+    drive: &Drive,
+    progress: Progress<'_>,
+) -> Vec<Vec<f32>> {
+    let (poses, lidar) = (&drive.poses, &scenario.lidar);
     let mut ranges: Vec<Vec<f32>> = Vec::with_capacity(poses.len());
-    for (n, &(begin, phase)) in layouts.iter().enumerate() {
-        let end = layouts.get(n + 1).map_or(poses.len(), |l| l.0);
+    for (n, &(begin, phase)) in drive.layouts.iter().enumerate() {
+        let end = drive.layouts.get(n + 1).map_or(poses.len(), |l| l.0);
         scene.set_layout(&scenario.phases[phase].layout);
         for chunk_start in (begin..end).step_by(SCAN_CHUNK) {
             progress("scanning", chunk_start, poses.len());
             let chunk = &poses[chunk_start..end.min(chunk_start + SCAN_CHUNK)];
+            let scene = &*scene;
             let scans: Vec<Vec<f32>> = chunk
                 .par_iter()
                 .enumerate()
                 .map(|(k, pose)| {
                     let frame = (chunk_start + k) as u64;
                     let mut rng = stream(scenario.seed, Channel::Lidar, frame);
-                    noisy_scan(&exact_scan(&scene, pose, lidar), lidar, &mut rng)
+                    noisy_scan(&exact_scan(scene, pose, lidar), lidar, &mut rng)
                 })
                 .collect();
             ranges.extend(scans);
         }
     }
     progress("scanning", poses.len(), poses.len());
+    ranges
+}
 
-    // Stage 6: image features, one prototype per category in order of first appearance.
+/// Stage 6: the teaching events — at each one's frame the image features (one
+/// prototype per scene category, in order of first appearance in the world) and the
+/// utterance heard go to the observations; the place, its name then, its category and
+/// the true pose go to the ground truth, with what was said.
+fn teach(
+    scenario: &Scenario,
+    legs: &[Leg],
+    drive: &Drive,
+    observations: &mut [Observation],
+) -> Result<(Vec<TruthEvent>, Vec<UtteranceTruth>), SimError> {
     let mut categories: Vec<&str> = Vec::new();
     for p in &scenario.world.places {
         if !categories.contains(&p.category.as_str()) {
@@ -202,23 +281,9 @@ pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, 
     let prototypes = (0..categories.len())
         .map(|c| prototype(&scenario.vision, scenario.seed, c))
         .collect::<Result<Vec<_>, _>>()?;
-
-    let mut observations: Vec<Observation> = poses
-        .iter()
-        .zip(odometry)
-        .zip(ranges)
-        .enumerate()
-        .map(|(frame, ((_, odometry), ranges))| Observation {
-            frame,
-            time: frame as f64 * dt,
-            odometry,
-            ranges,
-            teaching: None,
-        })
-        .collect();
     let mut events = Vec::with_capacity(legs.len());
     let mut utterances = Vec::with_capacity(legs.len());
-    for (leg, &frame) in legs.iter().zip(&teaching_frames) {
+    for (leg, &frame) in legs.iter().zip(&drive.teaching_frames) {
         let place = &scenario.world.places[leg.place];
         let category = categories
             .iter()
@@ -245,12 +310,16 @@ pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, 
             place: place.id.clone(),
             name: name.to_string(),
             category: place.category.clone(),
-            pose: poses[frame],
+            pose: drive.poses[frame],
         });
     }
-    // Stage 7: place-recognition test utterances: one per place with its final name,
-    // then one per name a place bore before a rename.
-    let (queries, query_truth): (Vec<_>, Vec<_>) = test_names(scenario)
+    Ok((events, utterances))
+}
+
+/// Stage 7: the place-recognition test utterances: one per place with its final name,
+/// then one per name a place bore before a rename.
+fn test_utterances(scenario: &Scenario) -> Result<(Vec<Lattice>, Vec<UtteranceTruth>), SimError> {
+    Ok(test_names(scenario)
         .into_iter()
         .map(|(place, held, index)| {
             let (lattice, mut truth) = utterance(scenario, place, held[1], Occasion::Test(index))?;
@@ -259,38 +328,26 @@ pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, 
         })
         .collect::<Result<Vec<_>, SimError>>()?
         .into_iter()
-        .unzip();
-    let meta = SessionMeta {
+        .unzip())
+}
+
+/// The session's metadata: what was simulated, with which sensors, by which version.
+fn session_meta(scenario: &Scenario, frames: usize) -> SessionMeta {
+    SessionMeta {
         format_version: FORMAT_VERSION,
         generator: format!("spcoslam {}", env!("CARGO_PKG_VERSION")),
         scenario: scenario.name.clone(),
         world: scenario.world.name.clone(),
         seed: scenario.seed,
         steps: scenario.steps,
-        frames: poses.len(),
-        frame_period: dt,
+        frames,
+        frame_period: frame_period(scenario),
         robot: scenario.robot,
         lidar: scenario.lidar,
         odometry: scenario.odometry,
         vision: scenario.vision,
         speech: scenario.speech.clone(),
-    };
-    Ok(Session {
-        meta,
-        observations,
-        queries,
-        truth: GroundTruth {
-            poses,
-            events,
-            map: scenario.final_phase().terrain.occupancy.clone(),
-            utterances,
-            queries: query_truth,
-        },
-        sources: Sources {
-            world: scenario.world_source.text().to_string(),
-            scenario: scenario.source.text().to_string(),
-        },
-    })
+    }
 }
 
 /// Stream index of the first test utterance; teaching steps use indices below it.
