@@ -218,7 +218,9 @@ pub struct Scorecard {
     pub seconds: f64,
 }
 
-/// Scores `learned` against `session`.
+/// Scores `learned` against `session`: per teaching step ([`StepScores`], from what the
+/// learner recorded then) and at the end ([`Scorecard`], from the final learners, their
+/// test utterances answered with candidates drawn from the `seed`'s evaluation streams).
 pub fn score_learning(
     session: &Session,
     learned: &Learned,
@@ -226,13 +228,24 @@ pub fn score_learning(
     scales: Scales,
     seed: u64,
 ) -> (Scorecard, Vec<StepScores>) {
-    let (tc, ti) = truth_labels(session);
+    let truth = truth_labels(session);
+    let steps = score_steps(session, learned, &truth);
+    let card = score_final(session, learned, &truth, &steps, params, scales, seed);
+    (card, steps)
+}
+
+/// The scores of each teaching step's record.
+fn score_steps(
+    session: &Session,
+    learned: &Learned,
+    (tc, ti): &(Vec<usize>, Vec<usize>),
+) -> Vec<StepScores> {
     let distinct_so_far = |truth: &[usize], n: usize| distinct(&truth[..n]);
     let truth_poses: Vec<Pose2> = session.truth.events.iter().map(|e| e.pose).collect();
     let (mut online, mut truth_at): (Vec<Pose2>, Vec<Pose2>) = (Vec::new(), Vec::new());
     let teachings: Vec<_> = session.teachings().collect();
     let truths = &session.truth.utterances;
-    let steps: Vec<StepScores> = learned
+    learned
         .steps
         .iter()
         .enumerate()
@@ -241,7 +254,7 @@ pub fn score_learning(
                 .map(|i| labels_at(&learned.steps, s, i))
                 .collect();
             let per: Vec<ConceptScores> =
-                labels.iter().map(|l| concept_scores(l, &tc, &ti)).collect();
+                labels.iter().map(|l| concept_scores(l, tc, ti)).collect();
             let t = r.best_words.len();
             let truth_syllables = |u: usize| syllable_ids(&truths[u].spoken.syllables);
             let heard = syllable_ids(&teachings[t - 1].lattice.best_path());
@@ -266,8 +279,8 @@ pub fn score_learning(
                 ate_online,
                 counts: [distinct(&ls), distinct(&ks)],
                 true_counts: [
-                    distinct_so_far(&tc, best.len()),
-                    distinct_so_far(&ti, best.len()),
+                    distinct_so_far(tc, best.len()),
+                    distinct_so_far(ti, best.len()),
                 ],
                 best: per[r.best],
                 mean: ConceptScores::mean(&per, &r.weights),
@@ -278,7 +291,21 @@ pub fn score_learning(
                 seconds: r.seconds,
             }
         })
-        .collect();
+        .collect()
+}
+
+/// The scorecard of the final learners; `steps` for the means over steps.
+fn score_final(
+    session: &Session,
+    learned: &Learned,
+    (tc, ti): &(Vec<usize>, Vec<usize>),
+    steps: &[StepScores],
+    params: &ConceptParams,
+    scales: Scales,
+    seed: u64,
+) -> Scorecard {
+    let teachings: Vec<_> = session.teachings().collect();
+    let truths = &session.truth.utterances;
     let last_step = session.meta.steps;
     let final_answers: Vec<Vec<Option<[f64; 2]>>> = learned
         .learners
@@ -320,13 +347,13 @@ pub fn score_learning(
         let v: Vec<f64> = steps.iter().filter_map(f).collect();
         (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
     };
-    let card = Scorecard {
+    Scorecard {
         method: learned.method,
-        best: concept_scores(&finals[learned.best], &tc, &ti),
+        best: concept_scores(&finals[learned.best], tc, ti),
         mean: ConceptScores::mean(
             &finals
                 .iter()
-                .map(|l| concept_scores(l, &tc, &ti))
+                .map(|l| concept_scores(l, tc, ti))
                 .collect::<Vec<_>>(),
             &learned.weights,
         ),
@@ -362,8 +389,7 @@ pub fn score_learning(
         ate: ate_rmse(&estimate, &truth),
         resamplings: learned.resamplings,
         seconds: learned.seconds,
-    };
-    (card, steps)
+    }
 }
 
 /// Per rename step s, the first step t ≥ s at which the max-weight particle's PRR over
