@@ -54,126 +54,177 @@ pub fn render_curves(curves: &[Curve]) -> Canvas {
             (p % columns) as i64 * PANEL[0],
             (p / columns) as i64 * PANEL[1],
         ];
-        let [y_min, y_max] = range.unwrap_or_else(|| {
-            let top = curves
-                .iter()
-                .flat_map(|cu| cu.values.iter())
-                .flat_map(|v| {
-                    std::iter::once(metric)
-                        .chain(references.iter().copied())
-                        .map(|m| v.2[m].0 + v.2[m].1)
-                })
-                .filter(|v| v.is_finite())
-                .fold(0.0f64, f64::max);
-            [0.0, TICKS as f64 * tick_step(top / TICKS as f64)]
-        });
-        let step = (y_max - y_min) / TICKS as f64;
-        let (x0, y0) = (origin[0] + INSET[0], origin[1] + INSET[1]);
-        let (x1, y1) = (
+        let y = range.unwrap_or_else(|| fitted_range(curves, metric, references));
+        let plot = Plot::new(origin, steps, y);
+        plot.draw_axes(&mut c, title);
+        let defined_anywhere = curves
+            .iter()
+            .flat_map(|cu| cu.values.iter())
+            .any(|v| v.2[metric].0.is_finite());
+        if !defined_anywhere {
+            plot.draw_note(&mut c, "(none in these trials)");
+        }
+        for &m in references {
+            plot.draw_reference(&mut c, curves, m);
+        }
+        for (i, cu) in curves.iter().enumerate() {
+            plot.draw_curve(&mut c, cu, metric, method_colour(i));
+        }
+        if p == 0 {
+            plot.draw_legend(&mut c, curves);
+        }
+    }
+    c
+}
+
+/// A y range from 0 to a round number of [`TICKS`] above every mean + sd of `metric`
+/// and of the `references`.
+fn fitted_range(curves: &[Curve], metric: usize, references: &[usize]) -> [f64; 2] {
+    let top = curves
+        .iter()
+        .flat_map(|cu| cu.values.iter())
+        .flat_map(|v| {
+            std::iter::once(metric)
+                .chain(references.iter().copied())
+                .map(|m| v.2[m].0 + v.2[m].1)
+        })
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, f64::max);
+    [0.0, TICKS as f64 * tick_step(top / TICKS as f64)]
+}
+
+/// One panel: its corner, its plot area (pixels) and the steps and values it spans.
+struct Plot {
+    origin: [i64; 2],
+    area: [i64; 4],
+    steps: usize,
+    y: [f64; 2],
+}
+
+impl Plot {
+    fn new(origin: [i64; 2], steps: usize, y: [f64; 2]) -> Self {
+        let area = [
+            origin[0] + INSET[0],
+            origin[1] + INSET[1],
             origin[0] + PANEL[0] - INSET[2],
             origin[1] + PANEL[1] - INSET[3],
-        );
-        let px = |step: f64, v: f64| -> [f64; 2] {
-            [
-                x0 as f64 + (step / steps as f64) * (x1 - x0) as f64,
-                y1 as f64 - ((v - y_min) / (y_max - y_min)).clamp(0.0, 1.0) * (y1 - y0) as f64,
-            ]
-        };
+        ];
+        Plot {
+            origin,
+            area,
+            steps,
+            y,
+        }
+    }
+
+    /// The pixel of value `v` at `step` (values outside the range on its edge).
+    fn at(&self, step: f64, v: f64) -> [f64; 2] {
+        let [x0, y0, x1, y1] = self.area.map(|a| a as f64);
+        let [y_min, y_max] = self.y;
+        [
+            x0 + (step / self.steps as f64) * (x1 - x0),
+            y1 - ((v - y_min) / (y_max - y_min)).clamp(0.0, 1.0) * (y1 - y0),
+        ]
+    }
+
+    /// Grid lines with their labels, the axes, the step labels and the title.
+    fn draw_axes(&self, c: &mut Canvas, title: &str) {
+        let [x0, y0, x1, y1] = self.area;
+        let tick = (self.y[1] - self.y[0]) / TICKS as f64;
         for k in 0..=TICKS {
-            let v = y_min + step * k as f64;
-            let a = px(0.0, v);
-            c.line(a, px(steps as f64, v), GRID, 1.0);
+            let v = self.y[0] + tick * k as f64;
+            let a = self.at(0.0, v);
+            c.line(a, self.at(self.steps as f64, v), GRID, 1.0);
             c.text(
-                origin[0] + 2,
+                self.origin[0] + 2,
                 a[1] as i64 - 4,
-                &tick_label(v, step),
+                &tick_label(v, tick),
                 AXIS,
                 1,
             );
         }
         c.line([x0 as f64, y1 as f64], [x1 as f64, y1 as f64], AXIS, 1.0);
         c.line([x0 as f64, y0 as f64], [x0 as f64, y1 as f64], AXIS, 1.0);
-        for s in (0..=steps).step_by(10.max(steps / 5)) {
-            let a = px(s as f64, y_min);
+        for s in (0..=self.steps).step_by(10.max(self.steps / 5)) {
+            let a = self.at(s as f64, self.y[0]);
             c.text(a[0] as i64 - 4, y1 + 6, &s.to_string(), AXIS, 1);
         }
-        c.text(x0, origin[1] + 8, title, TEXT, 1);
-        let defined_anywhere = curves
-            .iter()
-            .flat_map(|cu| cu.values.iter())
-            .any(|v| v.2[metric].0.is_finite());
-        if !defined_anywhere {
-            let note = "(none in these trials)";
-            let x = (x0 + x1 - Canvas::text_width(note, 1)) / 2;
-            c.text(x, (y0 + y1) / 2 - 4, note, AXIS, 1);
-        }
-        for &m in references {
-            let line = curves.first().map_or(&[][..], |cu| cu.values.as_slice());
-            for w in line.windows(2) {
-                c.line(
-                    px(w[0].0 as f64, w[0].2[m].0),
-                    px(w[1].0 as f64, w[1].2[m].0),
-                    REFERENCE,
-                    1.0,
-                );
-            }
-        }
-        for (i, cu) in curves.iter().enumerate() {
-            let colour = method_colour(i);
-            // Steps where no trial defines the metric (NaN) are left out.
-            let defined = |v: &&CurvePoint| v.2[metric].0.is_finite();
-            for v in cu.values.iter().filter(defined) {
-                let (mean, sd) = v.2[metric];
-                let (lo, hi) = (px(v.0 as f64, mean - sd), px(v.0 as f64, mean + sd));
-                c.fill_rect(
-                    lo[0] as i64 - 1,
-                    hi[1] as i64,
-                    lo[0] as i64 + 1,
-                    lo[1] as i64,
-                    colour,
-                    0.15,
-                );
-            }
-            for w in cu.values.windows(2) {
-                if !(defined(&&w[0]) && defined(&&w[1])) {
-                    continue;
-                }
-                c.line(
-                    px(w[0].0 as f64, w[0].2[metric].0),
-                    px(w[1].0 as f64, w[1].2[metric].0),
-                    colour,
-                    2.0,
-                );
-            }
-            if let [only] = cu
-                .values
-                .as_slice()
-                .iter()
-                .filter(defined)
-                .collect::<Vec<_>>()[..]
-            {
-                // A batch method has one point, at the end.
-                c.disc(px(only.0 as f64, only.2[metric].0), 4.0, colour);
-            }
-        }
-        if p == 0 {
-            // The legend, on a white box in the lower right of the first panel.
-            let width = curves
-                .iter()
-                .map(|cu| Canvas::text_width(cu.method.name(), 1))
-                .max()
-                .unwrap_or(0);
-            let top = y1 - 14 * curves.len() as i64 - 4;
-            c.fill_rect(x1 - 22 - width, top, x1 - 2, y1 - 4, [255, 255, 255], 0.85);
-            for (i, cu) in curves.iter().enumerate() {
-                let y = y1 - 14 * (curves.len() - i) as i64;
-                let x = x1 - 18 - width;
-                c.fill_rect(x, y, x + 10, y + 6, method_colour(i), 1.0);
-                c.text(x + 14, y - 1, cu.method.name(), TEXT, 1);
-            }
+        c.text(x0, self.origin[1] + 8, title, TEXT, 1);
+    }
+
+    /// A note centred in the plot area.
+    fn draw_note(&self, c: &mut Canvas, note: &str) {
+        let [x0, y0, x1, y1] = self.area;
+        let x = (x0 + x1 - Canvas::text_width(note, 1)) / 2;
+        c.text(x, (y0 + y1) / 2 - 4, note, AXIS, 1);
+    }
+
+    /// Reference metric `m` (the same for every method), from the first curve.
+    fn draw_reference(&self, c: &mut Canvas, curves: &[Curve], m: usize) {
+        let line = curves.first().map_or(&[][..], |cu| cu.values.as_slice());
+        for w in line.windows(2) {
+            c.line(
+                self.at(w[0].0 as f64, w[0].2[m].0),
+                self.at(w[1].0 as f64, w[1].2[m].0),
+                REFERENCE,
+                1.0,
+            );
         }
     }
-    c
+
+    /// One method's mean of `metric` as a line over a ± sd band; a method with one
+    /// point (batch, at the end) as a disc. Steps where no trial defines the metric
+    /// (NaN) are left out.
+    fn draw_curve(&self, c: &mut Canvas, cu: &Curve, metric: usize, colour: Rgb) {
+        let defined = |v: &&CurvePoint| v.2[metric].0.is_finite();
+        for v in cu.values.iter().filter(defined) {
+            let (mean, sd) = v.2[metric];
+            let (lo, hi) = (
+                self.at(v.0 as f64, mean - sd),
+                self.at(v.0 as f64, mean + sd),
+            );
+            c.fill_rect(
+                lo[0] as i64 - 1,
+                hi[1] as i64,
+                lo[0] as i64 + 1,
+                lo[1] as i64,
+                colour,
+                0.15,
+            );
+        }
+        for w in cu.values.windows(2) {
+            if !(defined(&&w[0]) && defined(&&w[1])) {
+                continue;
+            }
+            c.line(
+                self.at(w[0].0 as f64, w[0].2[metric].0),
+                self.at(w[1].0 as f64, w[1].2[metric].0),
+                colour,
+                2.0,
+            );
+        }
+        if let [only] = cu.values.iter().filter(defined).collect::<Vec<_>>()[..] {
+            c.disc(self.at(only.0 as f64, only.2[metric].0), 4.0, colour);
+        }
+    }
+
+    /// The legend, on a white box in the lower right of the plot area.
+    fn draw_legend(&self, c: &mut Canvas, curves: &[Curve]) {
+        let [_, _, x1, y1] = self.area;
+        let width = curves
+            .iter()
+            .map(|cu| Canvas::text_width(cu.method.name(), 1))
+            .max()
+            .unwrap_or(0);
+        let top = y1 - 14 * curves.len() as i64 - 4;
+        c.fill_rect(x1 - 22 - width, top, x1 - 2, y1 - 4, [255, 255, 255], 0.85);
+        for (i, cu) in curves.iter().enumerate() {
+            let y = y1 - 14 * (curves.len() - i) as i64;
+            let x = x1 - 18 - width;
+            c.fill_rect(x, y, x + 10, y + 6, method_colour(i), 1.0);
+            c.text(x + 14, y - 1, cu.method.name(), TEXT, 1);
+        }
+    }
 }
 
 /// Intervals on the y axis.
