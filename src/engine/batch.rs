@@ -16,7 +16,7 @@ use crate::det::DetHashMap;
 use crate::lexicon::{OnlineOptions, OnlineSegmenter};
 use crate::math::Pose2;
 use crate::rng::{draw_log, stream, Channel};
-use crate::session::Session;
+use crate::session::{Session, Teaching};
 use crate::slam::{run_scans, session_scans, ParticleFilter};
 use crate::speech::Lattice;
 use rand::{Rng, RngExt};
@@ -153,7 +153,9 @@ fn gibbs(
     Ok(labels)
 }
 
-/// Learns with (D).
+/// Learns with (D): SLAM over the whole session, the batch segmentation of the 1-best
+/// strings, the collapsed Gibbs sampler on the final best trajectory, then the labels
+/// as one learner (its concepts recounted from them) and one step record at the end.
 pub fn learn_batch(
     session: &Session,
     params: &EngineParams,
@@ -168,67 +170,15 @@ pub fn learn_batch(
         .enumerate()
         .filter_map(|(k, o)| o.teaching.as_ref().map(|t| (k, o.frame, t)))
         .collect();
-    let lexicon = OnlineOptions {
-        lag: teachings.len(),
-        sweeps: 0,
-        ..params.lexicon
-    };
-    let mut segmenter = OnlineSegmenter::new(lexicon);
-    for (t, (_, _, teaching)) in teachings.iter().enumerate() {
-        let heard = Arc::new(Lattice::from_sequence(&teaching.lattice.best_path())?);
-        segmenter.observe(heard, &mut stream(params.seed, Channel::Lexicon, t as u64));
-    }
-    let mut rng = stream(params.seed, Channel::Lexicon, teachings.len() as u64);
-    segmenter.rejuvenate(params.batch.segment_sweeps, &mut rng);
-    // Dense word ids over the words used.
-    let mut dense: DetHashMap<u32, usize> = DetHashMap::default();
-    for ws in segmenter.segmentations() {
-        for &w in ws {
-            let next = dense.len();
-            dense.entry(w).or_insert(next);
-        }
-    }
-    let dims = session.meta.vision.dimensions;
-    let events: Vec<BatchEvent> = teachings
-        .iter()
-        .zip(segmenter.segmentations())
-        .map(|(&(k, _, teaching), ws)| {
-            let pose = slam.scan_poses[k].1;
-            let mut words = vec![0; dense.len()];
-            for w in ws {
-                words[dense[w]] += 1;
-            }
-            BatchEvent {
-                position: [pose.x, pose.y],
-                words,
-                image: teaching.image.clone(),
-            }
-        })
-        .collect();
-    let labels = gibbs(&events, dense.len(), dims, params)?;
-    let mut concepts = ConceptState::default();
-    let (mut ls, mut ks): (Vec<usize>, Vec<usize>) = (Vec::new(), Vec::new());
-    let compact = |ids: &mut Vec<usize>, x: usize| {
-        ids.iter().position(|&y| y == x).unwrap_or_else(|| {
-            ids.push(x);
-            ids.len() - 1
-        })
-    };
-    for ((e, &(l, k)), ws) in events.iter().zip(&labels).zip(segmenter.segmentations()) {
-        let event = Event {
-            position: e.position,
-            words: ws,
-            image: &e.image.as_slice().into(),
-        };
-        let (l, k) = (compact(&mut ls, l), compact(&mut ks, k));
-        concepts.record_at(&event, l, k, None);
-    }
-    let positions = events.iter().map(|e| e.position).collect();
-    let learner = Learner {
-        segmenter,
-        concepts,
-        positions,
-    };
+    let segmenter = segment_one_best(teachings.iter().map(|&(_, _, teaching)| teaching), params)?;
+    let (events, vocabulary) = batch_events(
+        teachings
+            .iter()
+            .map(|&(k, _, teaching)| (slam.scan_poses[k].1, teaching)),
+        segmenter.segmentations(),
+    );
+    let labels = gibbs(&events, vocabulary, session.meta.vision.dimensions, params)?;
+    let learner = learner_from_labels(&events, &labels, segmenter);
     let frames: DetHashMap<u64, usize> = session
         .observations
         .iter()
@@ -274,6 +224,90 @@ pub fn learn_batch(
         resamplings: slam.stats.resamplings,
         seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+/// The acoustic 1-best strings of the teaching utterances, added one by one to an
+/// empty model, then segmented by `params.batch.segment_sweeps` batch Gibbs sweeps
+/// (every utterance in the window).
+fn segment_one_best<'a>(
+    teachings: impl ExactSizeIterator<Item = &'a Teaching>,
+    params: &EngineParams,
+) -> Result<OnlineSegmenter, EngineError> {
+    let utterances = teachings.len();
+    let mut segmenter = OnlineSegmenter::new(OnlineOptions {
+        lag: utterances,
+        sweeps: 0,
+        ..params.lexicon
+    });
+    for (t, teaching) in teachings.enumerate() {
+        let heard = Arc::new(Lattice::from_sequence(&teaching.lattice.best_path())?);
+        segmenter.observe(heard, &mut stream(params.seed, Channel::Lexicon, t as u64));
+    }
+    let mut rng = stream(params.seed, Channel::Lexicon, utterances as u64);
+    segmenter.rejuvenate(params.batch.segment_sweeps, &mut rng);
+    Ok(segmenter)
+}
+
+/// The events as the sampler sees them — the position on the final best trajectory,
+/// the word counts over a dense vocabulary of the words used, the image — and that
+/// vocabulary's size.
+fn batch_events<'a>(
+    teachings: impl Iterator<Item = (Pose2, &'a Teaching)>,
+    segmentations: &[Vec<u32>],
+) -> (Vec<BatchEvent>, usize) {
+    let mut dense: DetHashMap<u32, usize> = DetHashMap::default();
+    for ws in segmentations {
+        for &w in ws {
+            let next = dense.len();
+            dense.entry(w).or_insert(next);
+        }
+    }
+    let events = teachings
+        .zip(segmentations)
+        .map(|((pose, teaching), ws)| {
+            let mut words = vec![0; dense.len()];
+            for w in ws {
+                words[dense[w]] += 1;
+            }
+            BatchEvent {
+                position: [pose.x, pose.y],
+                words,
+                image: teaching.image.clone(),
+            }
+        })
+        .collect();
+    (events, dense.len())
+}
+
+/// One learner holding the sampler's labels (renumbered densely in order of first
+/// use) with the concepts' counts recomputed from them.
+fn learner_from_labels(
+    events: &[BatchEvent],
+    labels: &[(usize, usize)],
+    segmenter: OnlineSegmenter,
+) -> Learner {
+    let mut concepts = ConceptState::default();
+    let (mut ls, mut ks): (Vec<usize>, Vec<usize>) = (Vec::new(), Vec::new());
+    let compact = |ids: &mut Vec<usize>, x: usize| {
+        ids.iter().position(|&y| y == x).unwrap_or_else(|| {
+            ids.push(x);
+            ids.len() - 1
+        })
+    };
+    for ((e, &(l, k)), ws) in events.iter().zip(labels).zip(segmenter.segmentations()) {
+        let event = Event {
+            position: e.position,
+            words: ws,
+            image: &e.image.as_slice().into(),
+        };
+        let (l, k) = (compact(&mut ls, l), compact(&mut ks, k));
+        concepts.record_at(&event, l, k, None);
+    }
+    Learner {
+        segmenter,
+        concepts,
+        positions: events.iter().map(|e| e.position).collect(),
+    }
 }
 
 #[cfg(test)]
