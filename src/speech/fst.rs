@@ -38,143 +38,167 @@ pub fn to_fst_text(lattice: &Lattice, script: Script) -> String {
 
 /// Parses OpenFst text; `path` names the file in errors.
 pub fn parse_fst_text(path: &Path, text: &str) -> Result<Lattice, FileError> {
-    let mut ids: HashMap<String, usize> = HashMap::new();
-    let mut values: Vec<u64> = Vec::new();
-    let mut id = |name: &str, ids: &mut HashMap<String, usize>| {
-        let next = ids.len();
-        let k = *ids.entry(name.to_string()).or_insert(next);
-        if k == values.len() {
-            values.push(name.parse().unwrap_or(u64::MAX));
-        }
-        k
-    };
-    // (from, to, syllables, cost), in state ids of first appearance.
-    let mut raw: Vec<(usize, usize, Vec<super::Syllable>, f64, usize)> = Vec::new();
-    let mut finals: Vec<(usize, f64, usize)> = Vec::new();
-    let mut start = None;
-    for (k, line) in text.lines().enumerate() {
-        let number = k + 1;
-        let fields: Vec<&str> = line.split_whitespace().collect();
-        let bad = |field: &str, message: String| FileError::parse(path, number, field, message);
-        let cost = |s: Option<&&str>| -> Result<f64, FileError> {
-            match s {
-                None => Ok(0.0),
-                Some(v) => match v.parse::<f64>() {
-                    Ok(c) if !c.is_nan() && c != f64::NEG_INFINITY => Ok(c),
-                    _ => Err(bad("cost", format!("`{v}` is not a cost"))),
-                },
+    let fst = FstLines::parse(path, text)?;
+    let lines = text.lines().count().max(1);
+    fst.into_lattice(path, lines)
+}
+
+/// An arc as written: (source, destination) in state ids of first appearance, its
+/// syllables, its cost, and its line.
+type RawArc = (usize, usize, Vec<super::Syllable>, f64, usize);
+
+/// The lines of an OpenFst text file, each checked on its own.
+struct FstLines {
+    /// The state numbers as written, per state id (`u64::MAX` if not a number).
+    values: Vec<u64>,
+    arcs: Vec<RawArc>,
+    /// (state id, cost, line) of each final-state line.
+    finals: Vec<(usize, f64, usize)>,
+    /// The first arc's source state (OpenFst's start state).
+    start: Option<usize>,
+}
+
+impl FstLines {
+    fn parse(path: &Path, text: &str) -> Result<Self, FileError> {
+        let mut ids: HashMap<String, usize> = HashMap::new();
+        let mut values: Vec<u64> = Vec::new();
+        let mut id = |name: &str| {
+            let next = ids.len();
+            let k = *ids.entry(name.to_string()).or_insert(next);
+            if k == values.len() {
+                values.push(name.parse().unwrap_or(u64::MAX));
             }
+            k
         };
-        match fields.len() {
-            0 => continue,
-            1 | 2 => {
-                if fields[0].parse::<u64>().is_err() {
-                    return Err(bad(
-                        "state",
-                        format!("`{}` is not a state number", fields[0]),
-                    ));
+        let (mut arcs, mut finals, mut start) = (Vec::new(), Vec::new(), None);
+        for (k, line) in text.lines().enumerate() {
+            let number = k + 1;
+            let fields: Vec<&str> = line.split_whitespace().collect();
+            let bad = |field: &str, message: String| FileError::parse(path, number, field, message);
+            let cost = |s: Option<&&str>| -> Result<f64, FileError> {
+                match s {
+                    None => Ok(0.0),
+                    Some(v) => match v.parse::<f64>() {
+                        Ok(c) if !c.is_nan() && c != f64::NEG_INFINITY => Ok(c),
+                        _ => Err(bad("cost", format!("`{v}` is not a cost"))),
+                    },
                 }
-                finals.push((id(fields[0], &mut ids), cost(fields.get(1))?, number));
-            }
-            4 | 5 => {
-                for (f, name) in [(fields[0], "src"), (fields[1], "dst")] {
-                    if f.parse::<u64>().is_err() {
-                        return Err(bad(name, format!("`{f}` is not a state number")));
+            };
+            match fields.len() {
+                0 => continue,
+                1 | 2 => {
+                    if fields[0].parse::<u64>().is_err() {
+                        return Err(bad(
+                            "state",
+                            format!("`{}` is not a state number", fields[0]),
+                        ));
                     }
+                    finals.push((id(fields[0]), cost(fields.get(1))?, number));
                 }
-                let from = id(fields[0], &mut ids);
-                let to = id(fields[1], &mut ids);
-                start.get_or_insert(from);
-                let label = fields[2];
-                if label == "<eps>" || label == "0" || label == "<epsilon>" {
+                4 | 5 => {
+                    for (f, name) in [(fields[0], "src"), (fields[1], "dst")] {
+                        if f.parse::<u64>().is_err() {
+                            return Err(bad(name, format!("`{f}` is not a state number")));
+                        }
+                    }
+                    let from = id(fields[0]);
+                    let to = id(fields[1]);
+                    start.get_or_insert(from);
+                    let label = fields[2];
+                    if label == "<eps>" || label == "0" || label == "<epsilon>" {
+                        return Err(bad(
+                            "isym",
+                            "epsilon arcs are not supported in syllable lattices".into(),
+                        ));
+                    }
+                    if fields[3] != label {
+                        let message = format!(
+                            "`{}` differs from isym `{label}`: a lattice is an acceptor",
+                            fields[3]
+                        );
+                        return Err(bad("osym", message));
+                    }
+                    let syllables =
+                        parse_syllables(label).map_err(|e| bad("isym", e.to_string()))?;
+                    arcs.push((from, to, syllables, cost(fields.get(4))?, number));
+                }
+                n => {
                     return Err(bad(
-                        "isym",
-                        "epsilon arcs are not supported in syllable lattices".into(),
-                    ));
+                        "line",
+                        format!("{n} fields; expected 4 or 5 (arc) or 1 or 2 (final state)"),
+                    ))
                 }
-                if fields[3] != label {
-                    let message = format!(
-                        "`{}` differs from isym `{label}`: a lattice is an acceptor",
-                        fields[3]
-                    );
-                    return Err(bad("osym", message));
-                }
-                let syllables = parse_syllables(label).map_err(|e| bad("isym", e.to_string()))?;
-                raw.push((from, to, syllables, cost(fields.get(4))?, number));
             }
-            n => {
-                return Err(bad(
-                    "line",
-                    format!("{n} fields; expected 4 or 5 (arc) or 1 or 2 (final state)"),
+        }
+        Ok(FstLines {
+            values,
+            arcs,
+            finals,
+            start,
+        })
+    }
+
+    /// The lattice the lines describe: one start and one final state, acyclic, nodes in
+    /// topological order (unreachable states dropped), costs as log-probabilities (a
+    /// final state's cost on the arcs into it). `lines` is the file's line count, for
+    /// an error about a missing final state.
+    fn into_lattice(self, path: &Path, lines: usize) -> Result<Lattice, FileError> {
+        let start = self
+            .start
+            .ok_or_else(|| FileError::parse(path, 1, "arcs", "the lattice has no arcs"))?;
+        let (final_state, final_cost) = match self.finals.as_slice() {
+            [] => return Err(FileError::parse(path, lines, "final", "no final state")),
+            [(s, c, _)] => (*s, *c),
+            [_, (_, _, line), ..] => {
+                return Err(FileError::parse(
+                    path,
+                    *line,
+                    "final",
+                    "more than one final state",
                 ))
             }
+        };
+        let order = topological_order(&self.values, start, &self.arcs)
+            .map_err(|line| FileError::parse(path, line, "dst", "the lattice is cyclic"))?;
+        // Times: topological rank, the final state last; unreachable states are dropped.
+        let mut builder = LatticeBuilder::new();
+        let mut node = vec![usize::MAX; self.values.len()];
+        for (rank, &st) in order.iter().filter(|&&st| st != final_state).enumerate() {
+            node[st] = builder.node(rank as f64);
         }
-    }
-    let start =
-        start.ok_or_else(|| FileError::parse(path, 1, "arcs", "the lattice has no arcs"))?;
-    let (final_state, final_cost) = match finals.as_slice() {
-        [] => {
-            return Err(FileError::parse(
+        node[final_state] = builder.node(order.len() as f64);
+        for (from, to, syllables, cost, line) in &self.arcs {
+            let (a, b) = (node[*from], node[*to]);
+            if a == usize::MAX || b == usize::MAX {
+                continue;
+            }
+            if *from == final_state {
+                return Err(FileError::parse(
+                    path,
+                    *line,
+                    "src",
+                    "the final state must have no outgoing arcs",
+                ));
+            }
+            let extra = if *to == final_state { final_cost } else { 0.0 };
+            builder.chain(a, b, syllables, -(cost + extra));
+        }
+        builder.build().map_err(|e| match e {
+            LatticeError::NoPath => FileError::parse(
                 path,
-                text.lines().count().max(1),
+                1,
                 "final",
-                "no final state",
-            ))
-        }
-        [(s, c, _)] => (*s, *c),
-        [_, (_, _, line), ..] => {
-            return Err(FileError::parse(
-                path,
-                *line,
-                "final",
-                "more than one final state",
-            ))
-        }
-    };
-    let order = topological_order(&values, start, &raw)
-        .map_err(|line| FileError::parse(path, line, "dst", "the lattice is cyclic"))?;
-    // Times: topological rank, the final state last; unreachable states are dropped.
-    let mut builder = LatticeBuilder::new();
-    let mut node = vec![usize::MAX; ids.len()];
-    for (rank, &st) in order.iter().filter(|&&st| st != final_state).enumerate() {
-        node[st] = builder.node(rank as f64);
+                "no path from the start state to the final state",
+            ),
+            other => FileError::parse(path, 1, "arcs", other.to_string()),
+        })
     }
-    node[final_state] = builder.node(order.len() as f64);
-    for (from, to, syllables, cost, line) in &raw {
-        let (a, b) = (node[*from], node[*to]);
-        if a == usize::MAX || b == usize::MAX {
-            continue;
-        }
-        if *from == final_state {
-            return Err(FileError::parse(
-                path,
-                *line,
-                "src",
-                "the final state must have no outgoing arcs",
-            ));
-        }
-        let extra = if *to == final_state { final_cost } else { 0.0 };
-        builder.chain(a, b, syllables, -(cost + extra));
-    }
-    builder.build().map_err(|e| match e {
-        LatticeError::NoPath => FileError::parse(
-            path,
-            1,
-            "final",
-            "no path from the start state to the final state",
-        ),
-        other => FileError::parse(path, 1, "arcs", other.to_string()),
-    })
 }
 
 /// States reachable from `start` in topological order, smallest state number first
 /// among the ready ones (so a file already in order keeps its numbering);
 /// `Err(line)` of an arc on a cycle.
-fn topological_order(
-    values: &[u64],
-    start: usize,
-    arcs: &[(usize, usize, Vec<super::Syllable>, f64, usize)],
-) -> Result<Vec<usize>, usize> {
+fn topological_order(values: &[u64], start: usize, arcs: &[RawArc]) -> Result<Vec<usize>, usize> {
     use std::cmp::Reverse;
     use std::collections::BinaryHeap;
     let states = values.len();
