@@ -172,6 +172,13 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
     // The HTML report holds the same scorecard values and the picture.
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("method A at step 3") && html.contains("method A at step 5"));
+    // Tables hold rows only: the pictures come before them, not inside.
+    for table in html.split("<table>").skip(1) {
+        let inside = &table[..table.find("</table>").expect("a closed table")];
+        for tag in ["<p>", "<figure", "<img", "<h2>", "<table"] {
+            assert!(!inside.contains(tag), "{tag} inside a table");
+        }
+    }
     let cell = format!("<td>{:.3}</td>", card["best"]["nmi_i"].as_f64().unwrap());
     assert!(
         html.contains(&cell) && html.contains("data:image/png;base64,iVBOR"),

@@ -153,9 +153,7 @@ pub fn html_report(session: &Session, methods: &[MethodReport]) -> String {
         let name = r.card.method.name();
         let _ = write!(
             h,
-            "<h2>Method {name}</h2><img alt=\"map of method {name}\" src=\"data:image/png;base64,{}\">\
-             <table><tr><th>step</th><th>place</th><th>said</th><th>heard (1-best)</th>\
-             <th>segmented</th><th>C, i</th></tr>",
+            "<h2>Method {name}</h2><img alt=\"map of method {name}\" src=\"data:image/png;base64,{}\">",
             base64(&r.map_png)
         );
         if !r.snapshots.is_empty() {
@@ -170,6 +168,10 @@ pub fn html_report(session: &Session, methods: &[MethodReport]) -> String {
             }
             h.push_str("</p>");
         }
+        h.push_str(
+            "<table><tr><th>step</th><th>place</th><th>said</th><th>heard (1-best)</th>\
+             <th>segmented</th><th>C, i</th></tr>",
+        );
         for (t, e) in session.truth.events.iter().enumerate() {
             let said = truths
                 .get(t)
