@@ -384,84 +384,19 @@ impl Scenario {
         if file.steps == 0 {
             return Err(src.error("steps", "must be at least 1"));
         }
-        let tour = match &file.tour {
-            TourFile::Rule(rule) if rule == BALANCED => Tour::Balanced,
-            TourFile::Rule(rule) => {
-                return Err(src.error(
-                    "tour",
-                    format!(
-                        "unknown tour rule `{rule}`; use \"{BALANCED}\" or a list of place ids"
-                    ),
-                ))
-            }
-            TourFile::Places(ids) if ids.is_empty() => {
-                return Err(src.error("tour", "the tour lists no places"))
-            }
-            TourFile::Places(ids) => Tour::Places(
-                ids.iter()
-                    .enumerate()
-                    .map(|(i, id)| place_index(src, &world, &format!("tour[{i}]"), id))
-                    .collect::<Result<_, _>>()?,
-            ),
-        };
+        let tour = parse_tour(src, &world, &file.tour)?;
         validate_robot(src, &file.robot)?;
         validate_lidar(src, &file.lidar)?;
         validate_odometry(src, &file.odometry)?;
         validate_vision(src, &file.vision)?;
-        let mut renames = Vec::new();
-        for (i, r) in file.rename.iter().enumerate() {
-            let field = format!("rename[{i}]");
-            if r.step == 0 || r.step > file.steps {
-                return Err(src.error(
-                    &format!("{field}.step"),
-                    format!("step {} is outside 1..={}", r.step, file.steps),
-                ));
-            }
-            check_name(src, &format!("{field}.name"), &r.name)?;
-            let place = place_index(src, &world, &format!("{field}.place"), &r.place)?;
-            let twice = |q: &Rename| q.place == place && q.step == r.step;
-            if let Some(earlier) = renames.iter().position(twice) {
-                return Err(src.error(
-                    &field,
-                    format!(
-                        "rename[{earlier}] already renames `{}` at step {}",
-                        r.place, r.step
-                    ),
-                ));
-            }
-            renames.push(Rename {
-                step: r.step,
-                place,
-                name: r.name.clone(),
-            });
-        }
-        renames.sort_by_key(|r| r.step);
+        let renames = parse_renames(src, &world, &file.rename, file.steps)?;
         let (speech, phrases) = validate_speech(src, &file.speech)?;
         let mut world = world;
-        for (i, c) in file.category.iter().enumerate() {
-            let field = format!("category[{i}]");
-            let place = place_index(src, &world, &format!("{field}.place"), &c.place)?;
-            if c.category.trim().is_empty() {
-                return Err(src.error(&format!("{field}.category"), "must not be empty"));
-            }
-            world.places[place].category = c.category.clone();
-        }
+        set_categories(src, &mut world, &file.category)?;
         world.add_obstacles(src, &file.walls, &file.boxes)?;
         let phases = phases(src, &world_source, &world, &file)?;
         if let Tour::Places(list) = &tour {
-            for (k, &place) in list.iter().cycle().take(file.steps).enumerate() {
-                let phase = phase_at(&phases, k + 1);
-                if phase.terrain.goals[place].is_empty() {
-                    return Err(src.error(
-                        &format!("tour[{}]", k % list.len()),
-                        format!(
-                            "step {}: place `{}` cannot be reached then",
-                            k + 1,
-                            world.places[place].id
-                        ),
-                    ));
-                }
-            }
+            check_tour_reachable(src, &world, &phases, list, file.steps)?;
         }
         let name = file.name.clone().unwrap_or_else(|| {
             source
@@ -604,6 +539,106 @@ fn phases(
         }
     }
     Ok(phases)
+}
+
+/// `tour`: the balanced rule or a non-empty list of the world's place ids.
+fn parse_tour(src: &SourceFile, world: &World, tour: &TourFile) -> Result<Tour, ConfigError> {
+    match tour {
+        TourFile::Rule(rule) if rule == BALANCED => Ok(Tour::Balanced),
+        TourFile::Rule(rule) => Err(src.error(
+            "tour",
+            format!("unknown tour rule `{rule}`; use \"{BALANCED}\" or a list of place ids"),
+        )),
+        TourFile::Places(ids) if ids.is_empty() => {
+            Err(src.error("tour", "the tour lists no places"))
+        }
+        TourFile::Places(ids) => Ok(Tour::Places(
+            ids.iter()
+                .enumerate()
+                .map(|(i, id)| place_index(src, world, &format!("tour[{i}]"), id))
+                .collect::<Result<_, _>>()?,
+        )),
+    }
+}
+
+/// `[[rename]]`: each at a step of the session, to a spoken name, of a known place, at
+/// most one per place and step; sorted by step.
+fn parse_renames(
+    src: &SourceFile,
+    world: &World,
+    renames: &[RenameFile],
+    steps: usize,
+) -> Result<Vec<Rename>, ConfigError> {
+    let mut out: Vec<Rename> = Vec::new();
+    for (i, r) in renames.iter().enumerate() {
+        let field = format!("rename[{i}]");
+        if r.step == 0 || r.step > steps {
+            return Err(src.error(
+                &format!("{field}.step"),
+                format!("step {} is outside 1..={steps}", r.step),
+            ));
+        }
+        check_name(src, &format!("{field}.name"), &r.name)?;
+        let place = place_index(src, world, &format!("{field}.place"), &r.place)?;
+        let twice = |q: &Rename| q.place == place && q.step == r.step;
+        if let Some(earlier) = out.iter().position(twice) {
+            return Err(src.error(
+                &field,
+                format!(
+                    "rename[{earlier}] already renames `{}` at step {}",
+                    r.place, r.step
+                ),
+            ));
+        }
+        out.push(Rename {
+            step: r.step,
+            place,
+            name: r.name.clone(),
+        });
+    }
+    out.sort_by_key(|r| r.step);
+    Ok(out)
+}
+
+/// `[[category]]`: a known place's scene category instead of the world's.
+fn set_categories(
+    src: &SourceFile,
+    world: &mut World,
+    categories: &[CategoryFile],
+) -> Result<(), ConfigError> {
+    for (i, c) in categories.iter().enumerate() {
+        let field = format!("category[{i}]");
+        let place = place_index(src, world, &format!("{field}.place"), &c.place)?;
+        if c.category.trim().is_empty() {
+            return Err(src.error(&format!("{field}.category"), "must not be empty"));
+        }
+        world.places[place].category = c.category.clone();
+    }
+    Ok(())
+}
+
+/// Every place of a listed tour can be reached at the step it is taught, in the layout
+/// of that step.
+fn check_tour_reachable(
+    src: &SourceFile,
+    world: &World,
+    phases: &[Phase],
+    list: &[usize],
+    steps: usize,
+) -> Result<(), ConfigError> {
+    for (k, &place) in list.iter().cycle().take(steps).enumerate() {
+        if phase_at(phases, k + 1).terrain.goals[place].is_empty() {
+            return Err(src.error(
+                &format!("tour[{}]", k % list.len()),
+                format!(
+                    "step {}: place `{}` cannot be reached then",
+                    k + 1,
+                    world.places[place].id
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn place_index(
