@@ -107,3 +107,40 @@ fn a_plus_learns_the_new_names_of_renamed_places_reproducibly() {
     // Loose: at least one of the two renamed places is found by its new name.
     assert!(prr >= 0.5, "PRR of the renamed places' new names {prr}");
 }
+
+#[test]
+fn world_render_draws_a_scenarios_changing_walls_and_refuses_another_world() {
+    let dir = tempfile::tempdir().unwrap();
+    let render = |world: &str, scenario: &str, png: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_spcoslam"))
+            .args(["world", "render", world, "--scenario", scenario, "--png"])
+            .arg(dir.path().join(png))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap()
+    };
+    // Pixels of the colour of walls and boxes that change (the lobby door of new-room).
+    let changing = |png: &str| {
+        let file = std::fs::File::open(dir.path().join(png)).unwrap();
+        let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+            .read_info()
+            .unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        let step = info.color_type.samples();
+        buf[..info.buffer_size()]
+            .chunks(step)
+            .filter(|p| p[..3] == [230, 120, 0])
+            .count()
+    };
+    // A scenario that adds a wall to its world (it was refused: "its world is not").
+    let out = render("worlds/office.toml", "scenarios/new-room.toml", "room.png");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(changing("room.png") > 50);
+    let out = render("worlds/office.toml", "scenarios/office.toml", "office.png");
+    assert!(out.status.success());
+    assert_eq!(changing("office.png"), 0);
+    let out = render("worlds/apartment.toml", "scenarios/office.toml", "x.png");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("its world is"), "{err}");
+}

@@ -23,7 +23,8 @@ pub struct RenderArgs {
     /// Output PNG.
     #[arg(long)]
     pub png: PathBuf,
-    /// Scenario whose planned tour is drawn (its world must be this one).
+    /// Scenario whose planned tour is drawn, with its own walls and boxes and scene
+    /// categories (its world must be this one).
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// Pixels per metre.
@@ -40,22 +41,30 @@ pub fn run(cmd: &WorldCommand) -> Result<()> {
             args.scale
         );
     }
-    let world = World::from_source(&SourceFile::read(&args.world)?)?;
-    let legs = match &args.scenario {
+    let file = SourceFile::read(&args.world)?;
+    let world = World::from_source(&file)?;
+    // With a scenario, its version of the world: its scene categories, its own walls
+    // and boxes (those that change drawn apart), and its tour.
+    let (world, legs, changing) = match &args.scenario {
         Some(path) => {
             let scenario = load_scenario(Some(path))?;
-            if scenario.world != world {
+            if scenario.world_source.text() != file.text() {
                 bail!(
-                    "{}: its world is not {}",
+                    "{}: its world is {}, not {}",
                     path.display(),
+                    scenario.world_source.path().display(),
                     args.world.display()
                 );
             }
-            plan_tour(&scenario)?
+            let first = &scenario.phases[0].layout;
+            let changing = (0..first.len())
+                .map(|o| scenario.phases.iter().any(|p| p.layout[o] != first[o]))
+                .collect();
+            (scenario.world.clone(), plan_tour(&scenario)?, changing)
         }
-        None => Vec::new(),
+        None => (world, Vec::new(), Vec::new()),
     };
-    render_world(&world, &legs, args.scale).save_png(&args.png)?;
+    render_world(&world, &legs, &changing, args.scale).save_png(&args.png)?;
     eprintln!("wrote {}", args.png.display());
     Ok(())
 }

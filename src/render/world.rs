@@ -6,6 +6,8 @@ use super::view::{View, MARGIN};
 use crate::sim::{Leg, World};
 
 const WALL: Rgb = [40, 40, 40];
+/// Walls and boxes that appear or disappear during a scenario.
+const CHANGING: Rgb = [230, 120, 0];
 const PATH: Rgb = [30, 90, 200];
 const TEXT: Rgb = [0, 0, 0];
 /// Distinct colours for scene categories (cycled).
@@ -23,7 +25,9 @@ pub const PALETTE: [Rgb; 10] = [
 ];
 
 /// Draws `world` at `scale` pixels per metre, with the legs of a planned tour if given.
-pub fn render_world(world: &World, legs: &[Leg], scale: f64) -> Canvas {
+/// Obstacles flagged in `changing` (a scenario's walls and boxes that appear or
+/// disappear as it goes on) are drawn in orange, and the title says so.
+pub fn render_world(world: &World, legs: &[Leg], changing: &[bool], scale: f64) -> Canvas {
     let b = world.bounds;
     let view = View::new(b.min, b.max, scale);
     let [width, height] = view.size();
@@ -69,7 +73,12 @@ pub fn render_world(world: &World, legs: &[Leg], scale: f64) -> Canvas {
             c.line(u, v, colour, 2.0);
         }
     }
-    for o in &world.obstacles {
+    for (i, o) in world.obstacles.iter().enumerate() {
+        let colour = if changing.get(i) == Some(&true) {
+            CHANGING
+        } else {
+            WALL
+        };
         let corners = o.corners().map(|p| view.px(p));
         let (x0, x1) = corners
             .iter()
@@ -84,7 +93,7 @@ pub fn render_world(world: &World, legs: &[Leg], scale: f64) -> Canvas {
         for y in y0.floor() as i64..=y1.ceil() as i64 {
             for x in x0.floor() as i64..=x1.ceil() as i64 {
                 if o.signed_distance(view.world(x as f64 + 0.5, y as f64 + 0.5)) <= 0.5 / scale {
-                    c.set(x, y, WALL);
+                    c.set(x, y, colour);
                 }
             }
         }
@@ -108,7 +117,15 @@ pub fn render_world(world: &World, legs: &[Leg], scale: f64) -> Canvas {
     c.text(
         MARGIN as i64,
         6,
-        &format!("{}  (ticks: 1 m)", world.name),
+        &format!(
+            "{}  (ticks: 1 m){}",
+            world.name,
+            if changing.contains(&true) {
+                "  orange: walls and boxes that change during the scenario"
+            } else {
+                ""
+            }
+        ),
         TEXT,
         1,
     );
