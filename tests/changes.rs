@@ -135,12 +135,19 @@ fn world_render_draws_a_scenarios_changing_walls_and_refuses_another_world() {
     };
     // A scenario that adds a wall to its world (it was refused: "its world is not").
     let out = render("worlds/office.toml", "scenarios/new-room.toml", "room.png");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(changing("room.png") > 50);
     let out = render("worlds/office.toml", "scenarios/office.toml", "office.png");
     assert!(out.status.success());
     assert_eq!(changing("office.png"), 0);
     let out = render("worlds/apartment.toml", "scenarios/office.toml", "x.png");
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("its world is"), "{err}");
+    assert!(
+        !out.status.success() && err.contains("its world is"),
+        "{err}"
+    );
 }

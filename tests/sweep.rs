@@ -270,6 +270,17 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
         .arg(out.join("A"))
         .arg("toireniiqte"));
     assert_eq!(spaced, unspaced);
+    let empty = bin()
+        .args(["ask", "--model"])
+        .arg(out.join("A"))
+        .arg("  ")
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&empty.stderr);
+    assert!(
+        !empty.status.success() && e.contains("the utterance is empty"),
+        "{e}"
+    );
     let bad = bin().args(["run", "--method", "E"]).output().unwrap();
     let e = String::from_utf8_lossy(&bad.stderr);
     assert!(!bad.status.success() && e.contains("A, B, C, D"), "{e}");

@@ -64,6 +64,9 @@ pub fn run(args: &AskArgs) -> Result<()> {
     let path = model_path(&args.model)?;
     let model = read_model(&path)?;
     let spoken: String = args.utterance.split_whitespace().collect();
+    if spoken.is_empty() {
+        bail!("the utterance is empty: say the place in romaji, e.g. \"toire ni iqte\"");
+    }
     let syllables =
         parse_romaji(&spoken).with_context(|| format!("the utterance `{}`", args.utterance))?;
     let lattice = Lattice::from_sequence(&syllables)
