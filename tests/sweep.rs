@@ -251,14 +251,17 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
         answer.contains(&format!("concept {l} (")),
         "{word}: {answer}"
     );
-    let bad = bin()
-        .args(["ask", "--model"])
-        .arg(out.join("A"))
-        .arg("toirexniiqte")
-        .output()
-        .unwrap();
-    assert!(!bad.status.success());
-    let e = String::from_utf8_lossy(&bad.stderr);
+    let ask_refused = |utterance: &str| {
+        let out = bin()
+            .args(["ask", "--model"])
+            .arg(out.join("A"))
+            .arg(utterance)
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{utterance}");
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let e = ask_refused("toirexniiqte");
     assert!(e.contains("toirexniiqte") && e.contains('x'), "{e}");
     // Spaces between words are not syllables, and not an error: the same answer.
     let spaced = ok(bin()
@@ -270,17 +273,8 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
         .arg(out.join("A"))
         .arg("toireniiqte"));
     assert_eq!(spaced, unspaced);
-    let empty = bin()
-        .args(["ask", "--model"])
-        .arg(out.join("A"))
-        .arg("  ")
-        .output()
-        .unwrap();
-    let e = String::from_utf8_lossy(&empty.stderr);
-    assert!(
-        !empty.status.success() && e.contains("the utterance is empty"),
-        "{e}"
-    );
+    let e = ask_refused("  ");
+    assert!(e.contains("the utterance is empty"), "{e}");
     let bad = bin().args(["run", "--method", "E"]).output().unwrap();
     let e = String::from_utf8_lossy(&bad.stderr);
     assert!(!bad.status.success() && e.contains("A, B, C, D"), "{e}");
