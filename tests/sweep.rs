@@ -252,14 +252,14 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
         "{word}: {answer}"
     );
     let ask_refused = |utterance: &str| {
-        let out = bin()
+        let answer = bin()
             .args(["ask", "--model"])
             .arg(out.join("A"))
             .arg(utterance)
             .output()
             .unwrap();
-        assert!(!out.status.success(), "{utterance}");
-        String::from_utf8_lossy(&out.stderr).into_owned()
+        assert!(!answer.status.success(), "{utterance}");
+        String::from_utf8_lossy(&answer.stderr).into_owned()
     };
     let e = ask_refused("toirexniiqte");
     assert!(e.contains("toirexniiqte") && e.contains('x'), "{e}");
