@@ -85,7 +85,24 @@ fn two_shards_merge_into_the_table_of_one_sweep() {
     let whole = table(&tmp.path().join("whole"));
     assert!(whole.lines().nth(1).unwrap().starts_with("C"));
     assert!(whole.lines().nth(1).unwrap().contains(" 2 "));
-    assert_eq!(strip(whole), strip(table(&merged)));
+    assert_eq!(strip(whole.clone()), strip(table(&merged)));
+    // A sweep extended from one trial to two keeps its first and gives the same table;
+    // a shorter sweep into it tables its own trials only.
+    let grown = tmp.path().join("grown");
+    let sweep_of = |trials: &str| {
+        ok(bin()
+            .args(["sweep", "--trials", trials, "--methods", "C"])
+            .args(["--particles", "3", "--scenario"])
+            .arg(&s)
+            .arg("--out")
+            .arg(&grown))
+    };
+    sweep_of("1");
+    let one = table(&grown);
+    sweep_of("2");
+    assert_eq!(strip(table(&grown)), strip(whole.clone()));
+    sweep_of("1");
+    assert_eq!(strip(table(&grown)), strip(one));
     let curves = std::fs::read_to_string(merged.join("curves.csv")).unwrap();
     assert_eq!(curves.lines().count(), 1 + 6);
     let png = std::fs::read(merged.join("curves.png")).unwrap();

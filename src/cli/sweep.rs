@@ -175,7 +175,20 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
             Ok(())
         })
     })?;
-    let trials = read_trials(std::slice::from_ref(&out))?;
+    // The table of this sweep: its trials (kept or run) of 0..trials, not others the
+    // directory may hold from a longer sweep.
+    let (trials, beyond): (Vec<_>, Vec<_>) = read_trials(std::slice::from_ref(&out))?
+        .into_iter()
+        .partition(|t| t.trial < args.trials);
+    if let Some(first) = beyond.first() {
+        eprintln!(
+            "{} kept trials from trial {} on are not in this table of {} (--trials {} includes them)",
+            beyond.len(),
+            first.trial,
+            args.trials,
+            beyond.last().map_or(0, |t| t.trial) + 1
+        );
+    }
     write_aggregate(&trials, &out)?;
     eprintln!(
         "{} trials in {:.0} s -> {}",

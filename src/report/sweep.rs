@@ -22,7 +22,8 @@ pub struct TrialResult {
 
 /// What the trials of a sweep were run with. One table holds the trials of one setup:
 /// shards merged, or trials kept from an earlier run into the same directory, must
-/// agree on every field.
+/// agree on every field but the trial count (trial j is the same trial whatever the
+/// total, so a sweep can be extended).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepSetup {
     /// The scenario's name.
@@ -32,7 +33,8 @@ pub struct SweepSetup {
     pub sources: String,
     /// The seed of trial 0 (trial j uses this + j).
     pub seed: u64,
-    /// Trials in the whole sweep (of all shards).
+    /// Trials in the whole sweep (of all shards) when it was run; recorded, not
+    /// compared.
     pub trials: usize,
     /// The methods, in order.
     pub methods: Vec<String>,
@@ -55,13 +57,12 @@ impl SweepSetup {
         format!("{:016x}", h.finish())
     }
 
-    /// Every field as `(name, value)`, the settings last.
+    /// Every field that defines a trial as `(name, value)`, the settings last.
     fn fields(&self) -> Vec<(String, String)> {
         let mut fields: Vec<(String, String)> = [
             ("scenario", self.scenario.clone()),
             ("scenario files", self.sources.clone()),
             ("seed", self.seed.to_string()),
-            ("trials", self.trials.to_string()),
             ("methods", self.methods.join(",")),
             ("program", self.generator.clone()),
         ]
