@@ -24,7 +24,7 @@ pub struct SweepArgs {
     /// scenarios/office.toml].
     #[arg(long, value_delimiter = ',')]
     pub scenario: Vec<PathBuf>,
-    /// Trials: trial j uses seed (scenario seed + j) for the session and the learners.
+    /// Trials: trial j uses seed (scenario seed + j, modulo 2^64) for the session and the learners.
     #[arg(long, default_value_t = 10, value_parser = super::at_least_one)]
     pub trials: usize,
     /// Methods, comma-separated, or `all`.
@@ -148,7 +148,7 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
                 eprintln!("trial {j}: kept {}", path.display());
                 return Ok(());
             }
-            let seed = scenario.seed + j as u64;
+            let seed = scenario.seed.wrapping_add(j as u64);
             let session = simulate(&scenario.clone().with_seed(seed), &|_, _, _| {})?;
             let options = LearnOptions {
                 seed: Some(seed),
