@@ -66,6 +66,27 @@ fn two_shards_merge_into_the_table_of_one_sweep() {
         );
     };
     sweep("whole", None);
+    // `run --seed N` is the sweep's trial of seed N (here trial 1, seed 3 + 1).
+    let single = tmp.path().join("single");
+    ok(bin()
+        .args(["run", "--method", "C", "--particles", "3", "--quiet"])
+        .args(["--seed", "4", "--scenario"])
+        .arg(&s)
+        .arg("--out")
+        .arg(&single));
+    let json = |path: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    };
+    let untimed = |mut card: serde_json::Value| {
+        card.as_object_mut().unwrap().remove("seconds");
+        card
+    };
+    let trial = json(&tmp.path().join("whole/trials/trial-001.json"));
+    assert_eq!(trial["seed"], 4);
+    assert_eq!(
+        untimed(json(&single.join("C/scorecard.json"))),
+        untimed(trial["methods"][0][0].clone())
+    );
     sweep("a", Some("1/2"));
     sweep("b", Some("2/2"));
     let merged = tmp.path().join("merged");

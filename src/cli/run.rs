@@ -98,7 +98,8 @@ pub struct LearnOptions {
     /// Methods: A, B, C, D, A-no-images, A-no-lm-update, A+, comma-separated, or `all`.
     #[arg(long, default_value = "A")]
     pub method: String,
-    /// Seed of the learner [default: the session's].
+    /// Seed of the learner [default: the session's]. With `run`, the session's seed
+    /// too: `run --seed N` is the sweep trial of seed N.
     #[arg(long)]
     pub seed: Option<u64>,
     #[command(flatten)]
