@@ -15,7 +15,19 @@ pub fn missed_query(q: &QueryAnswer) -> String {
     format!("{} (heard {} → {concept})", q.name, q.heard.join("|"))
 }
 
-/// The scorecard as an aligned text table, one row per method (max-weight particle).
+/// What the scorecard's columns are, printed below its rows.
+const SCORECARD_COLUMNS: &str = "\
+(max-weight particle at the end) NMI, ARI: concepts C and position distributions i
+against the truth (NMI arithmetic-mean normalised); EAR: their numbers L, K; PRR: place
+recognition rate; PRRm: its mean over the particles by weight; PRRr: of names a place
+no longer bears; words/phrase: words segmented / in the phrase segmentation; names:
+place names found as words; PAR: phoneme accuracy of the recognition with LM_{t-1};
+ATE m: of the path.
+";
+
+/// The scorecard as an aligned text table, one row per method (max-weight particle),
+/// a key to its columns, then the places sharing a concept, the missed test
+/// utterances and the recoveries after renames.
 pub fn scorecard_table(cards: &[Scorecard]) -> String {
     let mut out = format!("{:<15}", "method");
     for name in ConceptScores::NAMES {
@@ -46,6 +58,7 @@ pub fn scorecard_table(cards: &[Scorecard]) -> String {
             c.seconds
         );
     }
+    out.push_str(SCORECARD_COLUMNS);
     for c in cards.iter().filter(|c| !c.shared_concepts.is_empty()) {
         let pairs: Vec<String> = c
             .shared_concepts
