@@ -127,6 +127,20 @@ pub fn html_report(session: &Session, methods: &[MethodReport]) -> String {
         );
     }
     h.push_str("</table>");
+    shared_concepts_notes(&mut h, methods);
+    let heard: Vec<String> = session
+        .teachings()
+        .map(|t| to_romaji(&t.lattice.best_path()))
+        .collect();
+    for r in methods {
+        method_section(&mut h, session, r, &heard);
+    }
+    h.push_str("</body></html>\n");
+    h
+}
+
+/// Per method, the differently named places whose events share a concept.
+fn shared_concepts_notes(h: &mut String, methods: &[MethodReport]) {
     for r in methods
         .iter()
         .filter(|r| !r.card.shared_concepts.is_empty())
@@ -144,61 +158,59 @@ pub fn html_report(session: &Session, methods: &[MethodReport]) -> String {
             pairs.join(", ")
         );
     }
+}
+
+/// One method's section: its concept map and snapshots, then per teaching step the
+/// place, the utterance as said, as `heard` (the 1-best) and as segmented, and its
+/// concept and position distribution; then its test utterances.
+fn method_section(h: &mut String, session: &Session, r: &MethodReport, heard: &[String]) {
     let truths = &session.truth.utterances;
-    let heard: Vec<String> = session
-        .teachings()
-        .map(|t| to_romaji(&t.lattice.best_path()))
-        .collect();
-    for r in methods {
-        let name = r.card.method.name();
-        let _ = write!(
-            h,
-            "<h2>Method {name}</h2><img alt=\"map of method {name}\" src=\"data:image/png;base64,{}\">",
-            base64(&r.map_png)
-        );
-        if !r.snapshots.is_empty() {
-            h.push_str("<p>");
-            for (step, png) in &r.snapshots {
-                let _ = write!(
-                    h,
-                    "<figure style=\"display:inline-block\"><img alt=\"method {name} at step {step}\" \
-                     width=\"400\" src=\"data:image/png;base64,{}\"><figcaption>step {step}</figcaption></figure>",
-                    base64(png)
-                );
-            }
-            h.push_str("</p>");
-        }
-        h.push_str(
-            "<table><tr><th>step</th><th>place</th><th>said</th><th>heard (1-best)</th>\
-             <th>segmented</th><th>C, i</th></tr>",
-        );
-        for (t, e) in session.truth.events.iter().enumerate() {
-            let said = truths
-                .get(t)
-                .map_or_else(String::new, |u| u.spoken.phrase_words.join(" "));
-            let words = r.words.get(t).map_or_else(String::new, |w| w.join(" | "));
-            let label = r
-                .labels
-                .get(t)
-                .map_or_else(String::new, |(l, k)| format!("C{l}, {k}"));
+    let name = r.card.method.name();
+    let _ = write!(
+        h,
+        "<h2>Method {name}</h2><img alt=\"map of method {name}\" src=\"data:image/png;base64,{}\">",
+        base64(&r.map_png)
+    );
+    if !r.snapshots.is_empty() {
+        h.push_str("<p>");
+        for (step, png) in &r.snapshots {
             let _ = write!(
                 h,
-                "<tr><td>{}</td><td class=\"t\">{} ({})</td><td class=\"t\">{}</td><td class=\"t\">{}</td>\
-                 <td class=\"t\">{}</td><td>{}</td></tr>",
-                e.step,
-                escape(&e.place),
-                escape(&e.name),
-                escape(&said),
-                escape(heard.get(t).map_or("", String::as_str)),
-                escape(&words),
-                label
+                "<figure style=\"display:inline-block\"><img alt=\"method {name} at step {step}\" \
+                 width=\"400\" src=\"data:image/png;base64,{}\"><figcaption>step {step}</figcaption></figure>",
+                base64(png)
             );
         }
-        h.push_str("</table>");
-        h.push_str(&queries_table(r.card));
+        h.push_str("</p>");
     }
-    h.push_str("</body></html>\n");
-    h
+    h.push_str(
+        "<table><tr><th>step</th><th>place</th><th>said</th><th>heard (1-best)</th>\
+         <th>segmented</th><th>C, i</th></tr>",
+    );
+    for (t, e) in session.truth.events.iter().enumerate() {
+        let said = truths
+            .get(t)
+            .map_or_else(String::new, |u| u.spoken.phrase_words.join(" "));
+        let words = r.words.get(t).map_or_else(String::new, |w| w.join(" | "));
+        let label = r
+            .labels
+            .get(t)
+            .map_or_else(String::new, |(l, k)| format!("C{l}, {k}"));
+        let _ = write!(
+            h,
+            "<tr><td>{}</td><td class=\"t\">{} ({})</td><td class=\"t\">{}</td><td class=\"t\">{}</td>\
+             <td class=\"t\">{}</td><td>{}</td></tr>",
+            e.step,
+            escape(&e.place),
+            escape(&e.name),
+            escape(&said),
+            escape(heard.get(t).map_or("", String::as_str)),
+            escape(&words),
+            label
+        );
+    }
+    h.push_str("</table>");
+    h.push_str(&queries_table(r.card));
 }
 
 #[cfg(test)]
