@@ -2,7 +2,7 @@
 
 use clap::Args;
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Where output goes and how the run talks.
 #[derive(Debug, Clone, Default, Args)]
@@ -36,5 +36,18 @@ impl OutputArgs {
     /// Whether to draw progress bars (not `--quiet`, and stderr is a terminal).
     pub fn shows_progress(&self) -> bool {
         !self.quiet && std::io::stderr().is_terminal()
+    }
+}
+
+/// Says so if the output went beside `asked` instead of into it: another process filled
+/// `asked` while this one worked (two runs that picked the same fresh name), and
+/// [`spcoslam::io::StagedDir::commit`] keeps both.
+pub fn note_if_moved(asked: &Path, written: &Path) {
+    if asked != written {
+        eprintln!(
+            "note: {} was filled by another process meanwhile; this output is in {}",
+            asked.display(),
+            written.display()
+        );
     }
 }

@@ -1,6 +1,6 @@
 //! `spcoslam run` (simulate → learn → evaluate) and `spcoslam learn` (a saved session).
 
-use super::output::OutputArgs;
+use super::output::{note_if_moved, OutputArgs};
 use super::simulate::load_scenario;
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -236,6 +236,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         &unwatched,
     )?;
     let dir = staged.commit()?;
+    note_if_moved(&out, &dir);
     eprintln!(
         "whole run {:.1} s -> {}",
         started.elapsed().as_secs_f64(),
@@ -263,6 +264,7 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
         &unwatched,
     )?;
     let dir = staged.commit()?;
+    note_if_moved(&out, &dir);
     eprintln!("-> {}", dir.display());
     Ok(())
 }

@@ -70,6 +70,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         b.finish_and_clear();
     }
     let dir = write_session(&session, &out, args.output.force)?;
+    super::output::note_if_moved(&out, &dir);
     let distance: f64 = session
         .truth
         .poses

@@ -216,6 +216,7 @@ pub fn run(args: &SlamArgs) -> Result<()> {
     }
     write_outputs(&out, &result, &params)?;
     let dir = out.commit()?;
+    super::output::note_if_moved(&args.out, &dir);
     let mut times = result.update_seconds.clone();
     times.sort_by(f64::total_cmp);
     let pick = |q: f64| {

@@ -94,6 +94,8 @@ pub fn check_inputs_survive<P: AsRef<Path>>(
 pub struct StagedDir {
     target: PathBuf,
     staging: PathBuf,
+    /// Replace a non-empty target at commit.
+    force: bool,
     committed: bool,
 }
 
@@ -119,6 +121,7 @@ impl StagedDir {
         Ok(Self {
             target: target.to_path_buf(),
             staging,
+            force,
             committed: false,
         })
     }
@@ -161,16 +164,28 @@ impl StagedDir {
         write_atomic(&path, bytes)
     }
 
-    /// Moves the finished directory onto the target, replacing what was there.
+    /// Moves the finished directory onto the target and returns where it went. With
+    /// `force`, what was there is replaced. Without, a target that another process
+    /// filled while this one worked is kept, and the output goes beside it, to the
+    /// first free `TARGET-2`, `TARGET-3`, …: nothing is lost either way.
     pub fn commit(mut self) -> Result<PathBuf, FileError> {
         let mut list = unfinished();
-        if self.target.exists() {
+        if self.force && self.target.exists() {
             fs::remove_dir_all(&self.target).map_err(|e| FileError::io(&self.target, e))?;
         }
-        fs::rename(&self.staging, &self.target).map_err(|e| FileError::io(&self.target, e))?;
+        let mut target = self.target.clone();
+        let mut k = 2;
+        // A rename onto a non-empty directory fails; onto an empty one it succeeds.
+        while let Err(e) = fs::rename(&self.staging, &target) {
+            if self.force || !is_non_empty_dir(&target) {
+                return Err(FileError::io(&target, e));
+            }
+            target = PathBuf::from(format!("{}-{k}", self.target.display()));
+            k += 1;
+        }
         list.retain(|p| *p != self.staging);
         self.committed = true;
-        Ok(self.target.clone())
+        Ok(target)
     }
 }
 
@@ -185,4 +200,45 @@ impl Drop for StagedDir {
 
 fn is_non_empty_dir(path: &Path) -> bool {
     fs::read_dir(path).is_ok_and(|mut d| d.next().is_some())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_target_filled_while_staging_is_kept_and_the_output_goes_beside_it() {
+        let tmp = tempfile::tempdir().unwrap();
+        let target = tmp.path().join("run");
+        let staged = StagedDir::new(&target, false).unwrap();
+        staged.write("mine.txt", b"mine").unwrap();
+        // Another process writes the same target meanwhile (two runs, one fresh name).
+        fs::create_dir_all(target.join("sub")).unwrap();
+        fs::write(target.join("theirs.txt"), b"theirs").unwrap();
+        fs::create_dir_all(tmp.path().join("run-2/x")).unwrap();
+        let written = staged.commit().unwrap();
+        assert_eq!(written, tmp.path().join("run-3"));
+        assert_eq!(fs::read(target.join("theirs.txt")).unwrap(), b"theirs");
+        assert_eq!(fs::read(written.join("mine.txt")).unwrap(), b"mine");
+        assert!(!target.join("mine.txt").exists());
+    }
+
+    #[test]
+    fn with_force_the_target_is_replaced_and_an_empty_one_taken() {
+        let tmp = tempfile::tempdir().unwrap();
+        let target = tmp.path().join("run");
+        fs::create_dir_all(&target).unwrap();
+        fs::write(target.join("old.txt"), b"old").unwrap();
+        let staged = StagedDir::new(&target, true).unwrap();
+        staged.write("new.txt", b"new").unwrap();
+        assert_eq!(staged.commit().unwrap(), target);
+        assert!(!target.join("old.txt").exists() && target.join("new.txt").exists());
+        // Without force, an empty target directory is simply taken.
+        let empty = tmp.path().join("empty");
+        fs::create_dir_all(&empty).unwrap();
+        let staged = StagedDir::new(&empty, false).unwrap();
+        staged.write("a.txt", b"a").unwrap();
+        assert_eq!(staged.commit().unwrap(), empty);
+        assert!(empty.join("a.txt").exists());
+    }
 }
