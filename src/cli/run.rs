@@ -406,6 +406,9 @@ fn learn_all(
             session.truth.poses.len(),
         );
         picture.save_png(&dir.join("map.png"))?;
+        if method == Method::D && !options.snapshots.is_empty() {
+            eprintln!("D: no snapshots (a batch method learns at the end, with no state before)");
+        }
         let mut snapshots = Vec::new();
         for s in &learned.snapshots {
             let model = ModelFile::new(&s.learner, method, &concepts);
