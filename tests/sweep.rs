@@ -141,8 +141,16 @@ fn two_shards_merge_into_the_table_of_one_sweep() {
             .output()
             .unwrap()
     };
-    // Merging a shard twice is refused.
+    // Merging a shard twice is refused, and so is merging into a directory of other
+    // files (here a shard's trials folder); into a sweep directory is fine.
     assert!(!merge("a", "whole", "bad").status.success());
+    let into_other = merge("a", "b", "a/trials");
+    let err = String::from_utf8_lossy(&into_other.stderr);
+    assert!(
+        !into_other.status.success() && err.contains("holds files but no sweep table"),
+        "{err}"
+    );
+    assert!(merge("a", "b", "whole").status.success());
 
     // Each trial records its setup; a shard run otherwise (here another lag) is
     // refused by merge, naming the difference, and so is a sweep into a directory

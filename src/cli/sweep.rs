@@ -48,7 +48,9 @@ pub struct MergeArgs {
     /// Sweep directories (each with a `trials/` folder).
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
-    /// Where the merged table and curves go.
+    /// Where the merged table and curves go (`table.txt`, `curves.csv`, `curves.png`): a
+    /// new or empty directory, or one holding a table already (a sweep's or an earlier
+    /// merge's, replaced).
     #[arg(long)]
     pub out: PathBuf,
 }
@@ -201,6 +203,13 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
 
 /// Runs `spcoslam merge`.
 pub fn run_merge(args: &MergeArgs) -> Result<()> {
+    let holds_other_files = std::fs::read_dir(&args.out).is_ok_and(|mut d| d.next().is_some());
+    if holds_other_files && !args.out.join("table.txt").exists() {
+        bail!(
+            "{}: holds files but no sweep table; merge into a new directory or a sweep's",
+            args.out.display()
+        );
+    }
     let trials = read_trials(&args.dirs)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
