@@ -391,6 +391,15 @@ fn a_missing_world_file_is_named() {
 }
 
 /// Runs the binary with whitespace-separated `args` in `cwd`: (success, stderr).
+/// A temporary directory holding `files` (name, text): where the binary is run.
+fn workdir(files: &[(&str, &str)]) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, text) in files {
+        std::fs::write(dir.path().join(name), text).unwrap();
+    }
+    dir
+}
+
 fn spcoslam(args: &str, cwd: &Path) -> (bool, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_spcoslam"))
         .args(args.split_whitespace())
@@ -416,11 +425,9 @@ fn refused(args: &str, cwd: &Path, needle: &str) -> String {
 
 #[test]
 fn the_command_line_reports_errors_without_panicking() {
-    let dir = tempfile::tempdir().unwrap();
-    let cwd = dir.path();
-    std::fs::write(cwd.join("world.toml"), WORLD).unwrap();
     let bad = format!("{SCENARIO}[lidar]\nrate_hz = -1.0\n");
-    std::fs::write(cwd.join("scenario.toml"), bad).unwrap();
+    let dir = workdir(&[("world.toml", WORLD), ("scenario.toml", &bad)]);
+    let cwd = dir.path();
     let (ok, err) = spcoslam("simulate --scenario scenario.toml --quiet", cwd);
     assert!(!ok);
     assert!(
@@ -565,15 +572,13 @@ fn malformed_laser_logs_are_reported_by_line_or_skipped_when_lenient() {
 
 #[test]
 fn a_slam_run_is_scored_only_against_its_own_session() {
-    let dir = tempfile::tempdir().unwrap();
+    let short = SCENARIO.replace("steps = 4", "steps = 2");
+    let dir = workdir(&[
+        ("world.toml", WORLD),
+        ("long.toml", SCENARIO),
+        ("short.toml", &short),
+    ]);
     let cwd = dir.path();
-    std::fs::write(cwd.join("world.toml"), WORLD).unwrap();
-    std::fs::write(cwd.join("long.toml"), SCENARIO).unwrap();
-    std::fs::write(
-        cwd.join("short.toml"),
-        SCENARIO.replace("steps = 4", "steps = 2"),
-    )
-    .unwrap();
     for name in ["long", "short"] {
         let (ok, err) = spcoslam(
             &format!("simulate --scenario {name}.toml --out {name} --quiet"),
@@ -902,16 +907,13 @@ fn world_changes_are_checked() {
 
 #[test]
 fn filter_parameter_files_are_checked_by_name_and_used_by_the_learner() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = workdir(&[
+        ("world.toml", WORLD),
+        ("scenario.toml", SCENARIO),
+        ("key.toml", "srr = 0.05\n"),
+        ("value.toml", "hit_sigma = -1.0\n[motion]\nsrr = 0.05\n"),
+    ]);
     let cwd = dir.path();
-    std::fs::write(cwd.join("world.toml"), WORLD).unwrap();
-    std::fs::write(cwd.join("scenario.toml"), SCENARIO).unwrap();
-    std::fs::write(cwd.join("key.toml"), "srr = 0.05\n").unwrap();
-    std::fs::write(
-        cwd.join("value.toml"),
-        "hit_sigma = -1.0\n[motion]\nsrr = 0.05\n",
-    )
-    .unwrap();
     let expected = [
         ("key.toml", "key.toml:1:1: srr: unknown field"),
         ("value.toml", "value.toml: slam parameter `hit_sigma` = -1"),
