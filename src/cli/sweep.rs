@@ -9,7 +9,7 @@ use super::simulate::load_scenario;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use rayon::prelude::*;
-use spcoslam::io::{read_text, write_atomic};
+use spcoslam::io::{is_non_empty_dir, read_text, write_atomic};
 use spcoslam::render::render_curves;
 use spcoslam::report::{sweep_curves, sweep_curves_csv, sweep_table, SweepSetup, TrialResult};
 use spcoslam::sim::{simulate, Scenario};
@@ -203,8 +203,7 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
 
 /// Runs `spcoslam merge`.
 pub fn run_merge(args: &MergeArgs) -> Result<()> {
-    let holds_other_files = std::fs::read_dir(&args.out).is_ok_and(|mut d| d.next().is_some());
-    if holds_other_files && !args.out.join("table.txt").exists() {
+    if is_non_empty_dir(&args.out) && !args.out.join("table.txt").exists() {
         bail!(
             "{}: holds files but no sweep table; merge into a new directory or a sweep's",
             args.out.display()

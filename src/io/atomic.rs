@@ -198,7 +198,8 @@ impl Drop for StagedDir {
     }
 }
 
-fn is_non_empty_dir(path: &Path) -> bool {
+/// Whether `path` is a directory holding anything.
+pub fn is_non_empty_dir(path: &Path) -> bool {
     fs::read_dir(path).is_ok_and(|mut d| d.next().is_some())
 }
 

@@ -6,7 +6,9 @@ pub mod carmen;
 pub mod map_server;
 pub mod tum;
 
-pub use atomic::{check_inputs_survive, remove_unfinished, write_atomic, StagedDir};
+pub use atomic::{
+    check_inputs_survive, is_non_empty_dir, remove_unfinished, write_atomic, StagedDir,
+};
 
 use std::path::{Path, PathBuf};
 
