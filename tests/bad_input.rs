@@ -492,7 +492,8 @@ fn the_command_line_reports_errors_without_panicking() {
         "sweep --scenario scenario.toml --trials 0",
         "sweep --scenario scenario.toml --parallel 0",
         "run --scenario scenario.toml --memory 0",
-        "run --scenario scenario.toml --lexicon-search 0",
+        "run --scenario scenario.toml --lexicon-chains 0",
+        "run --scenario scenario.toml --lag 0",
         "speech sample -n 0",
     ] {
         let (ok, err) = spcoslam(args, cwd);

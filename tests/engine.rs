@@ -15,6 +15,7 @@ fn small_session() -> spcoslam::session::Session {
 fn params() -> EngineParams {
     let mut p = EngineParams::with_seed(5);
     p.slam.particles = 8;
+    p.lexicon_chains = 3;
     p
 }
 
@@ -62,11 +63,10 @@ fn method_a_learns_and_the_same_seed_gives_the_same_scorecard() {
 fn the_learner_gives_the_same_result_on_one_and_two_threads() {
     // Each particle draws from its own streams, so the parallel stages (particles,
     // the lexicon search's chains, the batch sampler's segmentation) must not depend
-    // on how many threads run them: A+ (rejuvenation and forgetting), D (batch) and
-    // A with the shared search, each in a pool of one thread and of two.
+    // on how many threads run them: A+ (rejuvenation and forgetting, with the shared
+    // search), D (batch) and A-paper (a segmenter per particle), each in a pool of one
+    // thread and of two.
     let session = small_session();
-    let mut searched = params();
-    searched.lexicon_search = Some(3);
     let mut batch = params();
     batch.batch.iterations = 10;
     batch.batch.segment_sweeps = 10;
@@ -74,7 +74,7 @@ fn the_learner_gives_the_same_result_on_one_and_two_threads() {
     for (method, p) in [
         (Method::APlus, params()),
         (Method::D, batch),
-        (Method::A, searched),
+        (Method::APaper, params()),
     ] {
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -173,11 +173,14 @@ fn a_shared_lexicon_search_gives_every_particle_the_most_probable_chain() {
     use spcoslam::lexicon::Chains;
     use std::sync::Arc;
     let session = small_session();
-    let mut p = params();
-    p.lexicon_search = Some(3);
+    let p = params();
     let learned = learn(&session, Method::A, &p, &|_, _| {}).unwrap();
     // The same search run alone over the session's lattices.
-    let mut chains = Chains::new(lexicon_search_options(p.lexicon.scales), 3, p.seed);
+    let mut chains = Chains::new(
+        lexicon_search_options(p.lexicon.scales),
+        p.lexicon_chains,
+        p.seed,
+    );
     for o in &session.observations {
         if let Some(t) = &o.teaching {
             chains.observe(Arc::new(t.lattice.clone()));
@@ -206,4 +209,76 @@ fn a_shared_lexicon_search_gives_every_particle_the_most_probable_chain() {
     }
     let (card, _) = score_learning(&session, &learned, &p.concepts, p.lexicon.scales, 5);
     assert!(card.best.nmi_i >= 0.7, "NMI(i) {}", card.best.nmi_i);
+}
+
+#[test]
+fn the_truth_row_is_the_model_fitted_to_the_true_labels_words_and_positions() {
+    use spcoslam::eval::ceiling::{truth_model, truth_scorecard};
+    use spcoslam::speech::ids_to_romaji;
+    use std::collections::BTreeMap;
+    let session = small_session();
+    let p = params();
+    let fitted = truth_model(&session, p.seed).unwrap();
+    let (model, state) = (&fitted.model, &fitted.state);
+    // Independently: per place (numbered by first appearance) its true positions, and
+    // per name its phrase words with their counts.
+    let mut places: Vec<&str> = Vec::new();
+    let mut names: Vec<&str> = Vec::new();
+    let mut sums: BTreeMap<usize, ([f64; 2], u32)> = BTreeMap::new();
+    let mut words: BTreeMap<usize, BTreeMap<String, u32>> = BTreeMap::new();
+    for (e, u) in session.truth.events.iter().zip(&session.truth.utterances) {
+        if !places.contains(&e.place.as_str()) {
+            places.push(&e.place);
+        }
+        if !names.contains(&e.name.as_str()) {
+            names.push(&e.name);
+        }
+        let k = places.iter().position(|&p| p == e.place).unwrap();
+        let l = names.iter().position(|&n| n == e.name).unwrap();
+        let s = sums.entry(k).or_default();
+        s.0[0] += e.pose.x;
+        s.0[1] += e.pose.y;
+        s.1 += 1;
+        for w in &u.spoken.phrase_words {
+            *words.entry(l).or_default().entry(w.clone()).or_default() += 1;
+        }
+    }
+    // μ_k: the NIW posterior mean (Σ x + κ0 m0) / (n + κ0) of eq. 19.
+    let niw = &p.concepts.niw;
+    assert_eq!(state.positions.len(), sums.len());
+    for (&k, &(sum, n)) in &sums {
+        let mean = niw.posterior(&state.positions[k]).mean;
+        for d in 0..2 {
+            let expected = (sum[d] + niw.kappa * niw.mean[d]) / (f64::from(n) + niw.kappa);
+            assert!((mean[d] - expected).abs() < 1e-9, "place {k}: {mean:?}");
+        }
+    }
+    // W_l's counts: the phrase words of the concept's events.
+    assert_eq!(state.concepts.len(), words.len());
+    for (&l, expected) in &words {
+        let held: BTreeMap<String, u32> = state.concepts[l]
+            .words
+            .iter()
+            .filter(|(_, &n)| n > 0)
+            .map(|(&w, &n)| (ids_to_romaji(model.spelling(w)), n))
+            .collect();
+        assert_eq!(&held, expected, "concept {l}");
+    }
+    // Its scorecard: the true labels, every name a word, scored by the same PRR rule.
+    let card = truth_scorecard(&session, &p.concepts, p.lexicon.scales, p.seed).unwrap();
+    assert_eq!(card.best.values(), [1.0; 6]);
+    assert_eq!(card.words.names_found, card.words.names_taught);
+    assert_eq!(card.words.token.f, 1.0);
+    let verdicts: Vec<bool> = card.queries.iter().filter_map(|q| q.correct).collect();
+    let rate = verdicts.iter().filter(|&&c| c).count() as f64 / verdicts.len() as f64;
+    assert_eq!(rate, card.prr);
+    assert_eq!(
+        card,
+        truth_scorecard(&session, &p.concepts, p.lexicon.scales, p.seed)
+            .map(|c| spcoslam::eval::learning::Scorecard {
+                seconds: card.seconds,
+                ..c
+            })
+            .unwrap()
+    );
 }

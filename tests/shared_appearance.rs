@@ -1,5 +1,5 @@
-//! Issue 6: why PRR(A) stops short of 0.9 on the default scenario. The two offices have
-//! different names but one scene category; under the model's own collapsed joint
+//! Why PRR stops short of 0.9 on `look-alike-offices` (issue 6). There the two offices
+//! have different names but one scene category; under the model's own collapsed joint
 //! probability, with every utterance segmented exactly into its phrases, labelling the
 //! offices as one concept is more probable than the truth (one concept per name).
 //! Within a concept p(x | S, Θ) does not tie a name to a position, so no inference,
@@ -139,17 +139,19 @@ fn the_models_joint_prefers_the_two_offices_in_one_concept_only_where_they_look_
         let scenario = Scenario::embedded(path).unwrap().with_seed(seed);
         simulate(&scenario, &|_, _, _| {}).unwrap()
     };
-    // The ten sessions of the default sweep: one scene category for both offices.
+    // The ten sessions of the look-alike sweep: one scene category for both offices.
     for seed in 2017..=2026 {
-        let gain = gain_of_merging_the_offices(&session("scenarios/office.toml", seed), &params);
+        let alike = session("scenarios/look-alike-offices.toml", seed);
+        let gain = gain_of_merging_the_offices(&alike, &params);
         assert!(
             gain > 0.0,
             "seed {seed}: merging the offices costs {gain} nats"
         );
     }
-    // Where the professor's office has a category of its own, the truth wins.
+    // In the default world, where the professor's office has a category of its own,
+    // the truth wins.
     for seed in 2017..=2019 {
-        let distinct = session("scenarios/distinct-offices.toml", seed);
+        let distinct = session("scenarios/office.toml", seed);
         let gain = gain_of_merging_the_offices(&distinct, &params);
         assert!(
             gain < 0.0,

@@ -6,6 +6,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use spcoslam::engine::{learn_watched, EngineParams, Learned, Method, UpdateView};
+use spcoslam::eval::ceiling::truth_scorecard;
 use spcoslam::eval::learning::{score_learning, Scorecard, StepScores};
 use spcoslam::io::{check_inputs_survive, write_atomic, StagedDir};
 use spcoslam::render::{render_concepts, Canvas};
@@ -28,19 +29,19 @@ pub struct ModelOptions {
     /// Exponent of the lattices' acoustic probabilities in word segmentation.
     #[arg(long, default_value_t = 1.0, value_parser = super::positive)]
     pub acoustic_scale: f64,
-    /// Utterances the word segmenter rejuvenates at each step (fixed lag).
-    #[arg(long, default_value_t = 10)]
+    /// Methods with a segmenter per particle (A-paper, B, C, A-no-lm-update):
+    /// utterances each rejuvenates at each step (fixed lag).
+    #[arg(long, default_value_t = 10, value_parser = super::at_least_one)]
     pub lag: usize,
     /// Methods that forget (A+): the latest events per concept whose words and image
     /// features count.
     #[arg(long, default_value_t = spcoslam::engine::DEFAULT_MEMORY, value_parser = super::at_least_one)]
     pub memory: usize,
-    /// Methods with the LM update ((A), A-no-images, A+): segment each utterance once
-    /// for all particles, by the most probable of this many chains (as `segment
-    /// --session` does: LAG 50, β = 2, 5-step burn-in, but 2 sweeps per step; --lag is
-    /// then unused), instead of one segmenter per particle.
-    #[arg(long, value_parser = super::at_least_one)]
-    pub lexicon_search: Option<usize>,
+    /// (A), A-no-images and A+: each utterance is segmented once for all particles, by
+    /// the most probable of this many chains (as `segment --session` does: LAG 50,
+    /// β = 2, 5-step burn-in, pair merges and type splits, but 2 sweeps per step).
+    #[arg(long, default_value_t = spcoslam::lexicon::SEARCH_CHAINS, value_parser = super::at_least_one)]
+    pub lexicon_chains: usize,
     /// A TOML file of SLAM filter parameters, as `slam --params` takes (any field of
     /// `SlamParams`; the others keep their defaults), e.g. the motion noise of a robot
     /// whose odometry is better or worse than gmapping's defaults assume. --particles
@@ -53,7 +54,6 @@ impl ModelOptions {
     /// The settings that shape what is learned, as `(name, value)`: these options but
     /// the file name, then every SLAM parameter of `slam` (`slam.motion.srr`, …).
     pub fn settings(&self, slam: &SlamParams) -> Vec<(String, String)> {
-        let search = self.lexicon_search.map_or("none".into(), |n| n.to_string());
         let mut settings = vec![
             (
                 "acoustic_scale".to_string(),
@@ -61,7 +61,7 @@ impl ModelOptions {
             ),
             ("lag".into(), self.lag.to_string()),
             ("memory".into(), self.memory.to_string()),
-            ("lexicon_search".into(), search),
+            ("lexicon_chains".into(), self.lexicon_chains.to_string()),
         ];
         flatten("slam", &serde_json::json!(slam), &mut settings);
         settings
@@ -86,7 +86,7 @@ impl Default for ModelOptions {
             acoustic_scale: 1.0,
             lag: 10,
             memory: spcoslam::engine::DEFAULT_MEMORY,
-            lexicon_search: None,
+            lexicon_chains: spcoslam::lexicon::SEARCH_CHAINS,
             slam_params: None,
         }
     }
@@ -95,7 +95,8 @@ impl Default for ModelOptions {
 /// Options shared by `run` and `learn`.
 #[derive(Debug, Clone, Args)]
 pub struct LearnOptions {
-    /// Methods: A, B, C, D, A-no-images, A-no-lm-update, A+, comma-separated, or `all`.
+    /// Methods: A, A-paper, B, C, D, A-no-images, A-no-lm-update, A+, comma-separated,
+    /// or `all`.
     #[arg(long, default_value = "A")]
     pub method: String,
     /// Seed of the learner [default: the session's]. With `run`, the session's seed
@@ -287,10 +288,10 @@ pub fn engine_params(session: &Session, options: &LearnOptions, slam: SlamParams
     let model = &options.model;
     params.slam = slam;
     params.lexicon.scales.acoustic = model.acoustic_scale;
-    params.lexicon.lag = model.lag.max(1);
+    params.lexicon.lag = model.lag;
     params.snapshots = options.snapshots.clone();
     params.memory = model.memory.max(1);
-    params.lexicon_search = model.lexicon_search.map(|chains| chains.max(1));
+    params.lexicon_chains = model.lexicon_chains;
     params
 }
 
@@ -333,6 +334,18 @@ pub fn learn_and_score(
         params.seed,
     );
     Ok((learned, card, steps))
+}
+
+/// The `truth` row: the model fitted to `session`'s ground truth, scored as the learners
+/// are ([`truth_scorecard`]).
+pub fn truth_card(session: &Session, params: &EngineParams) -> Result<Scorecard> {
+    truth_scorecard(
+        session,
+        &params.concepts,
+        params.lexicon.scales,
+        params.seed,
+    )
+    .context("fitting the model to the ground truth")
 }
 
 /// Pixels per metre of `map.png`.
@@ -440,7 +453,10 @@ fn learn_all(
         ));
         cards.push(card);
     }
-    let table = scorecard_table(&cards);
+    let truth = truth_card(session, &params)?;
+    let json = serde_json::to_string_pretty(&truth)?;
+    write_atomic(&out.join("truth.json"), json.as_bytes())?;
+    let table = scorecard_table(&[cards.as_slice(), &[truth]].concat());
     println!("{table}");
     write_atomic(&out.join("scorecard.txt"), table.as_bytes())?;
     write_slam_params(&params.slam, out)?;

@@ -41,6 +41,11 @@ pub struct SegmentArgs {
     /// the log joint (0: none).
     #[arg(long, default_value_t = OnlineOptions::session_search().pair_merges)]
     pub pair_merges: usize,
+    /// Session mode: word types tried as two words after each step (a type that is
+    /// another frequent word with a rest before or after it, `kyuukeijo|desu` for
+    /// `kyuukeijodesu`), kept if that raises the log joint (0: none).
+    #[arg(long, default_value_t = OnlineOptions::session_search().type_splits)]
+    pub type_splits: usize,
     /// Session mode: sweeps over the window per step.
     #[arg(long, default_value_t = OnlineOptions::session_search().sweeps)]
     pub sweeps: usize,

@@ -54,6 +54,7 @@ pub fn run(args: &SegmentArgs, dir: &Path) -> Result<()> {
         inverse_temperature: args.beta,
         burn_in: args.burn_in,
         pair_merges: args.pair_merges,
+        type_splits: args.type_splits,
         ..OnlineOptions::session_search()
     };
     let mut chains = Chains::new(options, args.chains(), args.seed);

@@ -3,7 +3,8 @@
 
 use super::output::OutputArgs;
 use super::run::{
-    engine_params, learn_and_score, parse_methods, write_slam_params, LearnOptions, ModelOptions,
+    engine_params, learn_and_score, parse_methods, truth_card, write_slam_params, LearnOptions,
+    ModelOptions,
 };
 use super::simulate::load_scenario;
 use anyhow::{bail, Context, Result};
@@ -167,6 +168,7 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
                 );
                 results.push((card, steps));
             }
+            results.push((truth_card(&session, &params)?, Vec::new()));
             let trial = TrialResult {
                 trial: j,
                 seed,

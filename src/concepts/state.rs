@@ -216,6 +216,23 @@ impl ConceptState {
         Ok((choice, weights))
     }
 
+    /// Per concept, its most probable word spelled by `spell`: argmax W_l (eq. 16's
+    /// posterior mean, so the most counted word; of equals the first by spelling, as
+    /// `model.json` lists them); `None` for a concept without words.
+    pub fn most_probable_words(&self, spell: &dyn Fn(u32) -> String) -> Vec<Option<String>> {
+        self.concepts
+            .iter()
+            .map(|c| {
+                c.words
+                    .iter()
+                    .filter(|(_, &n)| n > 0)
+                    .map(|(&w, &n)| (n, spell(w)))
+                    .max_by(|a, b| a.0.cmp(&b.0).then_with(|| b.1.cmp(&a.1)))
+                    .map(|(_, word)| word)
+            })
+            .collect()
+    }
+
     /// A state holding these counts (read from a saved model: its events' data are not
     /// kept, so it can answer queries but not be taught further).
     pub fn from_counts(

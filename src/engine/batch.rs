@@ -203,6 +203,7 @@ pub fn learn_batch(
             .map(|u| learner.segmenter.words(u))
             .collect(),
         recognized: Vec::new(),
+        names: learner.concept_names(),
         answers: learner.answer(
             &session.queries,
             params.lexicon.scales,

@@ -7,7 +7,7 @@ use crate::concepts::{
 };
 use crate::lexicon::{OnlineSegmenter, Scales};
 use crate::rng::{stream, Channel};
-use crate::speech::Lattice;
+use crate::speech::{ids_to_romaji, Lattice};
 use rand::rngs::ChaCha8Rng;
 use std::sync::Arc;
 
@@ -21,7 +21,7 @@ pub struct Teaching<'a> {
     /// The image-feature histogram (empty for methods without images).
     pub image: &'a Image,
     /// The words of every utterance so far, when all particles share one segmentation
-    /// ([`super::EngineParams::lexicon_search`]): the particle adopts it. `None`: the
+    /// ([`super::EngineParams::lexicon_chains`]): the particle adopts it. `None`: the
     /// particle's own segmenter observes `utterance`.
     pub shared: Option<&'a OnlineSegmenter>,
 }
@@ -142,6 +142,15 @@ impl Learner {
             .iter()
             .map(|q| locate(model, &self.concepts, q, scales, params, &mut rng))
             .collect()
+    }
+
+    /// Per concept, its most probable word in romaji: argmax W_l, the most counted (of
+    /// equals the first by spelling, as `model.json` lists them); `None` for a concept
+    /// without words.
+    pub fn concept_names(&self) -> Vec<Option<String>> {
+        let model = self.segmenter.model();
+        self.concepts
+            .most_probable_words(&|w| ids_to_romaji(model.spelling(w)))
     }
 
     /// The log factor this learner multiplies into its particle's weight.

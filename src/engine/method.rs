@@ -8,8 +8,14 @@ use std::str::FromStr;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Method {
     /// (A) SpCoSLAM: concept weights ω_f·ω_s in the filter, the language model updated
-    /// and used to recognise each lattice, image features.
+    /// and used to recognise each lattice, image features; each utterance segmented
+    /// once for all particles by a shared search over chains of the segmenter
+    /// ([`super::EngineParams::lexicon_chains`]), whose most probable segmentation every
+    /// particle adopts.
     A,
+    /// (A) as the paper's Algorithm 1 writes it: every particle segments each lattice
+    /// with its own segmenter under its own language model.
+    APaper,
     /// (B) Online SpCoA with RBPF: ω_s in the filter, no LM update, no images.
     B,
     /// (C) Online SpCoA: concepts per particle, weights from SLAM alone, no LM update,
@@ -26,6 +32,10 @@ pub enum Method {
     /// events' `(i, C)` and forgetting (each concept's words and image features count
     /// only its latest events).
     APlus,
+    /// Not a learner: the ceiling row, the paper's model fitted to the ground truth
+    /// ([`crate::eval::ceiling`]). Not in [`Method::ALL`] and not accepted by
+    /// [`super::learn`].
+    Truth,
 }
 
 /// What distinguishes the online methods.
@@ -38,6 +48,9 @@ pub struct Features {
     pub lm_update: bool,
     /// The concept factors ω_s (and ω_f, with images) multiply the particle weights.
     pub concept_weights: bool,
+    /// One shared search segments each utterance for all particles (otherwise each
+    /// particle's own segmenter does).
+    pub shared_lexicon: bool,
     /// The `(i, C)` of the last events are drawn again at every step.
     pub rejuvenation: bool,
     /// Concepts forget the words and images of all but their latest events.
@@ -46,8 +59,9 @@ pub struct Features {
 
 impl Method {
     /// Every method, in scorecard order.
-    pub const ALL: [Method; 7] = [
+    pub const ALL: [Method; 8] = [
         Method::A,
+        Method::APaper,
         Method::B,
         Method::C,
         Method::D,
@@ -60,30 +74,40 @@ impl Method {
     pub fn name(self) -> &'static str {
         match self {
             Method::A => "A",
+            Method::APaper => "A-paper",
             Method::B => "B",
             Method::C => "C",
             Method::D => "D",
             Method::ANoImages => "A-no-images",
             Method::ANoLmUpdate => "A-no-lm-update",
             Method::APlus => "A+",
+            Method::Truth => "truth",
         }
+    }
+
+    /// Whether the method records each teaching step as it learns (not the batch (D),
+    /// nor the truth).
+    pub fn online(self) -> bool {
+        !matches!(self, Method::D | Method::Truth)
     }
 
     /// What the method uses.
     pub fn features(self) -> Features {
         let (images, lm_update, concept_weights) = match self {
-            Method::A | Method::APlus => (true, true, true),
+            Method::A | Method::APaper | Method::APlus => (true, true, true),
             Method::B => (false, false, true),
             Method::C => (false, false, false),
-            Method::D => (true, false, false),
+            Method::D | Method::Truth => (true, false, false),
             Method::ANoImages => (false, true, true),
             Method::ANoLmUpdate => (true, false, true),
         };
         let changes = self == Method::APlus;
+        // Only (A) and its variants with the LM update share one segmentation.
         Features {
             images,
             lm_update,
             concept_weights,
+            shared_lexicon: lm_update && self != Method::APaper,
             rejuvenation: changes,
             forgetting: changes,
         }
@@ -122,9 +146,17 @@ mod tests {
             assert_eq!(m.name().parse::<Method>().unwrap(), m);
         }
         assert_eq!("a".parse::<Method>().unwrap(), Method::A);
+        // The shared search is (A)'s and its variants' with the LM update; A-paper and
+        // the methods that segment 1-best strings keep a segmenter per particle.
+        let shared: Vec<&str> = Method::ALL
+            .into_iter()
+            .filter(|m| m.features().shared_lexicon)
+            .map(Method::name)
+            .collect();
+        assert_eq!(shared, ["A", "A-no-images", "A+"]);
         let e = "E".parse::<Method>().unwrap_err().to_string();
         assert!(
-            e.contains("`E`") && e.contains("A, B, C, D, A-no-images"),
+            e.contains("`E`") && e.contains("A, A-paper, B, C, D, A-no-images"),
             "{e}"
         );
     }

@@ -35,13 +35,13 @@ pub struct EngineParams {
     pub concepts: ConceptParams,
     /// The word segmenter.
     pub lexicon: OnlineOptions,
-    /// When set, the online methods with the LM update ((A) and its variants) segment
-    /// each utterance once for all particles: the most probable of this many chains
-    /// ([`crate::lexicon::Chains`], each with [`OnlineOptions::session_search`] and
-    /// `lexicon`'s exponents), which every particle adopts. Unset (the default), each
-    /// particle's own segmenter (`lexicon`) segments, as in Algorithm 1. Sound because a
-    /// segmentation depends on the lattices alone, not on a particle's path or concepts.
-    pub lexicon_search: Option<usize>,
+    /// The methods with a shared lexicon ([`Features::shared_lexicon`]: (A) and its
+    /// variants with the LM update) segment each utterance once for all particles: the
+    /// most probable of this many chains ([`crate::lexicon::Chains`], each with
+    /// [`lexicon_search_options`]), which every particle adopts. Sound because a
+    /// segmentation depends on the lattices alone, not on a particle's path or
+    /// concepts; the paper's per-particle segmenters (`lexicon`) are [`Method::APaper`].
+    pub lexicon_chains: usize,
     /// The batch baseline (D).
     pub batch: BatchParams,
     /// Methods that rejuvenate (A+): events whose `(i, C)` are drawn again each step.
@@ -62,7 +62,7 @@ impl EngineParams {
             slam: SlamParams::default(),
             concepts: ConceptParams::default(),
             lexicon: OnlineOptions::syllables(),
-            lexicon_search: None,
+            lexicon_chains: crate::lexicon::SEARCH_CHAINS,
             batch: BatchParams::default(),
             rejuvenation_lag: DEFAULT_REJUVENATION_LAG,
             memory: DEFAULT_MEMORY,
@@ -118,6 +118,9 @@ pub struct StepRecord {
     pub best_words: Vec<Vec<Vec<u32>>>,
     /// This step's utterance recognised with LM_{t−1} (syllable indices).
     pub recognized: Vec<u32>,
+    /// The max-weight particle's most probable word of each concept
+    /// ([`Learner::concept_names`]).
+    pub names: Vec<Option<String>>,
     /// The max-weight particle's answer to each of the session's test utterances after
     /// this step ([`crate::concepts::locate`]; `None`: no position distribution yet).
     pub answers: Vec<Option<[f64; 2]>>,
@@ -202,6 +205,9 @@ pub enum EngineError {
     /// The session has no teaching events.
     #[error("the session has no teaching events")]
     NoTeaching,
+    /// The method is not a learner ([`Method::Truth`]).
+    #[error("`{0}` is not a learner")]
+    NotALearner(Method),
 }
 
 /// One filter update of an online learner, as a viewer sees it.
@@ -238,6 +244,7 @@ pub fn learn_watched(
         return Err(EngineError::NoTeaching);
     }
     match method {
+        Method::Truth => Err(EngineError::NotALearner(method)),
         Method::D => learn_batch(session, params, progress),
         _ => learn_online(session, method, params, progress, watch),
     }
@@ -263,6 +270,7 @@ mod tests {
             window,
             best_words: Vec::new(),
             recognized: Vec::new(),
+            names: Vec::new(),
             answers: Vec::new(),
             seconds: 0.0,
         }

@@ -15,7 +15,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 /// The settings of each chain of the shared lexicon search
-/// ([`EngineParams::lexicon_search`]): [`OnlineOptions::session_search`]'s with the
+/// ([`EngineParams::lexicon_chains`]): [`OnlineOptions::session_search`]'s with the
 /// learner's `scales`, but two sweeps per step, not four: over 10 trials four gave PRR
 /// 0.83 ± 0.08 and 7.2 names against two's 0.86 ± 0.08 and 7.5, and took 83 s per trial.
 pub fn lexicon_search_options(scales: Scales) -> OnlineOptions {
@@ -48,13 +48,10 @@ pub fn learn_online(
     let mut snapshots = Vec::new();
     // Per particle, the slot at the last teaching record it descends from.
     let mut lineage: Vec<usize> = (0..particles).collect();
-    let searched = params
-        .lexicon_search
-        .filter(|_| method.features().lm_update);
-    let mut search = searched.map(|chains| {
+    let mut search = method.features().shared_lexicon.then(|| {
         Chains::new(
             lexicon_search_options(params.lexicon.scales),
-            chains,
+            params.lexicon_chains,
             params.seed,
         )
     });
@@ -213,6 +210,7 @@ fn teach(
             .map(|u| learners[best].segmenter.words(u))
             .collect(),
         recognized,
+        names: learners[best].concept_names(),
         answers: learners[best].answer(
             queries,
             params.lexicon.scales,

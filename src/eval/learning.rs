@@ -8,6 +8,7 @@
 
 use super::ate::ate_rmse;
 use super::clustering::{ari, ear, nmi};
+use super::naming::naming_accuracy;
 use super::place_recognition::{answers, recognition_rates, recognition_rates_of};
 use super::queries::{explain_answers, QueryAnswer};
 use super::segmentation::{phoneme_accuracy, word_scores, WordScores};
@@ -74,8 +75,9 @@ impl ConceptScores {
     }
 }
 
-/// Index labels of the truth: `(C by name, i by place)` per teaching step.
-fn truth_labels(session: &Session) -> (Vec<usize>, Vec<usize>) {
+/// Index labels of the truth: `(C by name, i by place)` per teaching step, each label
+/// numbered in order of first appearance.
+pub fn truth_labels(session: &Session) -> (Vec<usize>, Vec<usize>) {
     let mut names: Vec<&str> = Vec::new();
     let mut places: Vec<&str> = Vec::new();
     let mut c = Vec::new();
@@ -149,6 +151,9 @@ pub struct StepScores {
     pub par_heard: f64,
     /// PRR of the max-weight particle over the names in use at this step.
     pub prr: Option<f64>,
+    /// Its naming accuracy ([`naming_accuracy`]; `None`: no concept of two events yet).
+    #[serde(default)]
+    pub naming: Option<f64>,
     /// Fraction of retired names still answered with their old place.
     pub prr_retired: Option<f64>,
     /// ATE RMSE (m, after SE(2) alignment) of the online pose estimates at the teaching
@@ -196,6 +201,9 @@ pub struct Scorecard {
     pub recovery: Vec<Recovery>,
     /// Weighted mean PRR over particles.
     pub prr_mean: f64,
+    /// Naming accuracy of the max-weight particle ([`naming_accuracy`]).
+    #[serde(default)]
+    pub naming: Option<f64>,
     /// Places with different names whose events fall mostly in one concept of the
     /// max-weight particle ([`places_sharing_a_concept`]).
     #[serde(default)]
@@ -268,13 +276,17 @@ fn score_steps(
                 truth_at.push(truth);
             }
             // Batch (D) has no online estimate of the path: its one record is the end.
-            let ate_online = (learned.method != Method::D).then(|| ate_rmse(&online, &truth_at));
+            let ate_online = learned
+                .method
+                .online()
+                .then(|| ate_rmse(&online, &truth_at));
             let best = &labels[r.best];
             let ls: Vec<usize> = best.iter().map(|z| z.0).collect();
             let ks: Vec<usize> = best.iter().map(|z| z.1).collect();
             StepScores {
                 step: r.step,
                 prr: rates.current,
+                naming: naming_accuracy(&session.truth.events, &ls, &r.names),
                 prr_retired: rates.retired,
                 ate_online,
                 counts: [distinct(&ls), distinct(&ks)],
@@ -285,7 +297,9 @@ fn score_steps(
                 best: per[r.best],
                 mean: ConceptScores::mean(&per, &r.weights),
                 words: word_scores(t, &r.best_words, truths, &|w| types.contains(w)),
-                par_recognized: (learned.method != Method::D)
+                par_recognized: learned
+                    .method
+                    .online()
                     .then(|| phoneme_accuracy(&r.recognized, &truth_syllables(t - 1))),
                 par_heard: phoneme_accuracy(&heard, &truth_syllables(t - 1)),
                 seconds: r.seconds,
@@ -304,7 +318,6 @@ fn score_final(
     scales: Scales,
     seed: u64,
 ) -> Scorecard {
-    let teachings: Vec<_> = session.teachings().collect();
     let truths = &session.truth.utterances;
     let last_step = session.meta.steps;
     let final_answers: Vec<Vec<Option<[f64; 2]>>> = learned
@@ -358,6 +371,11 @@ fn score_final(
             &learned.weights,
         ),
         prr: prrs[learned.best],
+        naming: {
+            let concept: Vec<usize> = finals[learned.best].iter().map(|z| z.0).collect();
+            let names = learned.learners[learned.best].concept_names();
+            naming_accuracy(&session.truth.events, &concept, &names)
+        },
         prr_retired: final_rates[learned.best].retired,
         recovery: recoveries(session, learned),
         prr_mean,
@@ -380,16 +398,22 @@ fn score_final(
             .map(|s| s.words)
             .unwrap_or_else(|| word_scores(0, &[], truths, &|_| false)),
         par_recognized: mean_of(&|s| s.par_recognized),
-        par_heard: teachings
-            .iter()
-            .zip(truths)
-            .map(|(t, u)| phoneme_accuracy(&t.lattice.best_path(), &u.spoken.syllables))
-            .sum::<f64>()
-            / teachings.len().max(1) as f64,
+        par_heard: mean_par_heard(session),
         ate: ate_rmse(&estimate, &truth),
         resamplings: learned.resamplings,
         seconds: learned.seconds,
     }
+}
+
+/// The mean PAR of every teaching utterance's acoustic 1-best path.
+pub fn mean_par_heard(session: &Session) -> f64 {
+    let teachings: Vec<_> = session.teachings().collect();
+    teachings
+        .iter()
+        .zip(&session.truth.utterances)
+        .map(|(t, u)| phoneme_accuracy(&t.lattice.best_path(), &u.spoken.syllables))
+        .sum::<f64>()
+        / teachings.len().max(1) as f64
 }
 
 /// Per rename step s, the first step t ≥ s at which the max-weight particle's PRR over

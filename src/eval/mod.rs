@@ -1,9 +1,11 @@
 //! Scoring estimates against ground truth.
 
 pub mod ate;
+pub mod ceiling;
 pub mod clustering;
 pub mod learning;
 pub mod map_quality;
+pub mod naming;
 pub mod place_recognition;
 pub mod queries;
 pub mod relations;

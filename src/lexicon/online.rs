@@ -64,6 +64,11 @@ pub struct OnlineOptions {
     /// too long for `max_len` skipped); 0 for none. Each try scores the whole
     /// segmentation, O(t).
     pub pair_merges: usize,
+    /// Word types tried as two words after each step ([`OnlineSegmenter::split_types`]):
+    /// a window word that is another window word (seen at least twice) with a rest
+    /// before or after it, split so in all its window tokens; 0 for none. Each try
+    /// scores the whole segmentation, O(t).
+    pub type_splits: usize,
 }
 
 impl OnlineOptions {
@@ -81,6 +86,7 @@ impl OnlineOptions {
             inverse_temperature: 1.0,
             burn_in: 0,
             pair_merges: 0,
+            type_splits: 0,
         }
     }
 
@@ -175,6 +181,9 @@ impl OnlineSegmenter {
         if self.options.pair_merges > 0 {
             self.merge_pairs(self.options.pair_merges, rng);
         }
+        if self.options.type_splits > 0 {
+            self.split_types(self.options.type_splits, rng);
+        }
     }
 
     /// Takes the `tries` most frequent adjacent word pairs `a b` of the window (those
@@ -192,21 +201,70 @@ impl OnlineSegmenter {
         }
         let mut pairs: Vec<((u32, u32), usize)> = pairs.into_iter().filter(|p| p.1 >= 2).collect();
         pairs.sort_by(|x, y| y.1.cmp(&x.1).then(x.0.cmp(&y.0)));
+        let rewrites: Vec<Rewrite> = pairs
+            .into_iter()
+            .map(|((a, b), _)| {
+                let (a, b) = (self.model.spelling(a), self.model.spelling(b));
+                Rewrite::Merge(a.to_vec(), b.to_vec())
+            })
+            .take(tries)
+            .filter(|r| r.fits(self.options.max_len))
+            .collect();
+        self.keep_improvements(rewrites, rng)
+    }
+
+    /// Takes the window's word types `w` that are another window word `v` (seen at
+    /// least twice) with a non-empty rest after or before it (`kyuukeijodesu` = rest
+    /// `kyuukeijo` + `desu`; the types with more window tokens, then the longer `v`,
+    /// first) and tries the `tries` first as two words in every window token of `w`,
+    /// keeping each split that raises the log joint; returns how many were kept. The
+    /// mirror of [`OnlineSegmenter::merge_pairs`]: a name glued to a carrier in every
+    /// utterance is a local optimum of the blocked sampler too.
+    pub fn split_types<R: Rng + ?Sized>(&mut self, tries: usize, rng: &mut R) -> usize {
+        let start = self.window_start();
+        let mut tokens: std::collections::BTreeMap<u32, usize> = Default::default();
+        for &w in self.segmentations[start..].iter().flatten() {
+            *tokens.entry(w).or_default() += 1;
+        }
+        let mut candidates: Vec<(usize, usize, Rewrite)> = Vec::new();
+        for (&w, &n) in &tokens {
+            let whole = self.model.spelling(w);
+            for (&v, &m) in &tokens {
+                let part = self.model.spelling(v);
+                if m < 2 || part.len() >= whole.len() {
+                    continue;
+                }
+                let rest = whole.len() - part.len();
+                if whole.ends_with(part) {
+                    let (left, right) = whole.split_at(rest);
+                    candidates.push((n, part.len(), Rewrite::split(left, right)));
+                }
+                if whole.starts_with(part) {
+                    let (left, right) = whole.split_at(part.len());
+                    candidates.push((n, part.len(), Rewrite::split(left, right)));
+                }
+            }
+        }
+        // Stable: equal ranks keep the order of the type ids.
+        candidates.sort_by(|x, y| y.0.cmp(&x.0).then(y.1.cmp(&x.1)));
+        let rewrites = candidates.into_iter().map(|c| c.2).take(tries).collect();
+        self.keep_improvements(rewrites, rng)
+    }
+
+    /// Applies each of `rewrites` in turn to every window utterance it changes, keeping
+    /// it where that raises the log joint; returns how many were kept.
+    fn keep_improvements<R: Rng + ?Sized>(&mut self, rewrites: Vec<Rewrite>, rng: &mut R) -> usize {
+        let start = self.window_start();
         let mut words: Vec<Vec<Vec<u32>>> =
             (0..self.lattices.len()).map(|u| self.words(u)).collect();
         let mut best = self.joint_of(&words, &self.ends);
         let mut kept = 0;
-        for ((a, b), _) in pairs.into_iter().take(tries) {
-            let (a, b) = (
-                self.model.spelling(a).to_vec(),
-                self.model.spelling(b).to_vec(),
-            );
-            if a.len() + b.len() > self.options.max_len {
-                continue;
-            }
+        for rewrite in rewrites {
             let mut proposed = (words.clone(), self.ends.clone());
             let changed: Vec<usize> = (start..words.len())
-                .filter(|&u| merge_in(&mut proposed.0[u], &mut proposed.1[u], &a, &b))
+                .filter(|&u| {
+                    rewrite.apply(&self.lattices[u], &mut proposed.0[u], &mut proposed.1[u])
+                })
                 .collect();
             // A pair an earlier merge took apart is gone: nothing to score.
             if changed.is_empty() {
@@ -285,6 +343,75 @@ impl OnlineSegmenter {
         }
         total
     }
+}
+
+/// A change of spellings tried in every window utterance at once.
+#[derive(Debug, Clone, PartialEq)]
+enum Rewrite {
+    /// Every adjacent pair `a b` becomes the one word `ab`.
+    Merge(Vec<u32>, Vec<u32>),
+    /// Every word `ab` becomes the two words `a b`.
+    Split(Vec<u32>, Vec<u32>),
+}
+
+impl Rewrite {
+    fn split(left: &[u32], right: &[u32]) -> Self {
+        Rewrite::Split(left.to_vec(), right.to_vec())
+    }
+
+    /// Whether the words it makes are at most `max_len` symbols long.
+    fn fits(&self, max_len: usize) -> bool {
+        match self {
+            Rewrite::Merge(a, b) => a.len() + b.len() <= max_len,
+            Rewrite::Split(..) => true,
+        }
+    }
+
+    /// Rewrites one utterance's words and their ends in `lattice`; whether any changed.
+    fn apply(&self, lattice: &Lattice, words: &mut Vec<Vec<u32>>, ends: &mut Vec<usize>) -> bool {
+        match self {
+            Rewrite::Merge(a, b) => merge_in(words, ends, a, b),
+            Rewrite::Split(a, b) => split_in(lattice, words, ends, a, b),
+        }
+    }
+}
+
+/// Replaces every word `ab` of one utterance by the two words `a b`, ending `a` at the
+/// lattice node between the word's nodes where the paths spelling `a` then `b` are most
+/// probable (a token no path spells so is left whole); whether any was.
+fn split_in(
+    lattice: &Lattice,
+    words: &mut Vec<Vec<u32>>,
+    ends: &mut Vec<usize>,
+    a: &[u32],
+    b: &[u32],
+) -> bool {
+    let mut split = false;
+    let mut i = 0;
+    while i < words.len() {
+        let (from, to) = (if i == 0 { 0 } else { ends[i - 1] }, ends[i]);
+        let whole =
+            words[i].len() == a.len() + b.len() && words[i].starts_with(a) && words[i].ends_with(b);
+        let middle = whole
+            .then(|| {
+                lattice
+                    .spelling_ends(from, to, a)
+                    .into_iter()
+                    .map(|(m, s)| (m, s + lattice.spelling_log_prob(m, to, b)))
+                    .filter(|&(_, s)| s > f64::NEG_INFINITY)
+                    .max_by(|x, y| x.1.total_cmp(&y.1))
+            })
+            .flatten();
+        if let Some((m, _)) = middle {
+            words[i] = a.to_vec();
+            words.insert(i + 1, b.to_vec());
+            ends.insert(i, m);
+            split = true;
+            i += 1;
+        }
+        i += 1;
+    }
+    split
 }
 
 /// Replaces every adjacent `a b` of one utterance's words (and their ends) by the one

@@ -1,7 +1,7 @@
 //! The learned map with the learned concepts on it (the paper's Fig. 3): the occupancy
 //! grid of the max-weight particle, the true tour faint underneath, and each position
 //! distribution's 2σ ellipse in its concept's colour, labelled with its index, its
-//! concept and the concept's top three words.
+//! concept and the concept's name: its most probable word, argmax W_l.
 
 use super::canvas::{Canvas, Rgb};
 use super::view::View;
@@ -99,14 +99,10 @@ pub fn render_concepts(
             c.line(w[0], w[1], colour, 2.0);
         }
         c.disc(view.px(p.mean), 3.0, colour);
+        // The concept's name: its most probable word (what naming accuracy scores).
         let words = l.map_or_else(String::new, |l| {
-            let top: Vec<&str> = estimates.concepts[l]
-                .words
-                .iter()
-                .take(3)
-                .map(|w| w.0.as_str())
-                .collect();
-            format!(" C{l}: {}", top.join(" "))
+            let name = estimates.concepts[l].words.first();
+            format!(" C{l}: {}", name.map_or("", |w| w.0.as_str()))
         });
         labels.push((view.px(p.mean), format!("{k}{words}"), colour));
     }

@@ -16,7 +16,7 @@ const TEXT: Rgb = [0, 0, 0];
 /// `None` to fit the data), and the metrics drawn as grey reference lines (the truth,
 /// the same for every method: taken from the first curve).
 type Panel = (&'static str, usize, Option<[f64; 2]>, &'static [usize]);
-const PANELS: [Panel; 9] = [
+const PANELS: [Panel; 10] = [
     ("NMI(C)", 0, Some([0.0, 1.0]), &[]),
     ("NMI(i)", 1, Some([0.0, 1.0]), &[]),
     ("EAR(L)", 4, Some([0.0, 1.0]), &[]),
@@ -26,6 +26,7 @@ const PANELS: [Panel; 9] = [
     ("words (grey: morphemes, phrases)", 6, None, &[11, 12]),
     ("names discovered", 7, None, &[]),
     ("online ATE (m)", 10, None, &[]),
+    ("naming accuracy", 13, Some([0.0, 1.0]), &[]),
 ];
 const REFERENCE: Rgb = [150, 150, 150];
 
@@ -259,11 +260,15 @@ fn tick_label(v: f64, step: f64) -> String {
 mod tests {
     use super::*;
     use crate::engine::Method;
+    use crate::report::CURVE_METRICS;
 
     #[test]
     fn each_method_is_drawn_in_its_colour_at_its_mean() {
-        let flat =
-            |v: f64| -> Vec<CurvePoint> { (1..=20).map(|s| (s, 3, [(v, 0.0); 13])).collect() };
+        let flat = |v: f64| -> Vec<CurvePoint> {
+            (1..=20)
+                .map(|s| (s, 3, [(v, 0.0); CURVE_METRICS.len()]))
+                .collect()
+        };
         let curves = vec![
             Curve {
                 method: Method::A,
@@ -277,7 +282,10 @@ mod tests {
         let c = render_curves(&curves);
         assert_eq!(
             [c.width(), c.height()],
-            [3 * PANEL[0] as usize, 3 * PANEL[1] as usize]
+            [
+                3 * PANEL[0] as usize,
+                PANELS.len().div_ceil(3) * PANEL[1] as usize
+            ]
         );
         // In the NMI(C) panel, at step 10 (left of the legend), the lines sit at 0.8 and
         // 0.3 of the plot height.

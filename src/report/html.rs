@@ -106,7 +106,7 @@ pub fn html_report(session: &Session, methods: &[MethodReport]) -> String {
         let _ = write!(h, "<th>{name}</th>");
     }
     h.push_str(
-        "<th>PRR</th><th>words / phrase</th><th>names</th><th>ATE m</th><th>time s</th></tr>",
+        "<th>PRR</th><th>words / phrase</th><th>names</th><th>naming</th><th>ATE m</th><th>time s</th></tr>",
     );
     for r in methods {
         let c = r.card;
@@ -116,12 +116,13 @@ pub fn html_report(session: &Session, methods: &[MethodReport]) -> String {
         }
         let _ = write!(
             h,
-            "<td>{:.2}</td><td>{}/{}</td><td>{}/{}</td><td>{:.3}</td><td>{:.1}</td></tr>",
+            "<td>{:.2}</td><td>{}/{}</td><td>{}/{}</td><td>{}</td><td>{:.3}</td><td>{:.1}</td></tr>",
             c.prr,
             c.words.words,
             c.words.phrase_words,
             c.words.names_found,
             c.words.names_taught,
+            c.naming.map_or_else(|| "-".to_string(), |p| format!("{p:.2}")),
             c.ate,
             c.seconds
         );

@@ -128,6 +128,7 @@ fn card_values(c: &Scorecard, renames: bool, steps: usize) -> Vec<(&'static str,
     v.extend([
         ("words", c.words.words as f64),
         ("names", c.words.names_found as f64),
+        ("naming", c.naming.unwrap_or(f64::NAN)),
         ("token F", c.words.token.f),
         ("ATE m", c.ate),
         ("time s", c.seconds),
@@ -186,7 +187,7 @@ pub fn sweep_table(trials: &[TrialResult]) -> String {
 }
 
 /// Names of the curve metrics, in [`Curve::values`] order.
-pub const CURVE_METRICS: [&str; 13] = [
+pub const CURVE_METRICS: [&str; 14] = [
     "nmi_c",
     "nmi_i",
     "ari_c",
@@ -200,6 +201,7 @@ pub const CURVE_METRICS: [&str; 13] = [
     "ate_online",
     "morphemes",
     "phrase_words",
+    "naming",
 ];
 
 /// The curve metrics of one step (`None`: not defined at this step).
@@ -219,6 +221,7 @@ fn curve_values(s: &StepScores) -> [Option<f64>; CURVE_METRICS.len()] {
         s.ate_online,
         Some(s.words.morphemes as f64),
         Some(s.words.phrase_words as f64),
+        s.naming,
     ]
 }
 
@@ -266,6 +269,8 @@ pub fn sweep_curves(trials: &[TrialResult]) -> Vec<Curve> {
                 .collect();
             Curve { method: m, values }
         })
+        // The truth row has a final score only.
+        .filter(|c| !c.values.is_empty())
         .collect()
 }
 

@@ -21,8 +21,9 @@ const SCORECARD_COLUMNS: &str = "\
 against the truth (NMI arithmetic-mean normalised); EAR: their numbers L, K; PRR: place
 recognition rate; PRRm: its mean over the particles by weight; PRRr: of names a place
 no longer bears; words/phrase: words segmented / in the phrase segmentation; names:
-place names found as words; PAR: phoneme accuracy of the recognition with LM_{t-1};
-ATE m: of the path.
+place names found as words; NAM: naming accuracy, the fraction of concepts of two or
+more events whose most probable word names the place most of their events came from;
+PAR: phoneme accuracy of the recognition with LM_{t-1}; ATE m: of the path.
 ";
 
 /// The scorecard as an aligned text table, one row per method (max-weight particle),
@@ -35,8 +36,8 @@ pub fn scorecard_table(cards: &[Scorecard]) -> String {
     }
     let _ = writeln!(
         out,
-        " {:>5} {:>5} {:>5} {:>12} {:>5} {:>6} {:>6} {:>6}",
-        "PRR", "PRRm", "PRRr", "words/phrase", "names", "PAR", "ATE m", "time s"
+        " {:>5} {:>5} {:>5} {:>12} {:>5} {:>5} {:>6} {:>6} {:>6}",
+        "PRR", "PRRm", "PRRr", "words/phrase", "names", "NAM", "PAR", "ATE m", "time s"
     );
     for c in cards {
         let _ = write!(out, "{:<15}", c.method.name());
@@ -45,13 +46,15 @@ pub fn scorecard_table(cards: &[Scorecard]) -> String {
         }
         let _ = writeln!(
             out,
-            " {:>5.2} {:>5.2} {:>5} {:>12} {:>5} {:>6} {:>6.3} {:>6.1}",
+            " {:>5.2} {:>5.2} {:>5} {:>12} {:>5} {:>5} {:>6} {:>6.3} {:>6.1}",
             c.prr,
             c.prr_mean,
             c.prr_retired
                 .map_or_else(|| "-".to_string(), |p| format!("{p:.2}")),
             format!("{}/{}", c.words.words, c.words.phrase_words),
             format!("{}/{}", c.words.names_found, c.words.names_taught),
+            c.naming
+                .map_or_else(|| "-".to_string(), |p| format!("{p:.2}")),
             c.par_recognized
                 .map_or_else(|| "-".to_string(), |p| format!("{p:.3}")),
             c.ate,
@@ -105,7 +108,7 @@ pub fn steps_csv(steps: &[StepScores]) -> String {
     out.push_str(&column("best").join(","));
     out.push(',');
     out.push_str(&column("mean").join(","));
-    out.push_str(",words,morphemes,phrase_words,token_f,names_found,names_taught,name_par,par_heard,par_recognized,prr,prr_retired,concepts,positions,true_concepts,true_positions,seconds\n");
+    out.push_str(",words,morphemes,phrase_words,token_f,names_found,names_taught,name_par,par_heard,par_recognized,prr,prr_retired,naming,concepts,positions,true_concepts,true_positions,seconds\n");
     for s in steps {
         let w = &s.words;
         let _ = write!(out, "{}", s.step);
@@ -114,7 +117,7 @@ pub fn steps_csv(steps: &[StepScores]) -> String {
         }
         let _ = writeln!(
             out,
-            ",{},{},{},{:.6},{},{},{:.6},{:.6},{},{},{},{},{},{},{},{:.3}",
+            ",{},{},{},{:.6},{},{},{:.6},{:.6},{},{},{},{},{},{},{},{},{:.3}",
             w.words,
             w.morphemes,
             w.phrase_words,
@@ -126,6 +129,7 @@ pub fn steps_csv(steps: &[StepScores]) -> String {
             optional(s.par_recognized),
             optional(s.prr),
             optional(s.prr_retired),
+            optional(s.naming),
             s.counts[0],
             s.counts[1],
             s.true_counts[0],

@@ -15,6 +15,14 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../worlds/apartment.toml"),
     ),
     (
+        "worlds/clinic.toml",
+        include_str!("../../worlds/clinic.toml"),
+    ),
+    (
+        "worlds/school.toml",
+        include_str!("../../worlds/school.toml"),
+    ),
+    (
         "scenarios/office.toml",
         include_str!("../../scenarios/office.toml"),
     ),
@@ -51,8 +59,16 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../scenarios/long.toml"),
     ),
     (
-        "scenarios/distinct-offices.toml",
-        include_str!("../../scenarios/distinct-offices.toml"),
+        "scenarios/look-alike-offices.toml",
+        include_str!("../../scenarios/look-alike-offices.toml"),
+    ),
+    (
+        "scenarios/clinic.toml",
+        include_str!("../../scenarios/clinic.toml"),
+    ),
+    (
+        "scenarios/school.toml",
+        include_str!("../../scenarios/school.toml"),
     ),
 ];
 
@@ -81,13 +97,30 @@ mod tests {
                 panic!("{path}: {e}");
             }
         }
-        let s = Scenario::embedded("scenarios/distinct-offices.toml").unwrap();
-        let category = |id: &str| {
+        let category = |s: &Scenario, id: &str| {
             let i = s.world.place_index(id).unwrap();
             s.world.places[i].category.clone()
         };
-        assert_eq!(category("professor"), "study");
-        assert_eq!(category("admin"), "office");
+        // The default world: every name its own scene category (the two dead ends,
+        // one name, share theirs); the stress scenario puts both offices in one.
+        let office = Scenario::embedded("scenarios/office.toml").unwrap();
+        assert_eq!(category(&office, "professor"), "study");
+        assert_eq!(category(&office, "admin"), "office");
+        let places = &office.world.places;
+        for a in places {
+            for b in places {
+                assert_eq!(
+                    a.name == b.name,
+                    a.category == b.category,
+                    "{} {}",
+                    a.id,
+                    b.id
+                );
+            }
+        }
+        let alike = Scenario::embedded("scenarios/look-alike-offices.toml").unwrap();
+        assert_eq!(category(&alike, "professor"), "office");
+        assert_eq!(category(&alike, "admin"), "office");
         let clean = Scenario::embedded("scenarios/clean-speech.toml").unwrap();
         assert_eq!(clean.speech.channel.error_rate, 0.0);
     }

@@ -170,13 +170,22 @@ impl Lattice {
     /// `ln Σ` of the scores of the paths from node `from` to node `to` that spell exactly
     /// `spelling` (syllable ids, as [`super::syllable_ids`] gives them); −∞ if none does.
     pub fn spelling_log_prob(&self, from: usize, to: usize, spelling: &[u32]) -> f64 {
+        self.spelling_ends(from, to, spelling)
+            .iter()
+            .find(|(n, _)| *n == to)
+            .map_or(f64::NEG_INFINITY, |&(_, s)| s)
+    }
+
+    /// The nodes up to `limit` that the paths from `from` spelling `spelling` end at,
+    /// each with the log probability summed over those paths.
+    pub fn spelling_ends(&self, from: usize, limit: usize, spelling: &[u32]) -> Vec<(usize, f64)> {
         // The nodes reached after each prefix of the spelling, with their scores.
         let mut at: Vec<(usize, f64)> = vec![(from, 0.0)];
         for &c in spelling {
             let mut next: Vec<(usize, f64)> = Vec::new();
             for &(node, score) in &at {
                 for arc in self.arcs_from(node) {
-                    if arc.to > to || u32::from(arc.syllable.0) != c {
+                    if arc.to > limit || u32::from(arc.syllable.0) != c {
                         continue;
                     }
                     let s = score + arc.log_prob;
@@ -188,9 +197,7 @@ impl Lattice {
             }
             at = next;
         }
-        at.iter()
-            .find(|(n, _)| *n == to)
-            .map_or(f64::NEG_INFINITY, |&(_, s)| s)
+        at
     }
 
     /// Whether a path between some two nodes spells `spelling` (non-empty): whether a
