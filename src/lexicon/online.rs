@@ -608,6 +608,84 @@ pub(super) mod tests {
     }
 
     #[test]
+    fn a_word_splits_where_the_lattice_spells_both_parts_most_probably() {
+        // Two paths: 0 1 2 (0.6) and 0 2 2 via another middle node (0.4).
+        let edge = |from: usize, to: usize, s: u8, p: f64| Edge {
+            from,
+            to,
+            syllable: Syllable(s),
+            log_prob: p.ln(),
+        };
+        let arcs = vec![
+            edge(0, 1, 0, 1.0),
+            edge(1, 2, 1, 0.6),
+            edge(1, 3, 2, 0.4),
+            edge(2, 4, 2, 1.0),
+            edge(3, 4, 2, 1.0),
+        ];
+        let lattice = Lattice::new(5, arcs).unwrap();
+        let (mut words, mut ends) = (vec![vec![0, 1, 2]], vec![4]);
+        assert!(split_in(&lattice, &mut words, &mut ends, &[0, 1], &[2]));
+        assert_eq!((words, ends), (vec![vec![0, 1], vec![2]], vec![2, 4]));
+        // Each token is split; another word is left alone.
+        let (mut words, mut ends) = (vec![vec![0, 2], vec![2]], vec![3, 4]);
+        assert!(!split_in(&lattice, &mut words, &mut ends, &[0, 1], &[2]));
+        assert!(split_in(&lattice, &mut words, &mut ends, &[0], &[2]));
+        assert_eq!((words, ends), (vec![vec![0], vec![2], vec![2]], vec![1, 3, 4]));
+    }
+
+    #[test]
+    fn type_splits_only_raise_the_log_joint_and_keep_the_model_consistent() {
+        let lattices = patterned(12);
+        let mut split_somewhere = false;
+        for seed in 0..6 {
+            let options = OnlineOptions {
+                lag: 12,
+                max_len: 6,
+                ..tiny()
+            };
+            let mut s = OnlineSegmenter::new(options);
+            let mut rng = stream(seed, Channel::Lexicon, 0);
+            for l in &lattices {
+                s.observe(l.clone(), &mut rng);
+            }
+            // Half the utterances glued whole, half cut before their common end `0 1`:
+            // the glued ones are then that word with a rest.
+            for u in 0..12 {
+                let spelled = s.words(u).concat();
+                let (words, ends) = if u % 2 == 0 {
+                    (vec![spelled.clone()], vec![6])
+                } else {
+                    (vec![spelled[..4].to_vec(), spelled[4..].to_vec()], vec![4, 6])
+                };
+                remove_utterance(&mut s.model, &s.segmentations[u], &mut rng);
+                let ids: Vec<u32> = words.iter().map(|w| s.model.intern(w)).collect();
+                add_utterance(&mut s.model, &ids, &mut rng);
+                s.ends[u] = ends;
+                s.segmentations[u] = ids;
+            }
+            let before = s.log_joint();
+            let spelled: Vec<Vec<u32>> = (0..12).map(|u| s.words(u).concat()).collect();
+            let kept = s.split_types(20, &mut rng);
+            let after = s.log_joint();
+            assert!(after >= before, "seed {seed}: {before} -> {after}");
+            assert_eq!(kept > 0, after > before, "seed {seed}");
+            split_somewhere |= kept > 0;
+            for u in 0..12 {
+                assert_eq!(s.words(u).concat(), spelled[u]);
+                assert!(s.ends[u].windows(2).all(|e| e[0] < e[1]));
+                assert_eq!(s.ends[u].last(), Some(&lattices[u].final_node()));
+            }
+            let mut used: Vec<u32> = s.segmentations.concat();
+            used.sort_unstable();
+            used.dedup();
+            let known: Vec<u32> = s.model.known_words().map(|(id, _)| id).collect();
+            assert_eq!(known, used, "seed {seed}");
+        }
+        assert!(split_somewhere, "no split raised the log joint on any seed");
+    }
+
+    #[test]
     fn hyperparameters_stay_put_during_the_burn_in() {
         let options = OnlineOptions {
             burn_in: 3,
