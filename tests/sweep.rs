@@ -323,7 +323,10 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
     assert!(e.contains("the utterance is empty"), "{e}");
     let bad = bin().args(["run", "--method", "E"]).output().unwrap();
     let e = String::from_utf8_lossy(&bad.stderr);
-    assert!(!bad.status.success() && e.contains("A, A-paper, B, C, D"), "{e}");
+    assert!(
+        !bad.status.success() && e.contains("A, A-paper, B, C, D"),
+        "{e}"
+    );
 }
 
 /// Issue 8: with the `rerun` feature, a short run writes a stream holding every entity.

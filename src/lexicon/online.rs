@@ -29,12 +29,39 @@ use super::segment::{add_utterance, add_utterance_scored, remove_utterance};
 use super::spans::Scales;
 use crate::rng::{stream, Channel};
 use crate::speech::Lattice;
+use rand::rngs::ChaCha8Rng;
 use rand::Rng;
 use std::sync::Arc;
 
 /// Seed of the stream that seats the customers when [`OnlineSegmenter::log_joint`]
 /// scores a segmentation: fixed, so that the score depends on the segmentation alone.
 const JOINT_SEED: u64 = 0x6a6f696e74;
+
+/// Utterances between the saved states of a log joint's scoring: a rewrite tried in the
+/// window is scored from the last state before the first utterance it changes.
+const CHECKPOINT_STRIDE: usize = 4;
+
+/// The state of [`OnlineSegmenter::log_joint`]'s scoring before one utterance: the
+/// model holding the utterances before it, the seating stream, the score so far.
+#[derive(Debug)]
+struct JointPrefix {
+    model: Npylm,
+    rng: ChaCha8Rng,
+    total: f64,
+}
+
+impl Clone for JointPrefix {
+    /// The stream is not `Clone`: the copy is the same stream at the same position.
+    fn clone(&self) -> Self {
+        let mut rng = stream(JOINT_SEED, Channel::Lexicon, 0);
+        rng.set_word_pos(self.rng.get_word_pos());
+        Self {
+            model: self.model.clone(),
+            rng,
+            total: self.total,
+        }
+    }
+}
 
 /// Settings of an online segmenter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -130,6 +157,10 @@ pub struct OnlineSegmenter {
     /// Every utterance's lattice (shared): the last `lag` are the window; all of them
     /// score the segmentation ([`OnlineSegmenter::log_joint`]).
     lattices: Vec<Arc<Lattice>>,
+    /// The log joint of the segmentation as the last search step left it
+    /// ([`OnlineSegmenter::merge_pairs`], [`OnlineSegmenter::split_types`]), which scored
+    /// it; `None` once the segmentation has changed since.
+    searched_joint: Option<f64>,
 }
 
 impl OnlineSegmenter {
@@ -141,6 +172,7 @@ impl OnlineSegmenter {
             segmentations: Vec::new(),
             ends: Vec::new(),
             lattices: Vec::new(),
+            searched_joint: None,
         }
     }
 
@@ -257,7 +289,9 @@ impl OnlineSegmenter {
         let start = self.window_start();
         let mut words: Vec<Vec<Vec<u32>>> =
             (0..self.lattices.len()).map(|u| self.words(u)).collect();
-        let mut best = self.joint_of(&words, &self.ends);
+        // States of the current segmentation's scoring, every CHECKPOINT_STRIDE utterances.
+        let mut saved = Vec::new();
+        let mut best = self.joint_from(self.empty_prefix(), 0, &words, &self.ends, &mut saved);
         let mut kept = 0;
         for rewrite in rewrites {
             let mut proposed = (words.clone(), self.ends.clone());
@@ -267,13 +301,19 @@ impl OnlineSegmenter {
                 })
                 .collect();
             // A pair an earlier merge took apart is gone: nothing to score.
-            if changed.is_empty() {
+            let Some(&first) = changed.first() else {
                 continue;
-            }
-            let score = self.joint_of(&proposed.0, &proposed.1);
+            };
+            // The utterances before the first one changed score as they did.
+            let keep = saved.partition_point(|(u, _)| *u <= first);
+            let (from, prefix) = saved[keep - 1].clone();
+            let mut resaved = Vec::new();
+            let score = self.joint_from(prefix, from, &proposed.0, &proposed.1, &mut resaved);
             if score <= best {
                 continue;
             }
+            saved.truncate(keep);
+            saved.extend(resaved.into_iter().filter(|(u, _)| *u > from));
             for &u in &changed {
                 remove_utterance(&mut self.model, &self.segmentations[u], rng);
                 let ids: Vec<u32> = proposed.0[u].iter().map(|w| self.model.intern(w)).collect();
@@ -284,11 +324,13 @@ impl OnlineSegmenter {
             best = score;
             kept += 1;
         }
+        self.searched_joint = Some(best);
         kept
     }
 
     /// Adds utterance `slot`'s decoded words to the model and records them.
     fn store<R: Rng + ?Sized>(&mut self, slot: usize, decoded: Decoded, rng: &mut R) {
+        self.searched_joint = None;
         let ids: Vec<u32> = decoded.words.iter().map(|w| self.model.intern(w)).collect();
         add_utterance(&mut self.model, &ids, rng);
         self.segmentations[slot] = ids;
@@ -320,17 +362,52 @@ impl OnlineSegmenter {
     /// added. The seating is drawn from a fixed stream, so the score is a function of
     /// the segmentation alone and comparable between segmenters of the same lattices.
     pub fn log_joint(&self) -> f64 {
+        if let Some(joint) = self.searched_joint {
+            return joint;
+        }
         let words: Vec<Vec<Vec<u32>>> = (0..self.lattices.len()).map(|u| self.words(u)).collect();
         self.joint_of(&words, &self.ends)
     }
 
     /// The log joint of the segmentation `words` (spellings) with word ends `ends`.
     fn joint_of(&self, words: &[Vec<Vec<u32>>], ends: &[Vec<usize>]) -> f64 {
+        self.joint_from(self.empty_prefix(), 0, words, ends, &mut Vec::new())
+    }
+
+    /// The scoring's state before the first utterance: an empty model with the initial
+    /// hyperparameters, the fixed seating stream.
+    fn empty_prefix(&self) -> JointPrefix {
         let o = &self.options;
-        let mut model = Npylm::new(o.chars, o.max_len, o.char_order);
-        let mut rng = stream(JOINT_SEED, Channel::Lexicon, 0);
-        let mut total = 0.0;
-        for (u, lattice) in self.lattices.iter().enumerate() {
+        JointPrefix {
+            model: Npylm::new(o.chars, o.max_len, o.char_order),
+            rng: stream(JOINT_SEED, Channel::Lexicon, 0),
+            total: 0.0,
+        }
+    }
+
+    /// The log joint of `words` with `ends`, scored on from `prefix`, the state before
+    /// utterance `start`; the states before every later utterance that is a multiple of
+    /// [`CHECKPOINT_STRIDE`] (and before `start`) are pushed to `saved`.
+    fn joint_from(
+        &self,
+        prefix: JointPrefix,
+        start: usize,
+        words: &[Vec<Vec<u32>>],
+        ends: &[Vec<usize>],
+        saved: &mut Vec<(usize, JointPrefix)>,
+    ) -> f64 {
+        let o = &self.options;
+        let JointPrefix {
+            mut model,
+            mut rng,
+            mut total,
+        } = prefix;
+        for (u, lattice) in self.lattices.iter().enumerate().skip(start) {
+            if u == start || u % CHECKPOINT_STRIDE == 0 {
+                let state = JointPrefix { model, rng, total };
+                saved.push((u, state.clone()));
+                JointPrefix { model, rng, total } = state;
+            }
             let mut from = 0;
             let mut ids = Vec::with_capacity(words[u].len());
             for (w, &to) in words[u].iter().zip(&ends[u]) {
@@ -585,6 +662,10 @@ pub(super) mod tests {
             let spelled: Vec<Vec<u32>> = (0..12).map(|u| s.words(u).concat()).collect();
             let kept = s.merge_pairs(20, &mut rng);
             let after = s.log_joint();
+            // The score the search kept (proposals scored on from saved states) is the
+            // joint scored from scratch, bit for bit.
+            let words: Vec<Vec<Vec<u32>>> = (0..12).map(|u| s.words(u)).collect();
+            assert_eq!(after.to_bits(), s.joint_of(&words, &s.ends).to_bits());
             assert!(after >= before, "seed {seed}: {before} -> {after}");
             assert_eq!(kept > 0, after > before, "seed {seed}");
             merged_somewhere |= kept > 0;
@@ -631,7 +712,10 @@ pub(super) mod tests {
         let (mut words, mut ends) = (vec![vec![0, 2], vec![2]], vec![3, 4]);
         assert!(!split_in(&lattice, &mut words, &mut ends, &[0, 1], &[2]));
         assert!(split_in(&lattice, &mut words, &mut ends, &[0], &[2]));
-        assert_eq!((words, ends), (vec![vec![0], vec![2], vec![2]], vec![1, 3, 4]));
+        assert_eq!(
+            (words, ends),
+            (vec![vec![0], vec![2], vec![2]], vec![1, 3, 4])
+        );
     }
 
     #[test]
@@ -656,7 +740,10 @@ pub(super) mod tests {
                 let (words, ends) = if u % 2 == 0 {
                     (vec![spelled.clone()], vec![6])
                 } else {
-                    (vec![spelled[..4].to_vec(), spelled[4..].to_vec()], vec![4, 6])
+                    (
+                        vec![spelled[..4].to_vec(), spelled[4..].to_vec()],
+                        vec![4, 6],
+                    )
                 };
                 remove_utterance(&mut s.model, &s.segmentations[u], &mut rng);
                 let ids: Vec<u32> = words.iter().map(|w| s.model.intern(w)).collect();
@@ -668,6 +755,8 @@ pub(super) mod tests {
             let spelled: Vec<Vec<u32>> = (0..12).map(|u| s.words(u).concat()).collect();
             let kept = s.split_types(20, &mut rng);
             let after = s.log_joint();
+            let words: Vec<Vec<Vec<u32>>> = (0..12).map(|u| s.words(u)).collect();
+            assert_eq!(after.to_bits(), s.joint_of(&words, &s.ends).to_bits());
             assert!(after >= before, "seed {seed}: {before} -> {after}");
             assert_eq!(kept > 0, after > before, "seed {seed}");
             split_somewhere |= kept > 0;
