@@ -965,3 +965,26 @@ fn filter_parameter_files_are_checked_by_name_and_used_by_the_learner() {
     );
     assert!(ok, "{err}");
 }
+
+#[test]
+fn a_reader_that_stops_early_ends_the_command_quietly_with_the_broken_pipe_status() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    // `speech sample -n 3000 | head -1` (more than a pipe holds): the reader takes one
+    // line and goes away.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_spcoslam"))
+        .args(["speech", "sample", "-n", "3000"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert!(first.contains("said"), "{first}");
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(141), "{err}");
+    assert!(err.is_empty(), "{err}");
+}

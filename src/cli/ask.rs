@@ -101,7 +101,7 @@ pub fn run(args: &AskArgs) -> Result<()> {
             path.display()
         );
     };
-    println!("heard words: {}", words.join(" | "));
+    say!("heard words: {}", words.join(" | "))?;
     if args.nbest > 1 {
         for (rank, d) in list.iter().take(args.nbest).enumerate() {
             let spelled: Vec<String> = d
@@ -112,19 +112,19 @@ pub fn run(args: &AskArgs) -> Result<()> {
                     format!("{}{marker}", ids_to_romaji(w))
                 })
                 .collect();
-            println!(
+            say!(
                 "  {:>2}. {}  (ln score {:.2})",
                 rank + 1,
                 spelled.join(" | "),
                 d.log_score
-            );
+            )?;
         }
     }
-    println!("position: ({x:.2}, {y:.2})");
-    println!(
+    say!("position: ({x:.2}, {y:.2})")?;
+    say!(
         "heard through a syllable edit channel at error rate {:.2}",
         query_error_rate(&lattice)
-    );
+    )?;
     let posterior = concept_posterior(&state, &used, &channel, model.params.beta);
     let best = (0..posterior.len()).max_by(|&a, &b| posterior[a].total_cmp(&posterior[b]));
     if let Some(l) = best {
@@ -140,12 +140,12 @@ pub fn run(args: &AskArgs) -> Result<()> {
             .take(5)
             .map(|(n, w)| format!("{w} ({n})"))
             .collect();
-        println!(
+        say!(
             "concept {l} ({} events, posterior {:.2}): {}",
             c.n,
             posterior[l].exp(),
             top.join(", ")
-        );
+        )?;
     }
     Ok(())
 }

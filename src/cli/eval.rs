@@ -75,10 +75,10 @@ fn score_model(args: &ModelEvalArgs) -> Result<()> {
     let prr = recognition_rates(&session, session.meta.steps, &answers)
         .current
         .unwrap_or(0.0);
-    println!(
+    say!(
         "NMI(C) {:.3} NMI(i) {:.3} ARI(C) {:.3} ARI(i) {:.3} EAR(L) {:.3} EAR(K) {:.3} PRR {:.2} (unigram recognition)",
         s.nmi_c, s.nmi_i, s.ari_c, s.ari_i, s.ear_l, s.ear_k, prr
-    );
+    )?;
     let steps = session.meta.steps;
     let explained = explain_answers(
         &session,
@@ -90,7 +90,7 @@ fn score_model(args: &ModelEvalArgs) -> Result<()> {
         steps,
     );
     for q in explained.iter().filter(|q| q.correct == Some(false)) {
-        println!("missed {}", missed_query(q));
+        say!("missed {}", missed_query(q))?;
     }
     Ok(())
 }
@@ -197,12 +197,12 @@ pub fn run(cmd: &EvalCommand) -> Result<()> {
         EvalCommand::Slam(args) => {
             let s = score_slam(args)?;
             if args.json {
-                println!("{}", serde_json::to_string_pretty(&s)?);
+                say!("{}", serde_json::to_string_pretty(&s)?)?;
             } else {
-                println!(
+                say!(
                     "ATE RMSE: final best path {:.4} m, online estimate {:.4} m, odometry {:.4} m\nmap: occupied IoU {:.3} (precision {:.3}, recall {:.3}, one-cell tolerance), free-space coverage {:.3}",
                     s.ate_final_m, s.ate_online_m, s.ate_odometry_m, s.map.iou, s.map.precision, s.map.recall, s.map.coverage
-                );
+                )?;
             }
             return Ok(());
         }
@@ -224,9 +224,9 @@ pub fn run(cmd: &EvalCommand) -> Result<()> {
         );
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&s)?);
+        say!("{}", serde_json::to_string_pretty(&s)?)?;
     } else {
-        println!(
+        say!(
             "{} relations ({} unmatched): translation {:.4} ± {:.4} m, rotation {:.3} ± {:.3} deg",
             s.relations,
             s.unmatched,
@@ -234,7 +234,7 @@ pub fn run(cmd: &EvalCommand) -> Result<()> {
             s.translation_sd,
             s.rotation_mean,
             s.rotation_sd
-        );
+        )?;
     }
     Ok(())
 }

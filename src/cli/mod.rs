@@ -1,6 +1,14 @@
 //! Command-line interface: argument parsing (clap) validates only; each subcommand's
 //! `run` does the work. `spcoslam` with no subcommand runs the main job.
 
+/// `println!` that returns the write's error instead of panicking: output piped into a
+/// reader that stops early (`| head`) ends the command with [`BROKEN_PIPE`].
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)
+    }};
+}
 pub mod ask;
 pub mod eval;
 #[cfg(feature = "rerun")]
@@ -74,6 +82,10 @@ fn positive(s: &str) -> Result<f64, String> {
 }
 
 /// Parses arguments and runs; errors are printed with their causes.
+/// The exit status of a command whose output's reader went away (128 + SIGPIPE), as a
+/// shell reports one killed writing to a closed pipe.
+const BROKEN_PIPE: u8 = 141;
+
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     // Stopped by Ctrl-C or a termination signal, a run leaves what it completed and
@@ -100,11 +112,21 @@ pub fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader has what it wanted: end quietly, unfinished output removed.
+        Err(e) if is_broken_pipe(&e) => ExitCode::from(BROKEN_PIPE),
         Err(e) => {
             eprintln!("error: {}", message(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// Whether `e` comes of writing to a pipe whose reader has closed it.
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }
 
 /// An error and its causes, `: `-separated, leaving out a cause whose text the message

@@ -197,7 +197,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         spcoslam::session::write_session(&session, &staged.path().join("session"), false)?;
     }
     #[cfg(feature = "rerun")]
-    {
+    let table = {
         let stream = if args.rerun.is_some() || args.rerun_connect {
             let rec = super::live::open(args.rerun.as_deref(), args.rerun_connect)?;
             super::live::log_world(&rec, &session)?;
@@ -218,7 +218,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 let _ = failed.set(e);
             }
         };
-        learn_all(&session, &methods, &args.learn, slam, staged.path(), &watch)?;
+        let table = learn_all(&session, &methods, &args.learn, slam, staged.path(), &watch)?;
         if let Some(e) = failed.into_inner() {
             eprintln!("warning: the rerun stream stopped: {e:#}");
         }
@@ -226,9 +226,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
             rec.flush_blocking()
                 .map_err(|e| anyhow::anyhow!("flushing the rerun stream: {e}"))?;
         }
-    }
+        table
+    };
     #[cfg(not(feature = "rerun"))]
-    learn_all(
+    let table = learn_all(
         &session,
         &methods,
         &args.learn,
@@ -238,6 +239,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     )?;
     let dir = staged.commit()?;
     note_if_moved(&out, &dir);
+    say!("{table}")?;
     eprintln!(
         "whole run {:.1} s -> {}",
         started.elapsed().as_secs_f64(),
@@ -256,7 +258,7 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
         session.meta.scenario, session.meta.seed
     ));
     let staged = stage(&out, &args.learn, &[args.session.as_path()])?;
-    learn_all(
+    let table = learn_all(
         &session,
         &methods,
         &args.learn,
@@ -266,6 +268,7 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
     )?;
     let dir = staged.commit()?;
     note_if_moved(&out, &dir);
+    say!("{table}")?;
     eprintln!("-> {}", dir.display());
     Ok(())
 }
@@ -380,7 +383,8 @@ pub fn write_slam_params(slam: &SlamParams, out: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Learns with every method, prints the scorecard and writes every output under `out`.
+/// Learns with every method and writes every output under `out`; returns the scorecard
+/// table, printed once the output is committed (so that `| head` cannot lose it).
 fn learn_all(
     session: &Session,
     methods: &[Method],
@@ -388,7 +392,7 @@ fn learn_all(
     slam: SlamParams,
     out: &Path,
     watch: &dyn Fn(Method, &EngineParams, &UpdateView<'_>),
-) -> Result<Vec<Scorecard>> {
+) -> Result<String> {
     let steps = session.meta.steps;
     if let Some(&s) = options.snapshots.iter().find(|&&s| s == 0 || s > steps) {
         bail!("--snapshots: step {s} is outside the session's teaching steps 1..={steps}");
@@ -457,7 +461,6 @@ fn learn_all(
     let json = serde_json::to_string_pretty(&truth)?;
     write_atomic(&out.join("truth.json"), json.as_bytes())?;
     let table = scorecard_table(&[cards.as_slice(), &[truth]].concat());
-    println!("{table}");
     write_atomic(&out.join("scorecard.txt"), table.as_bytes())?;
     write_slam_params(&params.slam, out)?;
     let reports: Vec<MethodReport> = cards
@@ -475,7 +478,7 @@ fn learn_all(
         &out.join("report.html"),
         html_report(session, &reports).as_bytes(),
     )?;
-    Ok(cards)
+    Ok(table)
 }
 
 /// The leaves of `value` as `(prefix.key.key…, value)`.

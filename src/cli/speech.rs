@@ -91,31 +91,31 @@ pub fn run(cmd: &SpeechCommand) -> Result<()> {
     }
     if args.json {
         for s in &samples {
-            println!("{}", serde_json::to_string(s)?);
+            say!("{}", serde_json::to_string(s)?)?;
         }
         return Ok(());
     }
     for (i, s) in samples.iter().enumerate() {
-        println!("{:>4}  {:<14} said  {}", i + 1, s.place, s.said);
-        println!(
+        say!("{:>4}  {:<14} said  {}", i + 1, s.place, s.said)?;
+        say!(
             "      {:<14} heard {}   (SER {:.2}, oracle {:.2}, {} arcs)",
             "",
             s.heard,
             s.errors as f64 / s.syllables as f64,
             s.oracle_errors as f64 / s.syllables as f64,
             s.arcs
-        );
+        )?;
     }
     let total: usize = samples.iter().map(|s| s.syllables).sum();
     let rate =
         |f: fn(&Sample) -> usize| samples.iter().map(f).sum::<usize>() as f64 / total.max(1) as f64;
-    println!(
+    say!(
         "{} utterances, {} syllables: 1-best SER {:.3} (configured {:.3}), lattice oracle error rate {:.3}",
         samples.len(),
         total,
         rate(|s| s.errors),
         scenario.speech.channel.error_rate,
         rate(|s| s.oracle_errors)
-    );
+    )?;
     Ok(())
 }

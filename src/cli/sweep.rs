@@ -284,7 +284,7 @@ fn setup_difference(a: Option<&SweepSetup>, b: Option<&SweepSetup>) -> Option<St
 
 fn write_aggregate(trials: &[TrialResult], out: &Path) -> Result<()> {
     let table = sweep_table(trials);
-    println!("{table}");
+    say!("{table}")?;
     write_atomic(&out.join("table.txt"), table.as_bytes())?;
     write_atomic(&out.join("curves.csv"), sweep_curves_csv(trials).as_bytes())?;
     render_curves(&sweep_curves(trials)).save_png(&out.join("curves.png"))?;
