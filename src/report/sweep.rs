@@ -121,7 +121,12 @@ fn card_values(c: &Scorecard, renames: bool, steps: usize) -> Vec<(&'static str,
             ("PRR retired", c.prr_retired.unwrap_or(f64::NAN)),
             (
                 "recovery",
-                needed.iter().sum::<f64>() / needed.len().max(1) as f64,
+                // None for a card without per-step records (the truth row).
+                if needed.is_empty() {
+                    f64::NAN
+                } else {
+                    needed.iter().sum::<f64>() / needed.len() as f64
+                },
             ),
         ]);
     }
