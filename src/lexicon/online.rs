@@ -632,6 +632,38 @@ pub(super) mod tests {
         assert!(!merge_in(&mut words, &mut ends, &[1], &[2]));
     }
 
+    /// Runs one search `step` (merges or splits) on `s` and checks what any must keep:
+    /// the log joint never falls, and rises exactly when a rewrite is kept; the score the
+    /// search kept (proposals scored on from saved states) is the joint scored from
+    /// scratch, bit for bit; the same syllables with ends increasing to the last node;
+    /// the model knowing exactly the segmentations' words. Returns whether one was kept.
+    fn search_step_keeps_the_segmenter_consistent(
+        s: &mut OnlineSegmenter,
+        lattices: &[Arc<Lattice>],
+        step: impl FnOnce(&mut OnlineSegmenter) -> usize,
+    ) -> bool {
+        let n = lattices.len();
+        let before = s.log_joint();
+        let spelled: Vec<Vec<u32>> = (0..n).map(|u| s.words(u).concat()).collect();
+        let kept = step(s);
+        let after = s.log_joint();
+        let words: Vec<Vec<Vec<u32>>> = (0..n).map(|u| s.words(u)).collect();
+        assert_eq!(after.to_bits(), s.joint_of(&words, &s.ends).to_bits());
+        assert!(after >= before, "{before} -> {after}");
+        assert_eq!(kept > 0, after > before);
+        for u in 0..n {
+            assert_eq!(s.words(u).concat(), spelled[u]);
+            assert!(s.ends[u].windows(2).all(|e| e[0] < e[1]));
+            assert_eq!(s.ends[u].last(), Some(&lattices[u].final_node()));
+        }
+        let mut used: Vec<u32> = s.segmentations.concat();
+        used.sort_unstable();
+        used.dedup();
+        let known: Vec<u32> = s.model.known_words().map(|(id, _)| id).collect();
+        assert_eq!(known, used);
+        kept > 0
+    }
+
     #[test]
     fn pair_merges_only_raise_the_log_joint_and_keep_the_model_consistent() {
         let lattices = patterned(12);
@@ -658,29 +690,10 @@ pub(super) mod tests {
                     s.segmentations[u] = ids;
                 }
             }
-            let before = s.log_joint();
-            let spelled: Vec<Vec<u32>> = (0..12).map(|u| s.words(u).concat()).collect();
-            let kept = s.merge_pairs(20, &mut rng);
-            let after = s.log_joint();
-            // The score the search kept (proposals scored on from saved states) is the
-            // joint scored from scratch, bit for bit.
-            let words: Vec<Vec<Vec<u32>>> = (0..12).map(|u| s.words(u)).collect();
-            assert_eq!(after.to_bits(), s.joint_of(&words, &s.ends).to_bits());
-            assert!(after >= before, "seed {seed}: {before} -> {after}");
-            assert_eq!(kept > 0, after > before, "seed {seed}");
-            merged_somewhere |= kept > 0;
-            for u in 0..12 {
-                // The same syllables, the words' ends still increasing to the last node.
-                assert_eq!(s.words(u).concat(), spelled[u]);
-                assert!(s.ends[u].windows(2).all(|e| e[0] < e[1]));
-                assert_eq!(s.ends[u].last(), Some(&lattices[u].final_node()));
-            }
-            // The model knows exactly the words of the segmentations.
-            let mut used: Vec<u32> = s.segmentations.concat();
-            used.sort_unstable();
-            used.dedup();
-            let known: Vec<u32> = s.model.known_words().map(|(id, _)| id).collect();
-            assert_eq!(known, used, "seed {seed}");
+            merged_somewhere |=
+                search_step_keeps_the_segmenter_consistent(&mut s, &lattices, |s| {
+                    s.merge_pairs(20, &mut rng)
+                });
         }
         assert!(
             merged_somewhere,
@@ -751,25 +764,9 @@ pub(super) mod tests {
                 s.ends[u] = ends;
                 s.segmentations[u] = ids;
             }
-            let before = s.log_joint();
-            let spelled: Vec<Vec<u32>> = (0..12).map(|u| s.words(u).concat()).collect();
-            let kept = s.split_types(20, &mut rng);
-            let after = s.log_joint();
-            let words: Vec<Vec<Vec<u32>>> = (0..12).map(|u| s.words(u)).collect();
-            assert_eq!(after.to_bits(), s.joint_of(&words, &s.ends).to_bits());
-            assert!(after >= before, "seed {seed}: {before} -> {after}");
-            assert_eq!(kept > 0, after > before, "seed {seed}");
-            split_somewhere |= kept > 0;
-            for u in 0..12 {
-                assert_eq!(s.words(u).concat(), spelled[u]);
-                assert!(s.ends[u].windows(2).all(|e| e[0] < e[1]));
-                assert_eq!(s.ends[u].last(), Some(&lattices[u].final_node()));
-            }
-            let mut used: Vec<u32> = s.segmentations.concat();
-            used.sort_unstable();
-            used.dedup();
-            let known: Vec<u32> = s.model.known_words().map(|(id, _)| id).collect();
-            assert_eq!(known, used, "seed {seed}");
+            split_somewhere |= search_step_keeps_the_segmenter_consistent(&mut s, &lattices, |s| {
+                s.split_types(20, &mut rng)
+            });
         }
         assert!(split_somewhere, "no split raised the log joint on any seed");
     }
