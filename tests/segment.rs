@@ -7,18 +7,16 @@ use std::path::Path;
 
 mod common;
 
-fn brent() -> Option<Corpus> {
+/// The Brent corpus from `../shared` (beside the checkout in development and CI): a
+/// missing file fails the test rather than skipping it.
+fn brent() -> Corpus {
     let path = Path::new("../shared/data/brent/br-phono.txt");
-    if !path.exists() {
-        eprintln!("skipped: {} not found", path.display());
-        return None;
-    }
-    Some(Corpus::read(path).unwrap())
+    Corpus::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 #[test]
 fn scorer_reproduces_the_published_sanity_figures_on_brent() {
-    let Some(c) = brent() else { return };
+    let c = brent();
     assert_eq!(c.utterances.len(), 9790);
     assert_eq!(c.truth.iter().map(Vec::len).sum::<usize>(), 33399);
     let whole: Vec<_> = c
@@ -87,7 +85,7 @@ fn plain(iterations: usize, seed: u64) -> SegmentOptions {
 
 #[test]
 fn sweeps_improve_token_f_on_brent() {
-    let Some(c) = brent() else { return };
+    let c = brent();
     let mut f = Vec::new();
     segment_chain(&c, &plain(10, 2), 0, &mut |r| f.push(r.scores.token.f));
     // Far above the trivial segmentations (9.5 % and 2.6 %), and better after learning.
@@ -100,7 +98,7 @@ fn sweeps_improve_token_f_on_brent() {
 /// 0.789 with 2 per utterance; seed 2 0.707 and 0.734.
 #[test]
 fn rejuvenation_lifts_the_first_sweep_on_brent() {
-    let Some(c) = brent() else { return };
+    let c = brent();
     for seed in [1, 2] {
         let first = |rejuvenation| {
             let options = SegmentOptions {

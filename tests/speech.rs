@@ -137,13 +137,10 @@ fn romaji_and_kana_round_trip_for_all_115_syllables() {
 }
 
 #[test]
-fn syllable_table_matches_the_julius_dictionary_when_present() {
-    // The shared data sits beside the checkout in development and CI.
+fn syllable_table_matches_the_julius_dictionary() {
+    // The shared data sits beside the checkout in development and CI: missing, it fails.
     let path = std::path::Path::new("../shared/data/julius-syllables/syllables_115.tsv");
-    let Ok(text) = std::fs::read_to_string(path) else {
-        eprintln!("skipped: {} not found", path.display());
-        return;
-    };
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let rows: Vec<(String, String)> = text
         .lines()
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())

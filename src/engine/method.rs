@@ -102,11 +102,11 @@ impl Method {
             Method::ANoLmUpdate => (true, false, true),
         };
         let changes = self == Method::APlus;
-        // Only (A) and its variants with the LM update share one segmentation.
         Features {
             images,
             lm_update,
             concept_weights,
+            // Only (A) and its variants with the LM update share one segmentation.
             shared_lexicon: lm_update && self != Method::APaper,
             rejuvenation: changes,
             forgetting: changes,

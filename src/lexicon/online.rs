@@ -300,7 +300,7 @@ impl OnlineSegmenter {
                     rewrite.apply(&self.lattices[u], &mut proposed.0[u], &mut proposed.1[u])
                 })
                 .collect();
-            // A pair an earlier merge took apart is gone: nothing to score.
+            // What an earlier rewrite took apart is gone: nothing to score.
             let Some(&first) = changed.first() else {
                 continue;
             };

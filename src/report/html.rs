@@ -5,6 +5,7 @@
 //! utterance as heard, the concept it was taken to name, the answer and whether it is
 //! right.
 
+use super::tables::or_dash;
 use crate::eval::learning::{ConceptScores, Scorecard};
 use crate::session::Session;
 use crate::speech::to_romaji;
@@ -122,7 +123,7 @@ pub fn html_report(session: &Session, methods: &[MethodReport]) -> String {
             c.words.phrase_words,
             c.words.names_found,
             c.words.names_taught,
-            c.naming.map_or_else(|| "-".to_string(), |p| format!("{p:.2}")),
+            or_dash(c.naming, 2),
             c.ate,
             c.seconds
         );

@@ -49,14 +49,11 @@ pub fn scorecard_table(cards: &[Scorecard]) -> String {
             " {:>5.2} {:>5.2} {:>5} {:>12} {:>5} {:>5} {:>6} {:>6.3} {:>6.1}",
             c.prr,
             c.prr_mean,
-            c.prr_retired
-                .map_or_else(|| "-".to_string(), |p| format!("{p:.2}")),
+            or_dash(c.prr_retired, 2),
             format!("{}/{}", c.words.words, c.words.phrase_words),
             format!("{}/{}", c.words.names_found, c.words.names_taught),
-            c.naming
-                .map_or_else(|| "-".to_string(), |p| format!("{p:.2}")),
-            c.par_recognized
-                .map_or_else(|| "-".to_string(), |p| format!("{p:.3}")),
+            or_dash(c.naming, 2),
+            or_dash(c.par_recognized, 3),
             c.ate,
             c.seconds
         );
@@ -138,6 +135,11 @@ pub fn steps_csv(steps: &[StepScores]) -> String {
         );
     }
     out
+}
+
+/// A table cell: the value with `decimals` decimals, or `-`.
+pub fn or_dash(v: Option<f64>, decimals: usize) -> String {
+    v.map_or_else(|| "-".to_string(), |p| format!("{p:.decimals$}"))
 }
 
 /// A CSV field: the value, or empty.
