@@ -12,6 +12,7 @@ pub mod config;
 pub mod det;
 pub mod engine;
 pub mod eval;
+pub mod experiment;
 pub mod grid;
 pub mod io;
 pub mod lexicon;

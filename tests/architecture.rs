@@ -53,6 +53,13 @@ const ALLOWED: &[(&str, &[&str])] = &[
         ],
     ),
     ("render", &["engine", "grid", "io", "report", "sim"]),
+    (
+        "experiment",
+        &[
+            "concepts", "engine", "eval", "io", "lexicon", "math", "render", "report", "rng",
+            "sensors", "session", "sim", "slam", "speech",
+        ],
+    ),
 ];
 
 /// The `.rs` files under `dir`, sorted.

@@ -239,6 +239,35 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
         (ate - want).abs() < 1e-9,
         "ATE {ate} from the files, {want} in the scorecard"
     );
+    // The final particles' labels and weights recompute the scorecard's `mean` block.
+    let session = spcoslam::session::load_session(&out.join("session")).unwrap();
+    let particles: Vec<serde_json::Value> = std::fs::read_to_string(out.join("A/particles.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(particles.len(), 3);
+    let weight = |p: &serde_json::Value| p["weight"].as_f64().unwrap();
+    let total: f64 = particles.iter().map(weight).sum();
+    assert!((total - 1.0).abs() < 1e-12, "weights sum to {total}");
+    let fields = ["nmi_c", "nmi_i", "ari_c", "ari_i", "ear_l", "ear_k"];
+    let mut mean = [0.0; 6];
+    for p in &particles {
+        let labels: Vec<(usize, usize)> = serde_json::from_value(p["labels"].clone()).unwrap();
+        assert_eq!(labels.len(), session.truth.events.len());
+        let s = spcoslam::eval::learning::score_labels(&session, &labels);
+        let values = [s.nmi_c, s.nmi_i, s.ari_c, s.ari_i, s.ear_l, s.ear_k];
+        for (m, v) in mean.iter_mut().zip(values) {
+            *m += weight(p) / total * v;
+        }
+    }
+    for (field, m) in fields.iter().zip(mean) {
+        let want = card["mean"][field].as_f64().unwrap();
+        assert!(
+            (m - want).abs() < 1e-12,
+            "mean {field}: {m} from particles.jsonl, {want}"
+        );
+    }
     let (pgm, yaml) = (
         std::fs::read(out.join("A/map.pgm")).unwrap(),
         std::fs::read_to_string(out.join("A/map.yaml")).unwrap(),

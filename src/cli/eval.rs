@@ -2,20 +2,12 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
-use serde::Serialize;
-use spcoslam::eval::ate::ate_rmse;
-use spcoslam::eval::learning::score_labels;
-use spcoslam::eval::map_quality::{map_quality, MapQuality};
-use spcoslam::eval::place_recognition::{answers, recognition_rates};
-use spcoslam::eval::queries::explain_answers;
 use spcoslam::eval::relations::{parse_relations, score_relations};
-use spcoslam::io::{map_server, read_text, tum};
-use spcoslam::lexicon::Scales;
-use spcoslam::math::Pose2;
+use spcoslam::eval::slam_run::score_slam_run;
+use spcoslam::experiment::model_path;
+use spcoslam::io::{read_text, tum};
 use spcoslam::report::{missed_query, read_model};
-use spcoslam::rng::{stream, Channel};
 use spcoslam::session::load_session;
-use std::collections::HashMap;
 use std::path::PathBuf;
 
 /// Subcommands of `spcoslam eval`.
@@ -38,58 +30,27 @@ pub struct ModelEvalArgs {
     /// A method's output directory (holding `model.json`) or the model file.
     #[arg(long)]
     pub model: PathBuf,
-    /// Seed of the place-recognition candidates.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+    /// Seed of the place-recognition candidates [default: the session's, as the
+    /// scorecard's]. PRR can still differ from the scorecard's: `model.json` holds the
+    /// lexicon's unigram counts, not the particle's whole language model.
+    #[arg(long)]
+    pub seed: Option<u64>,
 }
 
-/// Scores a saved model: NMI, ARI, EAR of its assignments and PRR, recognising the
-/// test utterances with the unigram model saved with it (so PRR can differ from the
-/// figure `run` reports, which uses the particle's full language model).
+/// Runs `eval model`.
 fn score_model(args: &ModelEvalArgs) -> Result<()> {
     let session = load_session(&args.session)?;
-    let path = super::ask::model_path(&args.model)?;
+    let path = model_path(&args.model)?;
     let model = read_model(&path)?;
-    let events = session.truth.events.len();
-    if model.assignments.len() != events {
-        bail!(
-            "{}: {} teaching events, but {} has {}: not learned from this session",
-            path.display(),
-            model.assignments.len(),
-            args.session.display(),
-            events
-        );
-    }
-    let s = score_labels(&session, &model.assignments);
-    let lm = model.language_model();
-    let mut rng = stream(args.seed, Channel::Evaluation, 0);
-    let state = model.concept_state();
-    let answers = answers(
-        &session,
-        &lm,
-        &state,
-        Scales::default(),
-        &model.params,
-        &mut rng,
-    );
-    let prr = recognition_rates(&session, session.meta.steps, &answers)
-        .current
-        .unwrap_or(0.0);
+    let seed = args.seed.unwrap_or(session.meta.seed);
+    let scores = spcoslam::experiment::score_model(&session, &model, &path, seed)
+        .with_context(|| format!("scoring on {}", args.session.display()))?;
+    let s = &scores.concepts;
     say!(
-        "NMI(C) {:.3} NMI(i) {:.3} ARI(C) {:.3} ARI(i) {:.3} EAR(L) {:.3} EAR(K) {:.3} PRR {:.2} (unigram recognition)",
-        s.nmi_c, s.nmi_i, s.ari_c, s.ari_i, s.ear_l, s.ear_k, prr
+        "NMI(C) {:.3} NMI(i) {:.3} ARI(C) {:.3} ARI(i) {:.3} EAR(L) {:.3} EAR(K) {:.3} PRR {:.2} (recognized with the saved unigram model)",
+        s.nmi_c, s.nmi_i, s.ari_c, s.ari_i, s.ear_l, s.ear_k, scores.prr
     )?;
-    let steps = session.meta.steps;
-    let explained = explain_answers(
-        &session,
-        &lm,
-        &state,
-        Scales::default(),
-        &model.params,
-        &answers,
-        steps,
-    );
-    for q in explained.iter().filter(|q| q.correct == Some(false)) {
+    for q in scores.queries.iter().filter(|q| q.correct == Some(false)) {
         say!("missed {}", missed_query(q))?;
     }
     Ok(())
@@ -107,72 +68,6 @@ pub struct SlamEvalArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
-}
-
-/// The scores of a SLAM run on a session.
-#[derive(Debug, Serialize)]
-struct SlamScores {
-    ate_final_m: f64,
-    ate_updates_m: f64,
-    ate_online_m: f64,
-    ate_odometry_m: f64,
-    map: MapQuality,
-}
-
-fn score_slam(args: &SlamEvalArgs) -> Result<SlamScores> {
-    let session = load_session(&args.session)?;
-    let truth_at: HashMap<u64, Pose2> = session
-        .observations
-        .iter()
-        .zip(&session.truth.poses)
-        .map(|(o, p)| (o.time.to_bits(), *p))
-        .collect();
-    let paired = |file: &str| -> Result<(Vec<Pose2>, Vec<Pose2>)> {
-        let path = args.run.join(file);
-        let poses = tum::parse_trajectory(&path, &read_text(&path)?)?;
-        let mut est = Vec::new();
-        let mut truth = Vec::new();
-        for (t, p) in poses {
-            match truth_at.get(&t.to_bits()) {
-                Some(q) => {
-                    est.push(p);
-                    truth.push(*q);
-                }
-                None => bail!(
-                    "{}: time stamp {t} is not a frame of {}",
-                    path.display(),
-                    args.session.display()
-                ),
-            }
-        }
-        Ok((est, truth))
-    };
-    let (final_est, final_truth) = paired("scans.tum")?;
-    // A run of another session can share a prefix of frame times with this one.
-    if final_est.len() != session.observations.len() {
-        bail!(
-            "{}: {} poses, but {} has {} frames: a run of another session?",
-            args.run.join("scans.tum").display(),
-            final_est.len(),
-            args.session.display(),
-            session.observations.len()
-        );
-    }
-    let (online_est, online_truth) = paired("online.tum")?;
-    let (update_est, update_truth) = paired("trajectory.tum")?;
-    let odometry: Vec<Pose2> = session.observations.iter().map(|o| o.odometry).collect();
-    let map_path = args.run.join("map.pgm");
-    let pgm =
-        std::fs::read(&map_path).with_context(|| format!("reading {}", map_path.display()))?;
-    let estimate = map_server::parse(&map_path, &pgm, &read_text(&args.run.join("map.yaml"))?)?;
-    let truth = map_server::from_occupancy(&session.truth.map);
-    Ok(SlamScores {
-        ate_final_m: ate_rmse(&final_est, &final_truth),
-        ate_updates_m: ate_rmse(&update_est, &update_truth),
-        ate_online_m: ate_rmse(&online_est, &online_truth),
-        ate_odometry_m: ate_rmse(&odometry, &session.truth.poses),
-        map: map_quality(&estimate, &truth),
-    })
 }
 
 /// Arguments of `spcoslam eval relations`.
@@ -198,7 +93,8 @@ pub fn run(cmd: &EvalCommand) -> Result<()> {
         EvalCommand::Relations(args) => args,
         EvalCommand::Model(args) => return score_model(args),
         EvalCommand::Slam(args) => {
-            let s = score_slam(args)?;
+            let session = load_session(&args.session)?;
+            let s = score_slam_run(&session, &args.session, &args.run)?;
             if args.json {
                 say!("{}", serde_json::to_string_pretty(&s)?)?;
             } else {

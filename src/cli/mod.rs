@@ -11,8 +11,6 @@ macro_rules! say {
 }
 pub mod ask;
 pub mod eval;
-#[cfg(feature = "rerun")]
-pub mod live;
 pub mod output;
 pub mod run;
 pub mod segment;

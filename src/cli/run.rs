@@ -1,22 +1,15 @@
 //! `spcoslam run` (simulate → learn → evaluate) and `spcoslam learn` (a saved session).
 
-use super::output::{note_if_moved, OutputArgs};
+use super::output::{note_if_moved, OutputArgs, Progress};
 use super::simulate::load_scenario;
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
-use spcoslam::engine::{learn_watched, EngineParams, Learned, Method, UpdateView};
-use spcoslam::eval::ceiling::truth_scorecard;
-use spcoslam::eval::learning::{score_learning, Scorecard, StepScores};
-use spcoslam::io::{check_inputs_survive, map_server, tum, write_atomic, StagedDir};
-use spcoslam::render::{render_concepts, Canvas};
-use spcoslam::report::{
-    html_report, scorecard_table, steps_csv, write_model, MethodReport, ModelFile,
-};
-use spcoslam::session::{load_session, Session};
+use spcoslam::engine::{EngineParams, Method};
+use spcoslam::experiment::learn_into;
+use spcoslam::io::{check_inputs_survive, StagedDir};
+use spcoslam::session::load_session;
 use spcoslam::sim::simulate;
-use spcoslam::slam::{map_server_grid, OccupancyMap, SlamParams};
-use spcoslam::speech::ids_to_romaji;
+use spcoslam::slam::SlamParams;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -51,22 +44,6 @@ pub struct ModelOptions {
 }
 
 impl ModelOptions {
-    /// The settings that shape what is learned, as `(name, value)`: these options but
-    /// the file name, then every SLAM parameter of `slam` (`slam.motion.srr`, …).
-    pub fn settings(&self, slam: &SlamParams) -> Vec<(String, String)> {
-        let mut settings = vec![
-            (
-                "acoustic_scale".to_string(),
-                self.acoustic_scale.to_string(),
-            ),
-            ("lag".into(), self.lag.to_string()),
-            ("memory".into(), self.memory.to_string()),
-            ("lexicon_chains".into(), self.lexicon_chains.to_string()),
-        ];
-        flatten("slam", &serde_json::json!(slam), &mut settings);
-        settings
-    }
-
     /// The SLAM filter's parameters, checked: `--slam-params` (or the defaults) with
     /// `--particles`.
     pub fn slam(&self) -> Result<SlamParams> {
@@ -76,6 +53,18 @@ impl ModelOptions {
         };
         params.validate()?;
         Ok(params)
+    }
+
+    /// The engine's parameters with these options, seed `seed` and the SLAM filter's
+    /// `slam` (from [`ModelOptions::slam`], read once per command).
+    pub fn engine_params(&self, seed: u64, slam: SlamParams) -> EngineParams {
+        let mut params = EngineParams::with_seed(seed);
+        params.slam = slam;
+        params.lexicon.scales.acoustic = self.acoustic_scale;
+        params.lexicon.lag = self.lag;
+        params.memory = self.memory;
+        params.lexicon_chains = self.lexicon_chains;
+        params
     }
 }
 
@@ -111,6 +100,19 @@ pub struct LearnOptions {
     pub snapshots: Vec<usize>,
     #[command(flatten)]
     pub output: OutputArgs,
+}
+
+impl LearnOptions {
+    /// The engine's parameters: [`ModelOptions::engine_params`] with `--seed` (or
+    /// `session_seed`) and `--snapshots`.
+    pub fn engine_params(&self, session_seed: u64, slam: SlamParams) -> EngineParams {
+        EngineParams {
+            snapshots: self.snapshots.clone(),
+            ..self
+                .model
+                .engine_params(self.seed.unwrap_or(session_seed), slam)
+        }
+    }
 }
 
 impl Default for LearnOptions {
@@ -196,47 +198,21 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if args.keep_session {
         spcoslam::session::write_session(&session, &staged.path().join("session"), false)?;
     }
-    #[cfg(feature = "rerun")]
-    let table = {
-        let stream = if args.rerun.is_some() || args.rerun_connect {
-            let rec = super::live::open(args.rerun.as_deref(), args.rerun_connect)?;
-            super::live::log_world(&rec, &session)?;
-            Some(rec)
-        } else {
-            None
-        };
-        let failed = std::sync::OnceLock::new();
-        // Per method, the first frame whose true pose is not logged yet.
-        let next = std::sync::Mutex::new((Method::A, 0usize));
-        let watch = |method: Method, params: &EngineParams, view: &UpdateView<'_>| {
-            let Some(rec) = &stream else { return };
-            let mut next = next.lock().unwrap_or_else(|e| e.into_inner());
-            let from = if next.0 == method { next.1 } else { 0 };
-            *next = (method, view.frame + 1);
-            let logged = super::live::log_update(rec, &session, method, params, view, from);
-            if let Err(e) = logged {
-                let _ = failed.set(e);
-            }
-        };
-        let table = learn_all(&session, &methods, &args.learn, slam, staged.path(), &watch)?;
-        if let Some(e) = failed.into_inner() {
-            eprintln!("warning: the rerun stream stopped: {e:#}");
-        }
-        if let Some(rec) = stream {
-            rec.flush_blocking()
-                .map_err(|e| anyhow::anyhow!("flushing the rerun stream: {e}"))?;
-        }
-        table
+    let params = args.learn.engine_params(session.meta.seed, slam);
+    let progress = Progress::new(args.learn.output.shows_progress());
+    let learn = |observer: &dyn spcoslam::experiment::Observer| {
+        learn_into(&session, &methods, &params, staged.path(), observer)
     };
-    #[cfg(not(feature = "rerun"))]
-    let table = learn_all(
+    #[cfg(feature = "rerun")]
+    let table = spcoslam::experiment::live::streamed(
+        args.rerun.as_deref(),
+        args.rerun_connect,
         &session,
-        &methods,
-        &args.learn,
-        slam,
-        staged.path(),
-        &unwatched,
+        &progress,
+        learn,
     )?;
+    #[cfg(not(feature = "rerun"))]
+    let table = learn(&progress)?;
     let dir = staged.commit()?;
     note_if_moved(&out, &dir);
     say!("{table}")?;
@@ -258,14 +234,9 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
         session.meta.scenario, session.meta.seed
     ));
     let staged = stage(&out, &args.learn, &[args.session.as_path()])?;
-    let table = learn_all(
-        &session,
-        &methods,
-        &args.learn,
-        slam,
-        staged.path(),
-        &unwatched,
-    )?;
+    let params = args.learn.engine_params(session.meta.seed, slam);
+    let progress = Progress::new(args.learn.output.shows_progress());
+    let table = learn_into(&session, &methods, &params, staged.path(), &progress)?;
     let dir = staged.commit()?;
     note_if_moved(&out, &dir);
     say!("{table}")?;
@@ -279,243 +250,4 @@ fn stage(out: &Path, learn: &LearnOptions, inputs: &[&Path]) -> Result<StagedDir
     let slam_params = learn.model.slam_params.as_deref();
     check_inputs_survive(out, inputs.iter().copied().chain(slam_params))?;
     Ok(StagedDir::new(out, learn.output.force)?)
-}
-
-/// No one watches the filter updates.
-fn unwatched(_: Method, _: &EngineParams, _: &UpdateView<'_>) {}
-
-/// The engine's parameters for `options` on `session`, with the SLAM filter's `slam`
-/// (from [`ModelOptions::slam`], read once per command).
-pub fn engine_params(session: &Session, options: &LearnOptions, slam: SlamParams) -> EngineParams {
-    let mut params = EngineParams::with_seed(options.seed.unwrap_or(session.meta.seed));
-    let model = &options.model;
-    params.slam = slam;
-    params.lexicon.scales.acoustic = model.acoustic_scale;
-    params.lexicon.lag = model.lag;
-    params.snapshots = options.snapshots.clone();
-    params.memory = model.memory;
-    params.lexicon_chains = model.lexicon_chains;
-    params
-}
-
-/// Learns `session` with `method` (a progress bar if `show`; every filter update shown
-/// to `watch`) and scores it.
-pub fn learn_and_score(
-    session: &Session,
-    method: Method,
-    params: &EngineParams,
-    show: bool,
-    watch: &dyn Fn(&UpdateView<'_>),
-) -> Result<(Learned, Scorecard, Vec<StepScores>)> {
-    let bar = show.then(|| {
-        let b = ProgressBar::new(session.observations.len() as u64);
-        b.set_style(
-            ProgressStyle::with_template(&format!(
-                "{:>15} [{{bar:40}}] {{pos}}/{{len}} frames {{elapsed}}",
-                method.name()
-            ))
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-        );
-        b
-    });
-    let progress = |done: usize, _: usize| {
-        if let Some(b) = &bar {
-            b.set_position(done as u64);
-        }
-    };
-    let learned = learn_watched(session, method, params, &progress, watch)
-        .with_context(|| format!("learning with method {method}"))?;
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
-    let (card, steps) = score_learning(
-        session,
-        &learned,
-        &params.concepts,
-        params.lexicon.scales,
-        params.seed,
-    );
-    Ok((learned, card, steps))
-}
-
-/// The `truth` row: the model fitted to `session`'s ground truth, scored as the learners
-/// are ([`truth_scorecard`]).
-pub fn truth_card(session: &Session, params: &EngineParams) -> Result<Scorecard> {
-    truth_scorecard(
-        session,
-        &params.concepts,
-        params.lexicon.scales,
-        params.seed,
-    )
-    .context("fitting the model to the ground truth")
-}
-
-/// Pixels per metre of `map.png`.
-const MAP_SCALE: f64 = 25.0;
-
-/// The learned `map` with the position distributions of `model`, the true tour of the
-/// first `frames` frames faint underneath.
-fn draw_map(
-    session: &Session,
-    map: &OccupancyMap,
-    model: &ModelFile,
-    params: &EngineParams,
-    frames: usize,
-) -> Canvas {
-    let grid = map_server_grid(map, params.slam.occupied_threshold);
-    let tour: Vec<[f64; 2]> = session.truth.poses[..frames.min(session.truth.poses.len())]
-        .iter()
-        .step_by(5)
-        .map(|p| [p.x, p.y])
-        .collect();
-    render_concepts(&grid, &model.estimates, &tour, MAP_SCALE)
-}
-
-/// Writes the max-weight particle's path at the filter updates as `trajectory.tum`
-/// (timestamped as the session's `truth/poses.tum`, so that standard tools can pair and
-/// score them) and its map as `map.pgm` + `map.yaml` (map_server format) into `dir`.
-fn write_path_and_map(
-    session: &Session,
-    learned: &Learned,
-    params: &EngineParams,
-    dir: &Path,
-) -> Result<()> {
-    let poses = learned
-        .path
-        .iter()
-        .map(|&(frame, pose)| (session.observations[frame].time, pose));
-    write_atomic(
-        &dir.join("trajectory.tum"),
-        tum::format_trajectory(poses).as_bytes(),
-    )?;
-    let grid = map_server_grid(&learned.map, params.slam.occupied_threshold);
-    write_atomic(&dir.join("map.pgm"), &map_server::pgm(&grid))?;
-    write_atomic(
-        &dir.join("map.yaml"),
-        map_server::yaml(&grid, "map.pgm").as_bytes(),
-    )?;
-    Ok(())
-}
-
-/// Writes the learner's SLAM filter parameters to `out/slam.toml`, in the form
-/// `--slam-params` reads, so that a run can be repeated with them.
-pub fn write_slam_params(slam: &SlamParams, out: &Path) -> Result<()> {
-    let text = format!(
-        "# The SLAM filter parameters these results were learned with (`--slam-params`\n# reads this file).\n{}",
-        toml::to_string(slam)?
-    );
-    write_atomic(&out.join("slam.toml"), text.as_bytes())?;
-    Ok(())
-}
-
-/// Learns with every method and writes every output under `out`; returns the scorecard
-/// table, printed once the output is committed (so that `| head` cannot lose it).
-fn learn_all(
-    session: &Session,
-    methods: &[Method],
-    options: &LearnOptions,
-    slam: SlamParams,
-    out: &Path,
-    watch: &dyn Fn(Method, &EngineParams, &UpdateView<'_>),
-) -> Result<String> {
-    let steps = session.meta.steps;
-    if let Some(&s) = options.snapshots.iter().find(|&&s| s == 0 || s > steps) {
-        bail!("--snapshots: step {s} is outside the session's teaching steps 1..={steps}");
-    }
-    let params = engine_params(session, options, slam);
-    let mut cards = Vec::new();
-    let mut pages = Vec::new();
-    for &method in methods {
-        let (learned, card, steps) = learn_and_score(
-            session,
-            method,
-            &params,
-            options.output.shows_progress(),
-            &|v| watch(method, &params, v),
-        )?;
-        let dir = out.join(method.name());
-        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        write_atomic(&dir.join("steps.csv"), steps_csv(&steps).as_bytes())?;
-        let best = &learned.learners[learned.best];
-        let concepts = params.concepts_for(method);
-        let model = ModelFile::new(best, method, &concepts);
-        write_model(&dir.join("model.json"), &model)?;
-        let picture = draw_map(
-            session,
-            &learned.map,
-            &model,
-            &params,
-            session.truth.poses.len(),
-        );
-        picture.save_png(&dir.join("map.png"))?;
-        write_path_and_map(session, &learned, &params, &dir)?;
-        if method == Method::D && !options.snapshots.is_empty() {
-            eprintln!("D: no snapshots (a batch method learns at the end, with no state before)");
-        }
-        let mut snapshots = Vec::new();
-        for s in &learned.snapshots {
-            let model = ModelFile::new(&s.learner, method, &concepts);
-            let frame = session.truth.events.get(s.step - 1).map_or(0, |e| e.frame);
-            let picture = draw_map(session, &s.map, &model, &params, frame + 1);
-            picture.save_png(&dir.join(format!("map-step{:03}.png", s.step)))?;
-            snapshots.push((s.step, picture.to_png()?));
-        }
-        let json = serde_json::to_string_pretty(&card)?;
-        write_atomic(&dir.join("scorecard.json"), json.as_bytes())?;
-        eprintln!(
-            "{method}: learned in {:.1} s, NMI(C) {:.3} NMI(i) {:.3} PRR {:.2}",
-            learned.seconds, card.best.nmi_c, card.best.nmi_i, card.prr
-        );
-        let words = (0..best.segmenter.segmentations().len())
-            .map(|t| {
-                best.segmenter
-                    .words(t)
-                    .iter()
-                    .map(|w| ids_to_romaji(w))
-                    .collect()
-            })
-            .collect();
-        pages.push((
-            picture.to_png()?,
-            snapshots,
-            words,
-            best.concepts.assignments.clone(),
-        ));
-        cards.push(card);
-    }
-    let truth = truth_card(session, &params)?;
-    let json = serde_json::to_string_pretty(&truth)?;
-    write_atomic(&out.join("truth.json"), json.as_bytes())?;
-    let table = scorecard_table(&[cards.as_slice(), &[truth]].concat());
-    write_atomic(&out.join("scorecard.txt"), table.as_bytes())?;
-    write_slam_params(&params.slam, out)?;
-    let reports: Vec<MethodReport> = cards
-        .iter()
-        .zip(pages)
-        .map(|(card, (map_png, snapshots, words, labels))| MethodReport {
-            card,
-            map_png,
-            snapshots,
-            words,
-            labels,
-        })
-        .collect();
-    write_atomic(
-        &out.join("report.html"),
-        html_report(session, &reports).as_bytes(),
-    )?;
-    Ok(table)
-}
-
-/// The leaves of `value` as `(prefix.key.key…, value)`.
-fn flatten(prefix: &str, value: &serde_json::Value, out: &mut Vec<(String, String)>) {
-    match value {
-        serde_json::Value::Object(fields) => {
-            for (key, v) in fields {
-                flatten(&format!("{prefix}.{key}"), v, out);
-            }
-        }
-        leaf => out.push((prefix.to_string(), leaf.to_string())),
-    }
 }

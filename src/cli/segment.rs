@@ -4,6 +4,7 @@
 use super::segment_session::SessionArgs;
 use anyhow::Result;
 use clap::Args;
+use spcoslam::experiment::SegmentSessionParams;
 use spcoslam::io::write_atomic;
 use spcoslam::lexicon::corpus::Corpus;
 use spcoslam::lexicon::{segment_text, OnlineOptions, Scales, SegmentOptions, SEARCH_CHAINS};
@@ -144,10 +145,12 @@ impl SegmentArgs {
             ..OnlineOptions::session_search()
         };
         SessionArgs {
-            options,
-            chains: self.chains(),
-            seed: self.seed,
-            no_lm_update: self.no_lm_update,
+            params: SegmentSessionParams {
+                options,
+                chains: self.chains(),
+                seed: self.seed,
+                no_lm_update: self.no_lm_update,
+            },
             show: self.show,
             out: self.out.as_deref(),
         }
@@ -210,22 +213,7 @@ fn run_text(args: &SegmentArgs, text: &Path) -> Result<()> {
     }
     let lengths = &result.best().lengths;
     if let Some(out) = &args.out {
-        let mut text = String::new();
-        for (chars, l) in corpus.utterances.iter().zip(lengths) {
-            let mut s = 0;
-            let words: Vec<String> = l
-                .iter()
-                .map(|&k| {
-                    s += k;
-                    chars[s - k..s]
-                        .iter()
-                        .map(|&c| corpus.alphabet[c as usize])
-                        .collect()
-                })
-                .collect();
-            text.push_str(&words.join(" "));
-            text.push('\n');
-        }
+        let text = corpus.segmented_text(lengths);
         write_atomic(out, text.as_bytes())?;
     }
     eprintln!(

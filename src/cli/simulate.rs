@@ -1,9 +1,8 @@
 //! `spcoslam simulate`.
 
-use super::output::OutputArgs;
+use super::output::{progress_bar, OutputArgs};
 use anyhow::{Context, Result};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use spcoslam::io::{check_inputs_survive, StagedDir};
 use spcoslam::session::write_session;
 use spcoslam::sim::{simulate, Scenario};
@@ -46,15 +45,8 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     StagedDir::check(&out, args.output.force)?;
     check_inputs_survive(&out, [scenario.source.path(), scenario.world_source.path()])?;
     let show = args.output.shows_progress();
-    let bar = Mutex::new(show.then(|| {
-        let b = ProgressBar::new(1);
-        b.set_style(
-            ProgressStyle::with_template("{prefix:>9} [{bar:40}] {pos}/{len} {elapsed}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> "),
-        );
-        b
-    }));
+    let bar =
+        Mutex::new(show.then(|| progress_bar(1, "{prefix:>9} [{bar:40}] {pos}/{len} {elapsed}")));
     let progress = |stage: &str, done: usize, total: usize| {
         if let Ok(guard) = bar.lock() {
             if let Some(b) = guard.as_ref() {
@@ -71,12 +63,8 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     }
     let dir = write_session(&session, &out, args.output.force)?;
     super::output::note_if_moved(&out, &dir);
-    let distance: f64 = session
-        .truth
-        .poses
-        .windows(2)
-        .map(|w| w[0].between(&w[1]).translation_norm())
-        .sum();
+    let poses = session.truth.poses.windows(2);
+    let distance: f64 = poses.map(|w| w[0].between(&w[1]).translation_norm()).sum();
     eprintln!(
         "simulated {} (seed {}): {} teaching steps, {} frames ({:.0} s, {:.0} m driven) in {:.2} s -> {}",
         scenario.name,

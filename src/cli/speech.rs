@@ -3,9 +3,7 @@
 use super::simulate::load_scenario;
 use anyhow::{bail, Result};
 use clap::{Args, Subcommand};
-use serde::Serialize;
-use spcoslam::sim::{utterance, Occasion};
-use spcoslam::speech::{edit_distance, to_romaji};
+use spcoslam::sim::{speech_samples, SpeechSample};
 use std::path::PathBuf;
 
 /// Subcommands of `spcoslam speech`.
@@ -35,19 +33,6 @@ pub struct SampleArgs {
     pub json: bool,
 }
 
-#[derive(Serialize)]
-struct Sample {
-    place: String,
-    name: String,
-    said: String,
-    heard: String,
-    n_best: Vec<(String, f64)>,
-    syllables: usize,
-    errors: usize,
-    oracle_errors: usize,
-    arcs: usize,
-}
-
 /// Runs a `spcoslam speech` subcommand.
 pub fn run(cmd: &SpeechCommand) -> Result<()> {
     let SpeechCommand::Sample(args) = cmd;
@@ -61,34 +46,7 @@ pub fn run(cmd: &SpeechCommand) -> Result<()> {
         }
         scenario.speech.channel.error_rate = rate;
     }
-    let places = scenario.world.places.len();
-    let mut samples = Vec::with_capacity(args.count);
-    for i in 0..args.count {
-        let step = i + 1;
-        let (lattice, truth) = utterance(
-            &scenario,
-            i % places,
-            step.min(scenario.steps),
-            Occasion::Teaching(step),
-        )?;
-        let heard = lattice.best_path();
-        let n_best = lattice
-            .n_best(3)
-            .into_iter()
-            .map(|(s, p)| (to_romaji(&s), p))
-            .collect();
-        samples.push(Sample {
-            place: truth.place,
-            name: truth.name,
-            said: truth.spoken.morphemes.join("|"),
-            heard: to_romaji(&heard),
-            n_best,
-            syllables: truth.spoken.syllables.len(),
-            errors: edit_distance(&heard, &truth.spoken.syllables),
-            oracle_errors: lattice.oracle_distance(&truth.spoken.syllables),
-            arcs: lattice.arcs().len(),
-        });
-    }
+    let samples = speech_samples(&scenario, args.count)?;
     if args.json {
         for s in &samples {
             say!("{}", serde_json::to_string(s)?)?;
@@ -107,8 +65,9 @@ pub fn run(cmd: &SpeechCommand) -> Result<()> {
         )?;
     }
     let total: usize = samples.iter().map(|s| s.syllables).sum();
-    let rate =
-        |f: fn(&Sample) -> usize| samples.iter().map(f).sum::<usize>() as f64 / total.max(1) as f64;
+    let rate = |f: fn(&SpeechSample) -> usize| {
+        samples.iter().map(f).sum::<usize>() as f64 / total.max(1) as f64
+    };
     say!(
         "{} utterances, {} syllables: 1-best SER {:.3} (configured {:.3}), lattice oracle error rate {:.3}",
         samples.len(),

@@ -11,3 +11,4 @@ pub mod queries;
 pub mod relations;
 pub mod segmentation;
 pub mod shared_concepts;
+pub mod slam_run;

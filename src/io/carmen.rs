@@ -61,19 +61,49 @@ pub fn read_log(path: &Path) -> Result<Vec<Record>, FileError> {
 pub fn parse_log(path: &Path, text: &str) -> Result<Vec<Record>, FileError> {
     let mut out = Vec::new();
     for (k, line) in text.lines().enumerate() {
-        let number = k + 1;
-        let mut f = Fields::new(path, number, line);
-        let Ok(kind) = f.word("message") else {
-            continue;
-        };
-        match kind {
-            "FLASER" => out.push(Record::Laser(parse_flaser(f, number)?)),
-            "ROBOTLASER1" => out.push(Record::Laser(parse_robotlaser1(f, number)?)),
-            "ODOM" => out.push(Record::Odometry(parse_odom(f, number)?)),
-            _ => {}
-        }
+        out.extend(parse_line(path, k + 1, line)?);
     }
     Ok(out)
+}
+
+/// A log read leniently: the messages of its well-formed lines, and the error of each
+/// malformed one.
+#[derive(Debug)]
+pub struct LenientLog {
+    /// The messages read.
+    pub records: Vec<Record>,
+    /// The lines skipped, each with its error (`file:line: field: message`).
+    pub skipped: Vec<FileError>,
+}
+
+/// Reads the log at `path`, skipping malformed lines instead of stopping at the first.
+pub fn read_log_lenient(path: &Path) -> Result<LenientLog, FileError> {
+    let text = super::read_text(path)?;
+    let mut log = LenientLog {
+        records: Vec::new(),
+        skipped: Vec::new(),
+    };
+    for (k, line) in text.lines().enumerate() {
+        match parse_line(path, k + 1, line) {
+            Ok(record) => log.records.extend(record),
+            Err(e) => log.skipped.push(e),
+        }
+    }
+    Ok(log)
+}
+
+/// The message on line `number` of `path`, if it is one this reader knows.
+fn parse_line(path: &Path, number: usize, line: &str) -> Result<Option<Record>, FileError> {
+    let mut f = Fields::new(path, number, line);
+    let Ok(kind) = f.word("message") else {
+        return Ok(None);
+    };
+    Ok(Some(match kind {
+        "FLASER" => Record::Laser(parse_flaser(f, number)?),
+        "ROBOTLASER1" => Record::Laser(parse_robotlaser1(f, number)?),
+        "ODOM" => Record::Odometry(parse_odom(f, number)?),
+        _ => return Ok(None),
+    }))
 }
 
 fn pose(f: &mut Fields, name: &str) -> Result<Pose2, FileError> {
@@ -199,6 +229,37 @@ pub fn write_flaser(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn lenient_reading_keeps_good_lines_and_names_each_bad_one_by_its_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("log.clf");
+        let good = "FLASER 2 1.0 1.1 0 0 0 0 0 0 1.0 h 1.0";
+        let text =
+            format!("{good}\nFLASER 2 1.0 x 0 0 0 0 0 0 2.0 h 2.0\n# note\n{good}\nODOM 1 2\n");
+        std::fs::write(&path, text).unwrap();
+        let log = read_log_lenient(&path).unwrap();
+        assert_eq!(log.records.len(), 2);
+        let lines: Vec<usize> = log
+            .skipped
+            .iter()
+            .map(|e| match e {
+                FileError::Parse { line, .. } => *line,
+                other => panic!("{other}"),
+            })
+            .collect();
+        assert_eq!(lines, vec![2, 5]);
+        assert!(
+            log.skipped[0].to_string().contains("log.clf:2: range[1]"),
+            "{}",
+            log.skipped[0]
+        );
+        // Read strictly, the first bad line stops the reading with the same error.
+        assert_eq!(
+            read_log(&path).unwrap_err().to_string(),
+            log.skipped[0].to_string()
+        );
+    }
 
     #[test]
     fn reads_all_three_messages_and_skips_others() {

@@ -66,4 +66,42 @@ impl Corpus {
     pub fn read(path: &Path) -> Result<Self, FileError> {
         Self::parse(path, &crate::io::read_text(path)?)
     }
+
+    /// The utterances segmented into words of `lengths` (per utterance), one utterance
+    /// per line, words separated by spaces: the corpus's own format.
+    pub fn segmented_text(&self, lengths: &[Vec<usize>]) -> String {
+        let mut text = String::new();
+        for (chars, l) in self.utterances.iter().zip(lengths) {
+            let mut start = 0;
+            let words: Vec<String> = l
+                .iter()
+                .map(|&k| {
+                    let word = &chars[start..start + k];
+                    start += k;
+                    word.iter().map(|&c| self.alphabet[c as usize]).collect()
+                })
+                .collect();
+            text.push_str(&words.join(" "));
+            text.push('\n');
+        }
+        text
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Corpus;
+    use std::path::Path;
+
+    #[test]
+    fn the_true_lengths_write_the_corpus_back_as_it_was_spaced() {
+        let text = "ju st\n\n  a  test here\nx\n";
+        let corpus = Corpus::parse(Path::new("c.txt"), text).unwrap();
+        assert_eq!(
+            corpus.segmented_text(&corpus.truth),
+            "ju st\na test here\nx\n"
+        );
+        let joined: Vec<Vec<usize>> = corpus.utterances.iter().map(|u| vec![u.len()]).collect();
+        assert_eq!(corpus.segmented_text(&joined), "just\natesthere\nx\n");
+    }
 }

@@ -1,0 +1,77 @@
+//! Why an experiment failed: the error of the stage that failed, with what it was doing.
+
+use crate::engine::{EngineError, Method};
+use crate::io::FileError;
+use crate::report::ModelError;
+use crate::sim::SimError;
+use crate::slam::SlamError;
+use crate::speech::{LatticeError, SyllableError};
+use std::path::PathBuf;
+
+/// An experiment that could not be run, read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    /// A file could not be read, written or parsed.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// The scenario could not be simulated.
+    #[error("simulating {}: {source}", scenario.display())]
+    Sim {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// Why.
+        source: SimError,
+    },
+    /// A method could not learn from the session.
+    #[error("learning with method {method}: {source}")]
+    Learn {
+        /// The method.
+        method: Method,
+        /// Why.
+        source: EngineError,
+    },
+    /// The `truth` row could not be formed.
+    #[error("fitting the model to the ground truth: {0}")]
+    Truth(#[source] SyllableError),
+    /// The SLAM filter refused its input or parameters.
+    #[error(transparent)]
+    Slam(#[from] SlamError),
+    /// A saved model could not be read.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// An utterance could not be heard.
+    #[error("the utterance `{utterance}`: {message}")]
+    Utterance {
+        /// The utterance as given.
+        utterance: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A lattice had no path.
+    #[error(transparent)]
+    Lattice(#[from] LatticeError),
+    /// An output could not be encoded.
+    #[error("encoding {what}: {message}")]
+    Encode {
+        /// The output.
+        what: String,
+        /// The encoder's error.
+        message: String,
+    },
+    /// The live stream to the rerun viewer failed.
+    #[error("{0}")]
+    Stream(String),
+    /// The inputs are inconsistent with each other or with the request.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+impl ExperimentError {
+    /// An encoding error of `what`.
+    pub fn encode(what: &str, error: impl std::fmt::Display) -> Self {
+        ExperimentError::Encode {
+            what: what.to_string(),
+            message: error.to_string(),
+        }
+    }
+}

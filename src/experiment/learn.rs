@@ -1,0 +1,69 @@
+//! One method learning one session, scored; and the `truth` row beside it.
+
+use super::{ExperimentError, Observer};
+use crate::engine::{learn_watched, EngineParams, Learned, Method, UpdateView};
+use crate::eval::ceiling::truth_scorecard;
+use crate::eval::learning::{score_learning, Scorecard, StepScores};
+use crate::session::Session;
+
+/// What one method learned from a session, with its scores.
+#[derive(Debug, Clone)]
+pub struct Scored {
+    /// What was learned.
+    pub learned: Learned,
+    /// The scorecard.
+    pub card: Scorecard,
+    /// Per teaching step, the scores of the max-weight particle.
+    pub steps: Vec<StepScores>,
+}
+
+/// Learns `session` with `method` (progress and every filter update shown to
+/// `observer`) and scores it against the session's truth.
+pub fn learn_and_score(
+    session: &Session,
+    method: Method,
+    params: &EngineParams,
+    observer: &dyn Observer,
+) -> Result<Scored, ExperimentError> {
+    let total = session.observations.len();
+    let progress = |done: usize, _: usize| observer.progress(method, done, total);
+    let watch = |view: &UpdateView<'_>| observer.update(method, params, view);
+    let learned = learn_watched(session, method, params, &progress, &watch)
+        .map_err(|source| ExperimentError::Learn { method, source })?;
+    observer.progress(method, total, total);
+    let (card, steps) = score_learning(
+        session,
+        &learned,
+        &params.concepts,
+        params.lexicon.scales,
+        params.seed,
+    );
+    Ok(Scored {
+        learned,
+        card,
+        steps,
+    })
+}
+
+/// The `truth` row: the model fitted to `session`'s ground truth, scored as the learners
+/// are ([`truth_scorecard`]).
+pub fn truth_card(session: &Session, params: &EngineParams) -> Result<Scorecard, ExperimentError> {
+    truth_scorecard(
+        session,
+        &params.concepts,
+        params.lexicon.scales,
+        params.seed,
+    )
+    .map_err(ExperimentError::Truth)
+}
+
+/// Checks that every snapshot step of `params` is a teaching step of `session`.
+pub fn check_snapshots(session: &Session, params: &EngineParams) -> Result<(), ExperimentError> {
+    let steps = session.meta.steps;
+    match params.snapshots.iter().find(|&&s| s == 0 || s > steps) {
+        Some(s) => Err(ExperimentError::Invalid(format!(
+            "snapshots: step {s} is outside the session's teaching steps 1..={steps}"
+        ))),
+        None => Ok(()),
+    }
+}

@@ -1,0 +1,30 @@
+//! Experiments: what the commands `run`, `learn`, `sweep`, `merge`, `ask`, `eval model`,
+//! `slam` and `segment --session` do, as library functions — so that tests, the Python
+//! bindings and the CLI (which parses, calls one of these, and prints) share them.
+//!
+//! Each takes plain data (a session, parameters, paths) and an [`Observer`] for what it
+//! has to tell while it runs; none prints.
+
+pub mod ask;
+pub mod error;
+pub mod learn;
+#[cfg(feature = "rerun")]
+pub mod live;
+pub mod model_scores;
+pub mod observer;
+pub mod run_dir;
+pub mod segment_session;
+pub mod slam;
+pub mod sweep;
+
+pub use ask::{ask, model_path, Answer, ConceptAnswer};
+pub use error::ExperimentError;
+pub use learn::{check_snapshots, learn_and_score, truth_card, Scored};
+pub use model_scores::{score_model, ModelScores};
+pub use observer::{Observer, Quiet};
+pub use run_dir::{learn_into, write_slam_params};
+pub use segment_session::{
+    segment_csv, segment_session, SegmentRow, SegmentSessionParams, SegmentedSession,
+};
+pub use slam::{sorted_ms, write_slam_outputs, FlaserLaser, ScanLog};
+pub use sweep::{merge, read_trials, run_sweep, settings, Aggregate, SweepPlan};
