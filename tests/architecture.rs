@@ -16,7 +16,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("sensors", &["config", "math"]),
     ("io", &["grid", "math", "sensors"]),
     ("speech", &["io", "math", "rng"]),
-    ("lexicon", &["det", "io", "math", "rng", "speech"]),
+    ("lexicon", &["config", "det", "io", "math", "rng", "speech"]),
     (
         "concepts",
         &["config", "det", "lexicon", "math", "rng", "speech"],
@@ -35,7 +35,8 @@ const ALLOWED: &[(&str, &[&str])] = &[
     (
         "engine",
         &[
-            "concepts", "det", "lexicon", "math", "rng", "session", "slam", "speech",
+            "concepts", "config", "det", "lexicon", "math", "rng", "sensors", "session", "slam",
+            "speech",
         ],
     ),
     (
@@ -52,12 +53,12 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "speech",
         ],
     ),
-    ("render", &["engine", "grid", "io", "report", "sim"]),
+    ("render", &["engine", "grid", "io", "math", "report", "sim"]),
     (
         "experiment",
         &[
-            "concepts", "engine", "eval", "io", "lexicon", "math", "render", "report", "rng",
-            "sensors", "session", "sim", "slam", "speech",
+            "concepts", "config", "engine", "eval", "io", "lexicon", "math", "render", "report",
+            "rng", "sensors", "session", "sim", "slam", "speech",
         ],
     ),
 ];

@@ -1,9 +1,11 @@
 //! Issue 2: malformed or inconsistent worlds and scenarios give errors naming file, line,
 //! column and field — never a panic.
 
+mod common;
+
+use common::{bin, refused, spcoslam, workdir};
 use spcoslam::sim::Scenario;
 use std::path::Path;
-use std::process::Command;
 
 const WORLD: &str = r#"name = "tiny"
 [bounds]
@@ -392,37 +394,6 @@ fn a_missing_world_file_is_named() {
 
 /// Runs the binary with whitespace-separated `args` in `cwd`: (success, stderr).
 /// A temporary directory holding `files` (name, text): where the binary is run.
-fn workdir(files: &[(&str, &str)]) -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    for (name, text) in files {
-        std::fs::write(dir.path().join(name), text).unwrap();
-    }
-    dir
-}
-
-fn spcoslam(args: &str, cwd: &Path) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_spcoslam"))
-        .args(args.split_whitespace())
-        .current_dir(cwd)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-/// Runs the binary with `args` in `cwd` and asserts that it fails, without panicking,
-/// with an error containing `needle`: the error.
-fn refused(args: &str, cwd: &Path, needle: &str) -> String {
-    let (ok, err) = spcoslam(args, cwd);
-    assert!(
-        !ok && !err.contains("panicked") && err.contains(needle),
-        "{args}: {err}"
-    );
-    err
-}
-
 #[test]
 fn the_command_line_reports_errors_without_panicking() {
     let bad = format!("{SCENARIO}[lidar]\nrate_hz = -1.0\n");
@@ -972,7 +943,7 @@ fn a_reader_that_stops_early_ends_the_command_quietly_with_the_broken_pipe_statu
     use std::process::Stdio;
     // `speech sample -n 3000 | head -1` (more than a pipe holds): the reader takes one
     // line and goes away.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_spcoslam"))
+    let mut child = bin()
         .args(["speech", "sample", "-n", "3000"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

@@ -1,5 +1,7 @@
 //! Issue 7: worlds that change during a session.
 
+mod common;
+
 use spcoslam::rng::{stream, Channel};
 use spcoslam::sim::{exact_scan, noisy_scan, plan_path, simulate, Scenario, Scene};
 
@@ -112,7 +114,7 @@ fn a_plus_learns_the_new_names_of_renamed_places_reproducibly() {
 fn world_render_draws_a_scenarios_changing_walls_and_refuses_another_world() {
     let dir = tempfile::tempdir().unwrap();
     let render = |world: &str, scenario: &str, png: &str| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_spcoslam"))
+        common::bin()
             .args(["world", "render", world, "--scenario", scenario, "--png"])
             .arg(dir.path().join(png))
             .current_dir(env!("CARGO_MANIFEST_DIR"))

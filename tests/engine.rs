@@ -306,3 +306,38 @@ fn the_truth_row_is_the_model_fitted_to_the_true_labels_words_and_positions() {
             .unwrap()
     );
 }
+
+/// Issue 25: learning in the loop — each frame handed to the online learners as the
+/// simulator produces it, no session held with its scans — learns and scores exactly as
+/// learning from the session simulated and saved first; the batch method (D) learns from
+/// the session afterwards.
+#[test]
+fn learning_in_the_loop_equals_learning_from_the_saved_session() {
+    use spcoslam::experiment::{learn_and_score, score, simulate_and_learn, Quiet};
+    let scenario = common::office_scenario("seed = 12\nsteps = 6\n");
+    let mut p = params();
+    p.slam.particles = 4;
+    let methods = [Method::A, Method::C, Method::D];
+    let (live, learned) = simulate_and_learn(&scenario, &methods, &p, false, &Quiet).unwrap();
+    // D needs the scans afterwards, so they were kept; without D they are not.
+    assert!(live.observations.iter().all(|o| !o.ranges.is_empty()));
+    let online = [Method::A, Method::C];
+    let (lean, _) = simulate_and_learn(&scenario, &online, &p, false, &Quiet).unwrap();
+    assert!(lean.observations.iter().all(|o| o.ranges.is_empty()));
+    let saved = simulate(&scenario, &|_, _, _| {}).unwrap();
+    assert_eq!(live, saved, "the session of the loop, scans kept, is the saved one");
+    assert_eq!(lean.truth, saved.truth);
+    assert_eq!(learned.len(), 2, "one per online method");
+    let strip = |mut s: spcoslam::experiment::Scored| {
+        s.card.seconds = 0.0;
+        for step in &mut s.steps {
+            step.seconds = 0.0;
+        }
+        (s.card, s.steps, s.learned.weights, s.learned.path)
+    };
+    for (method, l) in learned {
+        let in_loop = strip(score(&lean, l, &p));
+        let from_saved = strip(learn_and_score(&saved, method, &p, &Quiet).unwrap());
+        assert_eq!(in_loop, from_saved, "{method}");
+    }
+}

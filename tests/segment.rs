@@ -197,7 +197,6 @@ mod session {
     };
     use spcoslam::rng::{stream, Channel};
     use spcoslam::sim::simulate;
-    use std::process::Command;
     use std::sync::Arc;
 
     use super::common;
@@ -293,35 +292,22 @@ mod session {
     #[test]
     fn segment_session_writes_one_row_per_step() {
         let dir = tempfile::tempdir().unwrap();
-        let scenario = dir.path().join("s.toml");
-        let world = std::fs::canonicalize("worlds/office.toml").unwrap();
-        std::fs::write(
-            &scenario,
-            format!("world = \"{}\"\nseed = 4\nsteps = 8\n", world.display()),
-        )
-        .unwrap();
-        let bin = env!("CARGO_BIN_EXE_spcoslam");
+        let scenario = common::office_scenario_file(dir.path(), "s.toml", "seed = 4\nsteps = 8\n");
         let session = dir.path().join("session");
-        let ok = Command::new(bin)
-            .args(["simulate", "--quiet", "--scenario"])
-            .arg(&scenario)
-            .arg("--out")
-            .arg(&session)
-            .status()
-            .unwrap();
-        assert!(ok.success());
+        common::ok(
+            common::bin()
+                .args(["simulate", "--quiet", "--scenario"])
+                .arg(&scenario)
+                .arg("--out")
+                .arg(&session),
+        );
         let csv = dir.path().join("words.csv");
-        let out = Command::new(bin)
-            .args(["segment", "--session"])
-            .arg(&session)
-            .arg("--out")
-            .arg(&csv)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
+        common::ok(
+            common::bin()
+                .args(["segment", "--session"])
+                .arg(&session)
+                .arg("--out")
+                .arg(&csv),
         );
         let text = std::fs::read_to_string(&csv).unwrap();
         let rows: Vec<&str> = text.lines().collect();

@@ -284,7 +284,7 @@ fn renamed_places_are_taught_and_queried_by_their_new_names() {
 #[test]
 fn an_interrupted_run_leaves_no_staging_behind() {
     let tmp = tempfile::tempdir().unwrap();
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_spcoslam"))
+    let mut child = common::bin()
         .args(["run", "--method", "A", "--quiet", "--out", "out"])
         .current_dir(tmp.path())
         .stderr(std::process::Stdio::null())
@@ -319,4 +319,137 @@ fn an_interrupted_run_leaves_no_staging_behind() {
         .map(|e| e.file_name())
         .collect();
     assert!(left.is_empty(), "{left:?}");
+}
+
+/// SHA-256 of `value`'s `Debug` text (every field, floats in shortest round-trip form),
+/// fed to the hasher as it is formatted.
+fn debug_digest(value: &impl std::fmt::Debug) -> String {
+    use sha2::{Digest, Sha256};
+    use std::fmt::Write as _;
+    struct Hashing(Sha256);
+    impl std::fmt::Write for Hashing {
+        fn write_str(&mut self, s: &str) -> std::fmt::Result {
+            self.0.update(s.as_bytes());
+            Ok(())
+        }
+    }
+    let mut h = Hashing(Sha256::new());
+    write!(h, "{value:?}").unwrap();
+    h.0.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Issue 25: `simulate` drives the planned tour through the stepping simulator
+/// (`sim::Sim`), frame by frame. Its sessions are those the batch pipeline wrote before
+/// it — every written file compared byte for byte on every shipped scenario when the
+/// stepper replaced it — pinned here by digest. A change to what is simulated (or to
+/// the session types) changes them: say why in the commit that updates them.
+#[test]
+fn the_stepping_simulator_reproduces_the_sessions_of_the_shipped_scenarios() {
+    let pinned = [
+        (
+            "apartment",
+            "efb33f16157bd63e09bdf944f2f99a127ae47dc5090226a556c52c31990d20d3",
+        ),
+        (
+            "clean-speech",
+            "6cd1121252ccd7845a8d91afe738851555d02c2ea7e02f5c3afd67f0462323dc",
+        ),
+        (
+            "clinic",
+            "62dfb82f7d42bcb65a2eb3dd16a4c92e8d13a66a5944e216edc8cbec018246d0",
+        ),
+        (
+            "look-alike-offices",
+            "2fff19d0d79b109719d1c304d0436fd30c435adc1d71d5e982d95b65d8a3b1ab",
+        ),
+        (
+            "new-room",
+            "97f17ca50717fd34f0320848bcdeb6f51862166bfb86215bb19b0148800e0f58",
+        ),
+        (
+            "noisy-odometry",
+            "4e3e5e43168cc33410dc5961b7347a3f2829fb34d9e109e4018877d7e6b58bea",
+        ),
+        (
+            "office",
+            "789a26866bf1304671118f03c837ae5bf962f12732fecde4b0dfa8766d84c3da",
+        ),
+        (
+            "rename",
+            "0277f2b33137e83a621c53d7af76c9dcfda80e08ebd49e648f333401a2442e3f",
+        ),
+        (
+            "school",
+            "bec7a4edc28fd16cb18613df3e7265cec9c07c102f20d7e2dcd5dc78972e7892",
+        ),
+        (
+            "sparse-lidar",
+            "888e4f761ffb28e1d1ee5fe4c46ac5f2b2423820857bb3a4cbacfaac2e82682c",
+        ),
+        (
+            "swap",
+            "808df1fd4d05e68d2346b6103a4dc7e425979c1f649d19f0640b4d6a1e48bfb0",
+        ),
+    ];
+    let mut got = Vec::new();
+    for (name, digest) in pinned {
+        let scenario = Scenario::embedded(&format!("scenarios/{name}.toml")).unwrap();
+        let session = simulate(&scenario, &quiet).unwrap();
+        let d = debug_digest(&session);
+        got.push(format!("(\"{name}\", \"{d}\"),"));
+        if d != digest {
+            eprintln!("{name}: {d}, pinned {digest}");
+        }
+    }
+    let want: Vec<String> = pinned
+        .iter()
+        .map(|(n, d)| format!("(\"{n}\", \"{d}\"),"))
+        .collect();
+    assert_eq!(got, want, "{}", got.join("\n"));
+}
+
+/// Issue 25: a command into a wall is refused; the robot stays where it was, the frame
+/// does not advance, and the next command away from the wall drives on.
+#[test]
+fn the_stepping_simulator_refuses_a_move_into_a_wall() {
+    use spcoslam::sim::{Command, Sim};
+    let scenario = Scenario::embedded("scenarios/office.toml").unwrap();
+    let mut sim = Sim::new(scenario).unwrap();
+    let start = sim.true_pose();
+    assert_eq!(
+        sim.observe().odometry,
+        start,
+        "odometry starts at the true pose"
+    );
+    let ahead = Command {
+        linear: 0.5,
+        angular: 0.0,
+    };
+    let mut frames = 0;
+    let refused = loop {
+        let before = (sim.frame(), sim.true_pose());
+        match sim.step(ahead) {
+            Ok(o) => {
+                frames += 1;
+                assert_eq!(o.frame, frames);
+                assert!(frames < 10_000, "never reached a wall");
+            }
+            Err(e) => break (before, e),
+        }
+    };
+    let ((frame, pose), error) = refused;
+    assert!(
+        error.to_string().contains("touched a wall or box"),
+        "{error}"
+    );
+    assert_eq!((sim.frame(), sim.true_pose()), (frame, pose));
+    let back = Command {
+        linear: 0.0,
+        angular: 1.0,
+    };
+    let o = sim.step(back).unwrap();
+    assert_eq!(o.frame, frame + 1);
+    let stayed = sim.stay().unwrap();
+    assert_eq!(stayed.frame, frame + 2);
+    assert_eq!(sim.true_pose().theta, pose.theta + 1.0 * sim.frame_period());
 }

@@ -1,36 +1,18 @@
 //! Issue 6: `sweep` shards and `merge` give the same table as one sweep; `run`, `ask`
 //! and bad method names from the command line.
 
+mod common;
+
+use common::{bin, ok};
 use std::path::Path;
 use std::process::Command;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_spcoslam"))
-}
-
 fn scenario(dir: &Path) -> std::path::PathBuf {
-    let world = std::fs::canonicalize("worlds/office.toml").unwrap();
-    let path = dir.join("small.toml");
-    std::fs::write(
-        &path,
-        format!("world = \"{}\"\nseed = 3\nsteps = 6\n", world.display()),
-    )
-    .unwrap();
-    path
+    common::office_scenario_file(dir, "small.toml", "seed = 3\nsteps = 6\n")
 }
 
 /// `run` of method A with 3 particles, quietly.
 const SMALL_RUN: [&str; 6] = ["run", "--method", "A", "--particles", "3", "--quiet"];
-
-fn ok(cmd: &mut Command) -> String {
-    let out = cmd.output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
 
 #[test]
 fn two_shards_merge_into_the_table_of_one_sweep() {

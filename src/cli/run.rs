@@ -5,10 +5,10 @@ use super::simulate::load_scenario;
 use anyhow::{Context, Result};
 use clap::Args;
 use spcoslam::engine::{EngineParams, Method};
-use spcoslam::experiment::learn_into;
+use spcoslam::experiment::{learn_into, simulate_and_learn_into};
 use spcoslam::io::{check_inputs_survive, StagedDir};
-use spcoslam::session::load_session;
-use spcoslam::sim::simulate;
+use spcoslam::session::{load_session, Session};
+use spcoslam::sim::{simulate, Scenario};
 use spcoslam::slam::SlamParams;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -185,34 +185,27 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .dir_or_fresh(&format!("runs/{}-seed{}-run", scenario.name, scenario.seed));
     let inputs = [scenario.source.path(), scenario.world_source.path()];
     let staged = stage(&out, &args.learn, &inputs)?;
-    let session = simulate(&scenario, &|_, _, _| {})
-        .with_context(|| format!("simulating {}", scenario.source.path().display()))?;
+    let params = args.learn.engine_params(scenario.seed, slam);
+    let progress = Progress::new(args.learn.output.shows_progress());
+    #[cfg(feature = "rerun")]
+    let streamed = args.rerun.is_some() || args.rerun_connect;
+    #[cfg(not(feature = "rerun"))]
+    let streamed = false;
+    let (session, table) = if streamed {
+        simulate_then_learn(args, &scenario, &methods, &params, staged.path(), &progress)?
+    } else {
+        // Each frame to every online method as the robot drives; the scans are kept
+        // only if the session is written.
+        let keep = args.keep_session;
+        simulate_and_learn_into(&scenario, &methods, &params, keep, staged.path(), &progress)?
+    };
     eprintln!(
-        "simulated {} (seed {}): {} teaching steps, {} frames in {:.2} s",
-        scenario.name,
-        scenario.seed,
-        session.meta.steps,
-        session.meta.frames,
-        started.elapsed().as_secs_f64()
+        "simulated {} (seed {}): {} teaching steps, {} frames",
+        scenario.name, scenario.seed, session.meta.steps, session.meta.frames
     );
     if args.keep_session {
         spcoslam::session::write_session(&session, &staged.path().join("session"), false)?;
     }
-    let params = args.learn.engine_params(session.meta.seed, slam);
-    let progress = Progress::new(args.learn.output.shows_progress());
-    let learn = |observer: &dyn spcoslam::experiment::Observer| {
-        learn_into(&session, &methods, &params, staged.path(), observer)
-    };
-    #[cfg(feature = "rerun")]
-    let table = spcoslam::experiment::live::streamed(
-        args.rerun.as_deref(),
-        args.rerun_connect,
-        &session,
-        &progress,
-        learn,
-    )?;
-    #[cfg(not(feature = "rerun"))]
-    let table = learn(&progress)?;
     let dir = staged.commit()?;
     note_if_moved(&out, &dir);
     say!("{table}")?;
@@ -242,6 +235,37 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
     say!("{table}")?;
     eprintln!("-> {}", dir.display());
     Ok(())
+}
+
+/// `run --rerun`: the session simulated first (the stream shows its ground truth with
+/// every update), then learned from.
+fn simulate_then_learn(
+    args: &RunArgs,
+    scenario: &Scenario,
+    methods: &[Method],
+    params: &EngineParams,
+    out: &Path,
+    progress: &Progress,
+) -> Result<(Session, String)> {
+    let session = simulate(scenario, &|_, _, _| {})
+        .with_context(|| format!("simulating {}", scenario.source.path().display()))?;
+    let learn = |observer: &dyn spcoslam::experiment::Observer| {
+        learn_into(&session, methods, params, out, observer)
+    };
+    #[cfg(feature = "rerun")]
+    let table = spcoslam::experiment::live::streamed(
+        args.rerun.as_deref(),
+        args.rerun_connect,
+        &session,
+        progress,
+        learn,
+    )?;
+    #[cfg(not(feature = "rerun"))]
+    let table = {
+        let _ = args;
+        learn(progress)?
+    };
+    Ok((session, table))
 }
 
 /// The output directory `out` staged, once it is known not to be, nor to hold, one of

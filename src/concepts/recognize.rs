@@ -28,7 +28,7 @@
 use super::{ConceptParams, ConceptState};
 use crate::det::DetHashMap;
 use crate::lexicon::{nbest_lattice, Decoded, EditChannel, Npylm, Scales, UNKNOWN};
-use crate::math::log_sum_exp;
+use crate::math::{ln_sum_exp, log_sum_exp, Cholesky2};
 use crate::speech::Lattice;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -125,7 +125,11 @@ fn ln_heard_words(
             let counted = counts
                 .iter()
                 .filter_map(|(w, &c)| u.by_word.get(w).map(|lp| f64::from(c).ln() + lp));
-            counted.fold(beta.ln() + u.total, log_sum_exp) - norm
+            let mut terms: Vec<f64> = counted.collect();
+            // The map's order is not reproducible across toolchains; the sum's must be.
+            terms.sort_unstable_by(f64::total_cmp);
+            terms.push(beta.ln() + u.total);
+            ln_sum_exp(&terms) - norm
         })
         .sum()
 }
@@ -134,33 +138,24 @@ fn ln_heard_words(
 #[derive(Debug, Clone, Copy)]
 struct Gaussian {
     mean: [f64; 2],
-    /// Lower-triangular `[l00, l10, l11]`.
-    chol: [f64; 3],
+    chol: Cholesky2,
 }
 
 impl Gaussian {
     fn new(mean: [f64; 2], cov: [[f64; 2]; 2]) -> Option<Self> {
-        let l00 = cov[0][0].sqrt();
-        let l10 = cov[1][0] / l00;
-        let l11 = (cov[1][1] - l10 * l10).sqrt();
-        (l00 > 0.0 && l11 > 0.0 && l11.is_finite()).then_some(Self {
-            mean,
-            chol: [l00, l10, l11],
-        })
+        Cholesky2::new(cov).map(|chol| Self { mean, chol })
     }
 
     fn ln_pdf(&self, x: [f64; 2]) -> f64 {
-        let [l00, l10, l11] = self.chol;
-        let z0 = (x[0] - self.mean[0]) / l00;
-        let z1 = (x[1] - self.mean[1] - l10 * z0) / l11;
-        -0.5 * (z0 * z0 + z1 * z1) - (2.0 * std::f64::consts::PI).ln() - (l00 * l11).ln()
+        let [z0, z1] = self.chol.whiten([x[0] - self.mean[0], x[1] - self.mean[1]]);
+        -0.5 * (z0 * z0 + z1 * z1) - (2.0 * std::f64::consts::PI).ln() - self.chol.half_ln_det()
     }
 
     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> [f64; 2] {
         let z0: f64 = StandardNormal.sample(rng);
         let z1: f64 = StandardNormal.sample(rng);
-        let [l00, l10, l11] = self.chol;
-        [self.mean[0] + l00 * z0, self.mean[1] + l10 * z0 + l11 * z1]
+        let [d0, d1] = self.chol.scale([z0, z1]);
+        [self.mean[0] + d0, self.mean[1] + d1]
     }
 }
 
@@ -189,7 +184,11 @@ pub fn recognize_place<R: Rng + ?Sized>(
         .map(|c| {
             let nl = f64::from(c.n);
             let psi = c.positions.iter();
-            psi.map(|(&k, &m)| (k, (f64::from(m) / nl).ln())).collect()
+            let mut psi: Vec<(usize, f64)> =
+                psi.map(|(&k, &m)| (k, (f64::from(m) / nl).ln())).collect();
+            // In distribution order, not the map's, so the sums below are reproducible.
+            psi.sort_unstable_by_key(|&(k, _)| k);
+            psi
         })
         .collect();
     let heads = concept_heads(state, hypotheses, words, params.beta);
@@ -256,9 +255,7 @@ fn concept_heads(
                 .zip(&ln_pi)
                 .map(|(c, pi)| pi + ln_heard_words(&c.words, &us, words.vocabulary(), beta))
                 .collect();
-            let evidence = joint
-                .iter()
-                .fold(f64::NEG_INFINITY, |a, &j| log_sum_exp(a, j));
+            let evidence = ln_sum_exp(&joint);
             if evidence == f64::NEG_INFINITY {
                 ln_pi.iter().map(|pi| h.log_prob + pi).collect()
             } else {
@@ -278,11 +275,7 @@ pub fn concept_posterior(
 ) -> Vec<f64> {
     let heads = concept_heads(state, hypotheses, words, beta);
     (0..state.concepts.len())
-        .map(|l| {
-            heads
-                .iter()
-                .fold(f64::NEG_INFINITY, |a, h| log_sum_exp(a, h[l]))
-        })
+        .map(|l| ln_sum_exp(&heads.iter().map(|h| h[l]).collect::<Vec<_>>()))
         .collect()
 }
 
@@ -300,9 +293,8 @@ pub fn recognize_words(
 /// Recognitions as word ids (unknown words as [`UNKNOWN`]) with their probabilities
 /// renormalised over `list`.
 pub fn hypotheses(model: &Npylm, list: &[Decoded]) -> Vec<Hypothesis> {
-    let total = list
-        .iter()
-        .fold(f64::NEG_INFINITY, |a, d| log_sum_exp(a, d.log_score));
+    let scores: Vec<f64> = list.iter().map(|d| d.log_score).collect();
+    let total = ln_sum_exp(&scores);
     list.iter()
         .map(|d| Hypothesis {
             words: d

@@ -12,6 +12,7 @@ use super::learner::Learner;
 use super::{EngineError, EngineParams, Learned, StepRecord};
 use crate::concepts::multinomial::ln_dirichlet_multinomial;
 use crate::concepts::{ConceptParams, ConceptState, Event, PositionStats};
+use crate::config::{ParamCheck, ParamError};
 use crate::det::DetHashMap;
 use crate::lexicon::{OnlineOptions, OnlineSegmenter};
 use crate::math::Pose2;
@@ -42,6 +43,16 @@ impl Default for BatchParams {
             iterations: 100,
             segment_sweeps: 100,
         }
+    }
+}
+
+impl BatchParams {
+    /// Checks every setting, naming the one refused and its value.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let check = ParamCheck("batch");
+        check.at_least_one("truncation", self.truncation, "must be at least 1")?;
+        check.at_least_one("iterations", self.iterations, "must be at least 1")?;
+        check.at_least_one("segment_sweeps", self.segment_sweeps, "must be at least 1")
     }
 }
 

@@ -16,9 +16,10 @@ pub mod online;
 pub use batch::{learn_batch, BatchParams};
 pub use learner::{Learner, StepStreams, Teaching};
 pub use method::{Features, Method, UnknownMethod};
-pub use online::{learn_online, lexicon_search_options};
+pub use online::{learn_online, lexicon_search_options, OnlineRun};
 
 use crate::concepts::{ConceptParams, StudentTError};
+use crate::config::{ParamCheck, ParamError};
 use crate::lexicon::OnlineOptions;
 use crate::math::Pose2;
 use crate::session::Session;
@@ -69,6 +70,23 @@ impl EngineParams {
             snapshots: Vec::new(),
             seed,
         }
+    }
+
+    /// Checks every stage's parameters (SLAM, concepts, segmenter) and the engine's own
+    /// counts, naming the one refused and its value.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.slam.validate()?;
+        self.concepts.validate()?;
+        self.lexicon.validate()?;
+        self.batch.validate()?;
+        let check = ParamCheck("engine");
+        check.at_least_one("lexicon_chains", self.lexicon_chains, "must be at least 1")?;
+        check.at_least_one(
+            "rejuvenation_lag",
+            self.rejuvenation_lag,
+            "must be at least 1",
+        )?;
+        check.at_least_one("memory", self.memory, "must be at least 1")
     }
 
     /// The concept parameters `method` learns with (its memory, if it forgets).
@@ -204,6 +222,12 @@ pub enum EngineError {
     /// The session has no teaching events.
     #[error("the session has no teaching events")]
     NoTeaching,
+    /// A parameter is out of range.
+    #[error(transparent)]
+    Params(#[from] ParamError),
+    /// The method does not learn online ([`Method::D`], [`Method::Truth`]).
+    #[error("`{0}` does not learn online")]
+    NotOnline(Method),
     /// The method is not a learner ([`Method::Truth`]).
     #[error("`{0}` is not a learner")]
     NotALearner(Method),
@@ -239,6 +263,7 @@ pub fn learn_watched(
     progress: &dyn Fn(usize, usize),
     watch: &dyn Fn(&UpdateView<'_>),
 ) -> Result<Learned, EngineError> {
+    params.validate()?;
     if session.observations.iter().all(|o| o.teaching.is_none()) {
         return Err(EngineError::NoTeaching);
     }
@@ -252,6 +277,37 @@ pub fn learn_watched(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_defaults_pass_and_each_stage_names_what_it_refuses() {
+        assert!(EngineParams::with_seed(1).validate().is_ok());
+        let refused = |change: &dyn Fn(&mut EngineParams)| {
+            let mut p = EngineParams::with_seed(1);
+            change(&mut p);
+            p.validate().unwrap_err().to_string()
+        };
+        assert_eq!(
+            refused(&|p| p.lexicon.lag = 0),
+            "lexicon parameter `lag` = 0: must be at least 1"
+        );
+        assert_eq!(
+            refused(&|p| p.lexicon.char_order = 4),
+            "lexicon parameter `char_order` = 4: must be 2 or 3"
+        );
+        assert_eq!(
+            refused(&|p| p.lexicon.scales.acoustic = f64::NAN),
+            "lexicon parameter `scales.acoustic` = NaN: must be positive"
+        );
+        assert_eq!(
+            refused(&|p| p.lexicon_chains = 0),
+            "engine parameter `lexicon_chains` = 0: must be at least 1"
+        );
+        assert_eq!(
+            refused(&|p| p.batch.truncation = 0),
+            "batch parameter `truncation` = 0: must be at least 1"
+        );
+        assert!(refused(&|p| p.slam.particles = 0).starts_with("slam parameter `particles` = 0"));
+    }
 
     fn record(
         parents: Vec<usize>,

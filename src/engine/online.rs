@@ -7,6 +7,7 @@ use super::{EngineError, EngineParams, Learned, Snapshot, StepRecord, UpdateView
 use crate::concepts::Image;
 use crate::lexicon::{best_lattice, Chains, OnlineOptions, OnlineSegmenter, Scales};
 use crate::math::Pose2;
+use crate::sensors::LidarConfig;
 use crate::session::{Observation, Session};
 use crate::slam::ParticleFilter;
 use crate::speech::Lattice;
@@ -35,92 +36,162 @@ pub fn learn_online(
     progress: &dyn Fn(usize, usize),
     watch: &dyn Fn(&UpdateView<'_>),
 ) -> Result<Learned, EngineError> {
-    let started = Instant::now();
-    let mut filter = ParticleFilter::for_lidar(params.slam, &session.meta.lidar, params.seed)?;
-    let particles = params.slam.particles;
-    // Shared until taught: resampling copies pointers, and a learner that several
-    // particles descend from is copied only when one of them is taught (copy-on-write),
-    // so the many resamplings between teaching events cost nothing per learner.
-    let first = Arc::new(Learner::new(OnlineSegmenter::new(params.lexicon)));
-    let mut learners: Vec<Arc<Learner>> = vec![first; particles];
-    let mut update_frames = Vec::new();
-    let mut steps = Vec::new();
-    let mut snapshots = Vec::new();
-    // Per particle, the slot at the last teaching record it descends from.
-    let mut lineage: Vec<usize> = (0..particles).collect();
-    let mut search = method.features().shared_lexicon.then(|| {
-        Chains::new(
-            lexicon_search_options(params.lexicon.scales),
-            params.lexicon_chains,
-            params.seed,
-        )
-    });
+    let mut run = OnlineRun::new(&session.meta.lidar, &session.queries, method, params)?;
     let total = session.observations.len();
     for (k, observation) in session.observations.iter().enumerate() {
-        let teaching = observation.teaching.is_some();
-        if teaching || filter.needs_update(&observation.odometry) {
-            // Lines 5–10 and 16 for every particle: motion, scan matching, ω_z, map.
-            filter.update(observation.odometry, &observation.ranges)?;
-            update_frames.push(observation.frame);
-            if teaching {
-                let mut record = teach(
-                    &mut filter,
-                    &mut learners,
-                    search.as_mut(),
-                    observation,
-                    &session.queries,
-                    method,
-                    params,
-                )?;
-                record.parents = std::mem::replace(&mut lineage, (0..particles).collect());
-                if params.snapshots.contains(&record.step) {
-                    snapshots.push(Snapshot {
-                        step: record.step,
-                        learner: Learner::clone(&learners[record.best]),
-                        map: filter.particles()[record.best].map.clone(),
-                    });
-                }
-                steps.push(StepRecord {
-                    seconds: started.elapsed().as_secs_f64(),
-                    ..record
-                });
-            }
-            watch(&UpdateView {
-                frame: observation.frame,
-                filter: &filter,
-                best_learner: &learners[filter.best_index()],
-                step: steps.last().filter(|_| teaching),
-            });
-            // Lines 22–25: resampling carries each particle's learner with it.
-            if let Some(ancestors) = filter.resample_if_needed() {
-                learners = ancestors.iter().map(|&a| learners[a].clone()).collect();
-                lineage = ancestors.iter().map(|&a| lineage[a]).collect();
-            }
-        }
+        run.observe(observation, watch)?;
         if k % 256 == 0 || k + 1 == total {
             progress(k + 1, total);
         }
     }
-    let weights = filter.weights();
-    let best = filter.best_index();
-    let path = filter
-        .path(best)
-        .into_iter()
-        .map(|(u, pose, _)| (update_frames[u], pose))
-        .collect();
-    let map = filter.particles()[best].map.clone();
-    Ok(Learned {
-        method,
-        steps,
-        learners: learners.into_iter().map(Arc::unwrap_or_clone).collect(),
-        weights,
-        best,
-        path,
-        map,
-        snapshots,
-        resamplings: filter.stats().resamplings,
-        seconds: started.elapsed().as_secs_f64(),
-    })
+    Ok(run.finish())
+}
+
+/// SpCoSLAM's Algorithm 1 fed one observation at a time, as the robot senses it: what
+/// [`learn_online`] runs over a saved session, and what a learner in the loop runs while
+/// the simulator drives.
+pub struct OnlineRun<'a> {
+    method: Method,
+    params: &'a EngineParams,
+    /// The place-recognition test utterances, answered at each teaching step.
+    queries: &'a [Lattice],
+    started: Instant,
+    filter: ParticleFilter,
+    /// Per particle its learner, shared until taught: resampling copies pointers, and a
+    /// learner that several particles descend from is copied only when one of them is
+    /// taught (copy-on-write), so the many resamplings between teaching events cost
+    /// nothing per learner.
+    learners: Vec<Arc<Learner>>,
+    update_frames: Vec<usize>,
+    steps: Vec<StepRecord>,
+    snapshots: Vec<Snapshot>,
+    /// Per particle, the slot at the last teaching record it descends from.
+    lineage: Vec<usize>,
+    /// The shared lexicon search of (A) and its variants.
+    search: Option<Chains>,
+}
+
+impl<'a> OnlineRun<'a> {
+    /// A learner with `method` (not [`Method::D`]) for a robot with `lidar`, answering
+    /// `queries` at each teaching step.
+    pub fn new(
+        lidar: &LidarConfig,
+        queries: &'a [Lattice],
+        method: Method,
+        params: &'a EngineParams,
+    ) -> Result<Self, EngineError> {
+        params.validate()?;
+        if !method.online() {
+            return Err(EngineError::NotOnline(method));
+        }
+        let filter = ParticleFilter::for_lidar(params.slam, lidar, params.seed)?;
+        let particles = params.slam.particles;
+        let first = Arc::new(Learner::new(OnlineSegmenter::new(params.lexicon)));
+        let search = method.features().shared_lexicon.then(|| {
+            Chains::new(
+                lexicon_search_options(params.lexicon.scales),
+                params.lexicon_chains,
+                params.seed,
+            )
+        });
+        Ok(Self {
+            method,
+            params,
+            queries,
+            started: Instant::now(),
+            filter,
+            learners: vec![first; particles],
+            update_frames: Vec::new(),
+            steps: Vec::new(),
+            snapshots: Vec::new(),
+            lineage: (0..particles).collect(),
+            search,
+        })
+    }
+
+    /// Takes one observation: a filter update if the robot moved enough or is taught
+    /// (lines 5–10, 16), Algorithm 1's teaching step at a teaching event, resampling
+    /// (lines 22–25); `watch` is shown every update.
+    pub fn observe(
+        &mut self,
+        observation: &Observation,
+        watch: &dyn Fn(&UpdateView<'_>),
+    ) -> Result<(), EngineError> {
+        let teaching = observation.teaching.is_some();
+        if !(teaching || self.filter.needs_update(&observation.odometry)) {
+            return Ok(());
+        }
+        let particles = self.learners.len();
+        // Lines 5–10 and 16 for every particle: motion, scan matching, ω_z, map.
+        self.filter
+            .update(observation.odometry, &observation.ranges)?;
+        self.update_frames.push(observation.frame);
+        if teaching {
+            let mut record = teach(
+                &mut self.filter,
+                &mut self.learners,
+                self.search.as_mut(),
+                observation,
+                self.queries,
+                self.method,
+                self.params,
+            )?;
+            record.parents = std::mem::replace(&mut self.lineage, (0..particles).collect());
+            if self.params.snapshots.contains(&record.step) {
+                self.snapshots.push(Snapshot {
+                    step: record.step,
+                    learner: Learner::clone(&self.learners[record.best]),
+                    map: self.filter.particles()[record.best].map.clone(),
+                });
+            }
+            self.steps.push(StepRecord {
+                seconds: self.started.elapsed().as_secs_f64(),
+                ..record
+            });
+        }
+        watch(&UpdateView {
+            frame: observation.frame,
+            filter: &self.filter,
+            best_learner: &self.learners[self.filter.best_index()],
+            step: self.steps.last().filter(|_| teaching),
+        });
+        // Lines 22–25: resampling carries each particle's learner with it.
+        if let Some(ancestors) = self.filter.resample_if_needed() {
+            self.learners = ancestors
+                .iter()
+                .map(|&a| self.learners[a].clone())
+                .collect();
+            self.lineage = ancestors.iter().map(|&a| self.lineage[a]).collect();
+        }
+        Ok(())
+    }
+
+    /// What was learned from the observations taken.
+    pub fn finish(self) -> Learned {
+        let filter = self.filter;
+        let best = filter.best_index();
+        let path = filter
+            .path(best)
+            .into_iter()
+            .map(|(u, pose, _)| (self.update_frames[u], pose))
+            .collect();
+        Learned {
+            method: self.method,
+            steps: self.steps,
+            learners: self
+                .learners
+                .into_iter()
+                .map(Arc::unwrap_or_clone)
+                .collect(),
+            weights: filter.weights(),
+            best,
+            path,
+            map: filter.particles()[best].map.clone(),
+            snapshots: self.snapshots,
+            resamplings: filter.stats().resamplings,
+            seconds: self.started.elapsed().as_secs_f64(),
+        }
+    }
 }
 
 /// Algorithm 1 at a teaching event, after the SLAM update of its scan: recognition with

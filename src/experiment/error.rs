@@ -1,5 +1,6 @@
 //! Why an experiment failed: the error of the stage that failed, with what it was doing.
 
+use crate::config::ParamError;
 use crate::engine::{EngineError, Method};
 use crate::io::FileError;
 use crate::report::ModelError;
@@ -33,6 +34,9 @@ pub enum ExperimentError {
     /// The `truth` row could not be formed.
     #[error("fitting the model to the ground truth: {0}")]
     Truth(#[source] SyllableError),
+    /// A parameter is out of range.
+    #[error(transparent)]
+    Params(#[from] ParamError),
     /// The SLAM filter refused its input or parameters.
     #[error(transparent)]
     Slam(#[from] SlamError),

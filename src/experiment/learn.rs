@@ -31,6 +31,11 @@ pub fn learn_and_score(
     let learned = learn_watched(session, method, params, &progress, &watch)
         .map_err(|source| ExperimentError::Learn { method, source })?;
     observer.progress(method, total, total);
+    Ok(score(session, learned, params))
+}
+
+/// What `learned` (from `session`, with `params`) scores against the session's truth.
+pub fn score(session: &Session, learned: Learned, params: &EngineParams) -> Scored {
     let (card, steps) = score_learning(
         session,
         &learned,
@@ -38,11 +43,11 @@ pub fn learn_and_score(
         params.lexicon.scales,
         params.seed,
     );
-    Ok(Scored {
+    Scored {
         learned,
         card,
         steps,
-    })
+    }
 }
 
 /// The `truth` row: the model fitted to `session`'s ground truth, scored as the learners

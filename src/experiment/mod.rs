@@ -7,6 +7,7 @@
 
 pub mod ask;
 pub mod error;
+pub mod in_the_loop;
 pub mod learn;
 #[cfg(feature = "rerun")]
 pub mod live;
@@ -19,10 +20,11 @@ pub mod sweep;
 
 pub use ask::{ask, model_path, Answer, ConceptAnswer};
 pub use error::ExperimentError;
-pub use learn::{check_snapshots, learn_and_score, truth_card, Scored};
+pub use in_the_loop::{simulate_and_learn, simulate_and_learn_into};
+pub use learn::{check_snapshots, learn_and_score, score, truth_card, Scored};
 pub use model_scores::{score_model, ModelScores};
 pub use observer::{Observer, Quiet};
-pub use run_dir::{learn_into, write_slam_params};
+pub use run_dir::{learn_into, write_run, write_slam_params};
 pub use segment_session::{
     segment_csv, segment_session, SegmentRow, SegmentSessionParams, SegmentedSession,
 };

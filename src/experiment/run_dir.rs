@@ -29,10 +29,25 @@ pub fn learn_into(
     observer: &dyn Observer,
 ) -> Result<String, ExperimentError> {
     check_snapshots(session, params)?;
+    let learn = &mut |method| learn_and_score(session, method, params, observer);
+    write_run(session, methods, params, out, observer, learn)
+}
+
+/// Writes the run directory of `methods` on `session` under `out`, each method's
+/// results from `learn` (learning now, or scoring what was learned in the loop);
+/// returns the scorecard table.
+pub fn write_run(
+    session: &Session,
+    methods: &[Method],
+    params: &EngineParams,
+    out: &Path,
+    observer: &dyn Observer,
+    learn: &mut dyn FnMut(Method) -> Result<Scored, ExperimentError>,
+) -> Result<String, ExperimentError> {
     let mut cards = Vec::new();
     let mut pages = Vec::new();
     for &method in methods {
-        let scored = learn_and_score(session, method, params, observer)?;
+        let scored = learn(method)?;
         let dir = out.join(method.name());
         std::fs::create_dir_all(&dir).map_err(|e| FileError::io(&dir, e))?;
         pages.push(write_method(

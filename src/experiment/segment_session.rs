@@ -64,6 +64,9 @@ pub fn segment_session(
     params: &SegmentSessionParams,
     observer: &dyn Observer,
 ) -> Result<SegmentedSession, ExperimentError> {
+    params.options.validate()?;
+    let check = crate::config::ParamCheck("segment");
+    check.at_least_one("chains", params.chains, "must be at least 1")?;
     let teachings: Vec<_> = session.teachings().collect();
     let truths = &session.truth.utterances;
     if teachings.is_empty() {

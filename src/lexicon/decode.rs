@@ -127,9 +127,10 @@ fn context(model: &Npylm, previous: u32) -> Option<&super::Restaurant> {
 struct Forward<'m> {
     spans: Spans<'m>,
     lm: Transitions<'m>,
-    /// `alpha[e]`: previous word (UNKNOWN for any unknown one) → ⊕ of joint scores of
-    /// everything before node e.
-    alpha: Vec<DetHashMap<u32, f64>>,
+    /// `alpha[e]`: per previous word (UNKNOWN for any unknown one), by word id, the ⊕ of
+    /// joint scores of everything before node e. In word order, not a hash map's, so
+    /// that draws over it do not follow the table's layout.
+    alpha: Vec<Vec<(u32, f64)>>,
     /// The words ending at each node.
     ending: Vec<Vec<Ending>>,
 }
@@ -144,8 +145,9 @@ fn forward<'m>(
     let spans = Spans::new(model, lattice, semiring, scales);
     let mut lm = Transitions::new(model, scales.lm);
     let nodes = lattice.nodes();
-    let mut alpha: Vec<DetHashMap<u32, f64>> = vec![DetHashMap::default(); nodes];
-    alpha[0].insert(BOS, 0.0);
+    let mut sums: Vec<DetHashMap<u32, f64>> = vec![DetHashMap::default(); nodes];
+    sums[0].insert(BOS, 0.0);
+    let mut alpha: Vec<Vec<(u32, f64)>> = vec![Vec::new(); nodes];
     let mut ending: Vec<Vec<Ending>> = vec![Vec::new(); nodes];
     let add = |slot: &mut DetHashMap<u32, f64>, w: u32, score: f64| {
         slot.entry(w)
@@ -153,27 +155,37 @@ fn forward<'m>(
             .or_insert(score);
     };
     for s in 0..nodes - 1 {
-        let states: Vec<(u32, f64)> = alpha[s].iter().map(|(&w, &a)| (w, a)).collect();
+        // Every span into s starts before it: its sums are complete.
+        alpha[s] = in_word_order(std::mem::take(&mut sums[s]));
+        let states = &alpha[s];
         for (i, span) in spans.known[s].iter().enumerate() {
             ending[span.end].push(Ending::Known(s, i));
-            for &(previous, a) in &states {
+            for &(previous, a) in states {
                 let score = a + lm.known(previous, span.id) + span.acoustic;
-                add(&mut alpha[span.end], span.id, score);
+                add(&mut sums[span.end], span.id, score);
             }
         }
         for (i, &(end, mass)) in spans.unknown[s].iter().enumerate() {
             ending[end].push(Ending::Unknown(s, i));
-            for &(previous, a) in &states {
-                add(&mut alpha[end], UNKNOWN, a + lm.unknown(previous) + mass);
+            for &(previous, a) in states {
+                add(&mut sums[end], UNKNOWN, a + lm.unknown(previous) + mass);
             }
         }
     }
+    alpha[nodes - 1] = in_word_order(std::mem::take(&mut sums[nodes - 1]));
     Forward {
         spans,
         lm,
         alpha,
         ending,
     }
+}
+
+/// The entries of `sums`, by word id.
+fn in_word_order(sums: DetHashMap<u32, f64>) -> Vec<(u32, f64)> {
+    let mut entries: Vec<(u32, f64)> = sums.into_iter().collect();
+    entries.sort_unstable_by_key(|&(w, _)| w);
+    entries
 }
 
 fn decode(
@@ -192,7 +204,7 @@ fn decode(
     let last = lattice.nodes() - 1;
     let finals: Vec<(u32, f64)> = alpha[last]
         .iter()
-        .map(|(&w, &a)| (w, a + lm.known(w, EOS)))
+        .map(|&(w, a)| (w, a + lm.known(w, EOS)))
         .collect();
     let log_score = finals
         .iter()
@@ -209,7 +221,7 @@ fn decode(
                 Ending::Unknown(s, i) if w == UNKNOWN => (s, spans.unknown[s][i].1),
                 _ => continue,
             };
-            for (&previous, &a) in &alpha[s] {
+            for &(previous, a) in &alpha[s] {
                 let lm_score = if w == UNKNOWN {
                     lm.unknown(previous)
                 } else {
@@ -263,7 +275,7 @@ pub fn nbest_lattice(model: &Npylm, lattice: &Lattice, scales: Scales, n: usize)
     let last = lattice.nodes() - 1;
     let mut spellings: DetHashMap<(usize, usize), Spellings> = DetHashMap::default();
     let mut heap = BinaryHeap::new();
-    for (&w, &a) in &alpha[last] {
+    for &(w, a) in &alpha[last] {
         let suffix = lm.known(w, EOS);
         heap.push(Best::new(
             a + suffix,
@@ -322,7 +334,7 @@ pub fn nbest_lattice(model: &Npylm, lattice: &Lattice, scales: Scales, n: usize)
             match end {
                 Ending::Known(s, i) if spans.known[s][i].id == h.state => {
                     let span = spans.known[s][i];
-                    for (&previous, &a) in &alpha[s] {
+                    for &(previous, a) in &alpha[s] {
                         let suffix = h.suffix + lm.known(previous, span.id) + span.acoustic;
                         let mut words = h.words.clone();
                         words.push(model.spelling(span.id).to_vec());
@@ -348,7 +360,7 @@ pub fn nbest_lattice(model: &Npylm, lattice: &Lattice, scales: Scales, n: usize)
                     let Some((word, score)) = list.get(0, &mut spans, lattice) else {
                         continue;
                     };
-                    for (&previous, &a) in &alpha[s] {
+                    for &(previous, a) in &alpha[s] {
                         let before = h.suffix + lm.unknown(previous);
                         let mut words = h.words.clone();
                         words.push(word.clone());

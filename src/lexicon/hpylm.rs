@@ -158,12 +158,17 @@ impl Hpylm {
             let (d, theta) = (self.discount[m], self.strength[m]);
             let (mut a, mut b) = DISCOUNT_PRIOR;
             let (mut shape, mut rate) = STRENGTH_PRIOR;
-            for (key, r) in &self.restaurants {
-                // A restaurant of one customer has no auxiliary variable; one of a single
-                // table still has x (and z), only no y.
-                if key.len() != m || r.customers() < 2 {
-                    continue;
-                }
+            // Restaurants in context order, not the map's: the draws must not depend on
+            // the hash table's layout, which a new standard library may change.
+            let mut busy: Vec<(&Vec<u32>, &Restaurant)> = self
+                .restaurants
+                .iter()
+                .filter(|(key, r)| key.len() == m && r.customers() >= 2)
+                .collect();
+            busy.sort_unstable_by(|a, b| a.0.cmp(b.0));
+            // A restaurant of one customer has no auxiliary variable; one of a single
+            // table still has x (and z), only no y.
+            for (_, r) in busy {
                 let x: f64 = Beta::new(theta + 1.0, f64::from(r.customers()) - 1.0)
                     .map_or(1.0, |dist| dist.sample(rng));
                 rate -= x.max(f64::MIN_POSITIVE).ln();

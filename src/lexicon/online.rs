@@ -30,6 +30,7 @@ use super::decode::{sample_lattice, Decoded};
 use super::npylm::Npylm;
 use super::segment::{add_utterance, add_utterance_scored, remove_utterance};
 use super::spans::Scales;
+use crate::config::{ParamCheck, ParamError};
 use crate::rng::{stream, Channel};
 use crate::speech::{syllable_ids, Lattice};
 use rand::rngs::ChaCha8Rng;
@@ -111,6 +112,25 @@ pub struct OnlineOptions {
 }
 
 impl OnlineOptions {
+    /// Checks every setting, naming the one refused and its value.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let check = ParamCheck("lexicon");
+        check.at_least_one("chars", self.chars as usize, "the alphabet needs a symbol")?;
+        check.at_least_one("max_len", self.max_len, "must be at least 1")?;
+        let order = self.char_order as f64;
+        check.require(
+            (2..=3).contains(&self.char_order),
+            "char_order",
+            order,
+            "must be 2 or 3",
+        )?;
+        check.at_least_one("lag", self.lag, "must be at least 1")?;
+        check.at_least_one("sweeps", self.sweeps, "must be at least 1")?;
+        check.positive("scales.lm", self.scales.lm)?;
+        check.positive("scales.acoustic", self.scales.acoustic)?;
+        check.positive("inverse_temperature", self.inverse_temperature)
+    }
+
     /// Defaults for syllable lattices: words of at most 10 syllables, trigram spelling
     /// model, LAG = 10, 2 sweeps, acoustic scale 1 (our lattices' probabilities are
     /// calibrated: they are the channel's own), β = 1, no burn-in.

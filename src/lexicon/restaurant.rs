@@ -118,9 +118,15 @@ impl Restaurant {
         Some(emptied)
     }
 
-    /// Every table's size, for hyperparameter sampling.
+    /// Every table's size, for hyperparameter sampling: dish by dish in dish order (not
+    /// the hash map's, which a new standard library may change), so that draws made
+    /// per table are reproducible.
     pub fn table_sizes(&self) -> impl Iterator<Item = u32> + '_ {
-        self.tables.values().flat_map(|d| d.tables.iter().copied())
+        let mut dishes: Vec<(&u32, &Dish)> = self.tables.iter().collect();
+        dishes.sort_unstable_by_key(|&(w, _)| *w);
+        dishes
+            .into_iter()
+            .flat_map(|(_, d)| d.tables.iter().copied())
     }
 }
 

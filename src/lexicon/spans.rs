@@ -73,7 +73,7 @@ pub struct KnownSpan {
 }
 
 /// A walk state.
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
 enum Key {
     /// On the known-word prefix tree: the node and the spelling so far.
     Prefix(usize, Vec<u32>),
@@ -107,6 +107,18 @@ impl Key {
 struct Value {
     score: f64,
     spelling: f64,
+}
+
+/// The states of `layer` that `keep` keeps, in key order: sums and draws over them
+/// must not follow the hash table's layout, which a new standard library may change.
+fn in_key_order(layer: &DetHashMap<Key, Value>, keep: impl Fn(&Key) -> bool) -> Vec<(Key, Value)> {
+    let mut states: Vec<(Key, Value)> = layer
+        .iter()
+        .filter(|(key, _)| keep(key))
+        .map(|(a, b)| (a.clone(), *b))
+        .collect();
+    states.sort_unstable_by(|a, b| a.0.cmp(&b.0));
+    states
 }
 
 /// The spans of one lattice.
@@ -210,7 +222,7 @@ impl<'m> Spans<'m> {
         for k in 1..=self.model.max_len() {
             let mut next: DetHashMap<Key, Value> = DetHashMap::default();
             let previous: &DetHashMap<Key, Value> = &layers[k - 1];
-            let states: Vec<(Key, Value)> = previous.iter().map(|(a, b)| (a.clone(), *b)).collect();
+            let states = in_key_order(previous, |_| true);
             for (key, value) in states {
                 for &i in &out[key.node()] {
                     let arc = lattice.arcs()[i];
@@ -228,7 +240,7 @@ impl<'m> Spans<'m> {
             if next.is_empty() {
                 break;
             }
-            let ends: Vec<(Key, Value)> = next.iter().map(|(a, b)| (a.clone(), *b)).collect();
+            let ends = in_key_order(&next, |_| true);
             for (key, value) in ends {
                 let end = key.node();
                 let word = match &key {
@@ -261,11 +273,7 @@ impl<'m> Spans<'m> {
     fn unknown_ends(&mut self, s: usize, e: usize) -> Vec<UnknownEnd> {
         let mut ends = Vec::new();
         for k in 1..self.layers[s].len() {
-            let states: Vec<(Key, Value)> = self.layers[s][k]
-                .iter()
-                .filter(|(key, _)| key.node() == e)
-                .map(|(a, b)| (a.clone(), *b))
-                .collect();
+            let states = in_key_order(&self.layers[s][k], |key| key.node() == e);
             for (key, value) in states {
                 if let Key::Prefix(_, spelling) = &key {
                     if self.model.known(spelling).is_some() {
@@ -335,11 +343,7 @@ impl<'m> Spans<'m> {
             if u32::from(arc.syllable.0) != c {
                 continue;
             }
-            let states: Vec<(Key, Value)> = self.layers[s][k - 1]
-                .iter()
-                .filter(|(p, _)| p.node() == arc.from)
-                .map(|(a, b)| (a.clone(), *b))
-                .collect();
+            let states = in_key_order(&self.layers[s][k - 1], |p| p.node() == arc.from);
             for (p, value) in states {
                 if self.step(&p, c, node) != *key {
                     continue;

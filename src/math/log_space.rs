@@ -13,9 +13,41 @@ pub fn log_sum_exp(a: f64, b: f64) -> f64 {
     m + ((a - m).exp() + (b - m).exp()).ln()
 }
 
+/// `ln Σᵢ exp(xᵢ)`, stable: the largest term factored out, one exponential per term and
+/// one logarithm in all. No terms, or all −∞ (probability zero), give −∞; a +∞ term
+/// gives +∞. Summed in the order given: a caller whose terms come in an order that is
+/// not reproducible (a hash map's) sorts them first.
+pub fn ln_sum_exp(terms: &[f64]) -> f64 {
+    let top = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if top.is_infinite() {
+        return top;
+    }
+    top + terms.iter().map(|&x| (x - top).exp()).sum::<f64>().ln()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sums_many_probabilities_and_agrees_with_the_pairwise_sum() {
+        let p = [0.1, 0.25, 0.05, 0.6];
+        let logs: Vec<f64> = p.iter().map(|x: &f64| x.ln()).collect();
+        assert!(
+            ln_sum_exp(&logs).abs() < 1e-15,
+            "probabilities summing to one"
+        );
+        let pairwise = logs
+            .iter()
+            .fold(f64::NEG_INFINITY, |a, &b| log_sum_exp(a, b));
+        assert!((ln_sum_exp(&logs) - pairwise).abs() < 1e-15);
+        assert!((ln_sum_exp(&[-1000.0, -1000.0, -1000.0]) - (-1000.0 + 3f64.ln())).abs() < 1e-12);
+        assert!((ln_sum_exp(&[800.0, 800.0]) - (800.0 + 2f64.ln())).abs() < 1e-12);
+        assert_eq!(ln_sum_exp(&[]), f64::NEG_INFINITY);
+        assert_eq!(ln_sum_exp(&[f64::NEG_INFINITY; 3]), f64::NEG_INFINITY);
+        assert_eq!(ln_sum_exp(&[f64::NEG_INFINITY, -2.0]), -2.0);
+        assert_eq!(ln_sum_exp(&[f64::INFINITY, 1.0]), f64::INFINITY);
+    }
 
     #[test]
     fn sums_probabilities_without_overflow_and_keeps_zero_neutral() {

@@ -8,6 +8,7 @@ use super::view::View;
 use super::world::PALETTE;
 use crate::grid::Grid;
 use crate::io::map_server::{FREE, OCCUPIED};
+use crate::math::Cholesky2;
 use crate::report::Estimates;
 
 const UNKNOWN_COLOUR: Rgb = [205, 205, 205];
@@ -25,14 +26,13 @@ pub fn concept_colour(l: usize) -> Rgb {
 /// The points of the 2σ ellipse of covariance `cov` around `mean`.
 pub fn ellipse(mean: [f64; 2], cov: [[f64; 2]; 2], points: usize) -> Vec<[f64; 2]> {
     // Σ = L Lᵀ; the 2σ contour is mean + 2 L (cos t, sin t).
-    let l00 = cov[0][0].max(0.0).sqrt();
-    let l10 = if l00 > 0.0 { cov[1][0] / l00 } else { 0.0 };
-    let l11 = (cov[1][1] - l10 * l10).max(0.0).sqrt();
+    let l = Cholesky2::semidefinite(cov);
     (0..=points)
         .map(|i| {
             let t = std::f64::consts::TAU * i as f64 / points as f64;
             let (s, c) = t.sin_cos();
-            [mean[0] + 2.0 * l00 * c, mean[1] + 2.0 * (l10 * c + l11 * s)]
+            let [d0, d1] = l.scale([c, s]);
+            [mean[0] + 2.0 * d0, mean[1] + 2.0 * d1]
         })
         .collect()
 }

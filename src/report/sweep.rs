@@ -46,16 +46,16 @@ pub struct SweepSetup {
 }
 
 impl SweepSetup {
-    /// A digest of `texts` (hex of [`crate::det::MixHasher`], which is ours and so
-    /// the same on every machine and toolchain).
+    /// A digest of `texts`: SHA-256 (hex) of each text's length (8 bytes, little-endian)
+    /// and bytes in turn, the same on every machine, toolchain and version.
     pub fn digest(texts: &[&str]) -> String {
-        use std::hash::Hasher as _;
-        let mut h = crate::det::MixHasher::default();
+        use sha2::{Digest, Sha256};
+        let mut h = Sha256::new();
         for text in texts {
-            h.write(text.as_bytes());
-            h.write_usize(text.len());
+            h.update((text.len() as u64).to_le_bytes());
+            h.update(text.as_bytes());
         }
-        format!("{:016x}", h.finish())
+        h.finalize().iter().map(|b| format!("{b:02x}")).collect()
     }
 
     /// Every field that defines a trial as `(name, value)`, the settings last.
@@ -284,4 +284,27 @@ pub fn sweep_curves_csv(trials: &[TrialResult]) -> String {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SweepSetup;
+
+    #[test]
+    fn the_digest_is_sha256_of_lengths_and_texts() {
+        // Values from Python's hashlib: sha256(pack('<Q', n) + text).
+        assert_eq!(
+            SweepSetup::digest(&[""]),
+            "af5570f5a1810b7af78caf4bc70a660f0df51e42baf91d4de5b2328de0e83dfc"
+        );
+        assert_eq!(
+            SweepSetup::digest(&["abc"]),
+            "ce91dc5eec0139adf091900d225971d6ad246a845bad791b5693a9d0d55dd391"
+        );
+        // The lengths keep texts apart that concatenate alike.
+        assert_ne!(
+            SweepSetup::digest(&["ab", "c"]),
+            SweepSetup::digest(&["a", "bc"])
+        );
+    }
 }

@@ -50,33 +50,45 @@ pub fn integrate(pose: &Pose2, c: Command, dt: f64) -> Pose2 {
     pose.compose(&delta)
 }
 
-/// Drives along `waypoints` (the first is the current position), returning the pose
-/// after each control period, the last within [`ARRIVAL_TOLERANCE`] of the final way
-/// point; `None` if that takes more than `max_periods`.
-pub fn follow(
-    start: Pose2,
-    waypoints: &[[f64; 2]],
+/// A policy that follows a polyline of way points (the first is where the robot
+/// stands): at each control period, the command towards the first way point not yet
+/// reached within [`ARRIVAL_TOLERANCE`].
+#[derive(Debug, Clone)]
+pub struct WaypointFollower<'a> {
+    waypoints: &'a [[f64; 2]],
+    next: usize,
     max_linear: f64,
     max_angular: f64,
-    dt: f64,
-    max_periods: usize,
-) -> Option<Vec<Pose2>> {
-    let mut poses = Vec::new();
-    let mut pose = start;
-    for target in waypoints.iter().skip(1) {
-        while (target[0] - pose.x).hypot(target[1] - pose.y) > ARRIVAL_TOLERANCE {
-            if poses.len() >= max_periods {
-                return None;
-            }
-            pose = integrate(
-                &pose,
-                command_towards(&pose, *target, max_linear, max_angular, dt),
-                dt,
-            );
-            poses.push(pose);
+}
+
+impl<'a> WaypointFollower<'a> {
+    /// Follows `waypoints` within the speed limits.
+    pub fn new(waypoints: &'a [[f64; 2]], max_linear: f64, max_angular: f64) -> Self {
+        Self {
+            waypoints,
+            next: 1,
+            max_linear,
+            max_angular,
         }
     }
-    Some(poses)
+
+    /// The command for the period of `dt` seconds from `pose`; `None` once the last way
+    /// point is reached.
+    pub fn command(&mut self, pose: &Pose2, dt: f64) -> Option<Command> {
+        while let Some(target) = self.waypoints.get(self.next) {
+            if (target[0] - pose.x).hypot(target[1] - pose.y) > ARRIVAL_TOLERANCE {
+                return Some(command_towards(
+                    pose,
+                    *target,
+                    self.max_linear,
+                    self.max_angular,
+                    dt,
+                ));
+            }
+            self.next += 1;
+        }
+        None
+    }
 }
 
 #[cfg(test)]
@@ -99,7 +111,14 @@ mod tests {
     fn follows_an_l_shaped_path_within_limits() {
         let path = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.5]];
         let dt = 0.2;
-        let poses = follow(Pose2::default(), &path, 0.5, 1.0, dt, 1000).unwrap();
+        let mut follower = WaypointFollower::new(&path, 0.5, 1.0);
+        let mut poses = Vec::new();
+        let mut pose = Pose2::default();
+        while let Some(c) = follower.command(&pose, dt) {
+            pose = integrate(&pose, c, dt);
+            poses.push(pose);
+            assert!(poses.len() < 1000, "the follower does not arrive");
+        }
         let last = poses.last().unwrap();
         assert!((last.x - 2.0).hypot(last.y - 1.5) <= ARRIVAL_TOLERANCE);
         let mut prev = Pose2::default();

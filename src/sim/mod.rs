@@ -5,15 +5,15 @@
 //! 1. `tour` — the place taught at each step (`scenario.tour`);
 //! 2. [`plan_tour`] — a reachable free spot inside each place's rectangle, and an A*
 //!    path to it on the inflated raster;
-//! 3. `drive_tour` — a unicycle controller ([`drive::follow`]) along each path: the true
-//!    pose of every frame, the world's layout changing where the scenario says;
-//! 4. [`integrate_odometry`] — drifting wheel odometry;
-//! 5. `scan_frames` — lidar rays through rapier ([`lidar::exact_scan`] +
-//!    [`lidar::noisy_scan`]), in parallel over frames;
-//! 6. `teach` — at each teaching event the image-feature histogram
+//! 3. `drive_leg` — each path followed ([`WaypointFollower`], a unicycle controller) in
+//!    the stepping simulator [`Sim`], frame by frame, the world's layout changing where
+//!    the scenario says; at each frame [`Sim::step`] moves the robot's disc (refusing a
+//!    pose that touches a wall), draws the frame's odometry noise ([`noisy_motion`]) and
+//!    casts its lidar rays through rapier ([`lidar::exact_scan`] + [`lidar::noisy_scan`]);
+//! 4. [`Sim::teach`] — at each teaching event the image-feature histogram
 //!    ([`vision::prototype`] + [`vision::view`]) and the utterance heard (a carrier phrase
 //!    with the place's name through the speech channel, [`crate::speech::hear`]);
-//! 7. `test_utterances` — a place-recognition test utterance per place and name.
+//! 5. `test_utterances` — a place-recognition test utterance per place and name.
 
 pub mod drive;
 pub mod embedded;
@@ -26,11 +26,13 @@ pub mod scenario;
 pub mod scene;
 pub mod simulate;
 pub mod speech_sample;
+pub mod stepper;
 pub mod terrain;
+pub mod utterance;
 pub mod vision;
 pub mod world;
 
-pub use drive::{command_towards, follow, integrate, Command, ARRIVAL_TOLERANCE};
+pub use drive::{command_towards, integrate, Command, WaypointFollower, ARRIVAL_TOLERANCE};
 pub use geometry::{Obstacle, Rect};
 pub use lidar::{exact_scan, noisy_scan};
 pub use odometry::{integrate_odometry, noisy_motion};
@@ -38,9 +40,11 @@ pub use planner::{plan_path, reachable};
 pub use raster::{occupancy, FreeSpace, GOAL_INSET, RASTER_RESOLUTION};
 pub use scenario::{Phase, Rename, Scenario, Tour, BALANCED, DEFAULT_SCENARIO};
 pub use scene::Scene;
-pub use simulate::{plan_tour, simulate, utterance, Leg, Occasion, Progress};
+pub use simulate::{plan_tour, simulate, simulate_streamed, test_utterances, Leg, Progress};
 pub use speech_sample::{speech_samples, SpeechSample};
+pub use stepper::{Sim, Taught};
 pub use terrain::Terrain;
+pub use utterance::{utterance, Occasion};
 pub use vision::{multinomial, prototype, view};
 pub use world::{Place, World, DEFAULT_WALL_THICKNESS};
 

@@ -1,26 +1,21 @@
 //! The simulation pipeline: scenario in, session out.
 
-use super::drive::follow;
-use super::lidar::{exact_scan, noisy_scan};
-use super::odometry::integrate_odometry;
+use super::drive::WaypointFollower;
 use super::planner::plan_path;
 use super::scenario::{Scenario, Tour};
-use super::scene::Scene;
-use super::vision::{prototype, view};
+use super::stepper::Sim;
+use super::utterance::{utterance, Occasion};
 use super::SimError;
 use crate::math::Pose2;
 use crate::rng::{stream, Channel};
 use crate::session::{
-    GroundTruth, Observation, Session, SessionMeta, Sources, Teaching, TruthEvent, UtteranceTruth,
+    GroundTruth, Observation, Session, SessionMeta, Sources, TruthEvent, UtteranceTruth,
     FORMAT_VERSION,
 };
-use crate::speech::{hear, parse_romaji, Lattice, Phrase, TEST_PHRASE};
+use crate::speech::Lattice;
 use rand::seq::SliceRandom;
 use rand::RngExt;
 use rayon::prelude::*;
-
-/// Frames scanned between two progress reports.
-const SCAN_CHUNK: usize = 256;
 
 /// Progress of a long simulation, reported as `(stage, done, total)`.
 pub type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);
@@ -101,38 +96,60 @@ pub fn plan_tour(scenario: &Scenario) -> Result<Vec<Leg>, SimError> {
         .collect()
 }
 
-/// Simulates `scenario` into a session. `progress` is told of each stage's advance.
+/// Simulates `scenario` into a session: the planned tour driven in a [`Sim`], frame by
+/// frame, the last frame of each leg its teaching event. `progress` is told of each
+/// leg driven.
 pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, SimError> {
+    simulate_streamed(scenario, progress, true, &mut |_| Ok::<(), SimError>(()))
+}
+
+/// [`simulate`], handing each frame's observation (its teaching attached) to `sink` as
+/// soon as it is complete, in frame order: a learner in the loop takes the frames as the
+/// robot drives. The session returned holds every observation's ranges only if
+/// `keep_ranges`; without, its observations carry none (the frames' times, odometry and
+/// teaching stay, which is what scoring needs), so memory does not grow with the scans.
+pub fn simulate_streamed<E: From<SimError>>(
+    scenario: &Scenario,
+    progress: Progress<'_>,
+    keep_ranges: bool,
+    sink: &mut dyn FnMut(&Observation) -> Result<(), E>,
+) -> Result<Session, E> {
     let legs = plan_tour(scenario)?;
-    let mut scene = Scene::new(
-        &scenario.world.obstacles,
-        scenario.robot.radius,
-        scenario.world.start,
-    );
-    let drive = drive_tour(scenario, &legs, &mut scene, progress)?;
-    let odometry = integrate_odometry(&drive.poses, &scenario.odometry, scenario.seed);
-    let ranges = scan_frames(scenario, &mut scene, &drive, progress);
-    let dt = frame_period(scenario);
-    let mut observations: Vec<Observation> = odometry
-        .into_iter()
-        .zip(ranges)
-        .enumerate()
-        .map(|(frame, (odometry, ranges))| Observation {
-            frame,
-            time: frame as f64 * dt,
-            odometry,
-            ranges,
-            teaching: None,
-        })
-        .collect();
-    let (events, utterances) = teach(scenario, &legs, &drive, &mut observations)?;
+    let mut sim = Sim::new(scenario.clone())?;
+    let mut frames = Frames {
+        pending: sim.observe(),
+        kept: Vec::new(),
+        keep_ranges,
+    };
+    let mut poses = vec![sim.true_pose()];
+    let mut events: Vec<TruthEvent> = Vec::with_capacity(legs.len());
+    let mut utterances = Vec::with_capacity(legs.len());
+    for leg in &legs {
+        progress("driving", leg.step - 1, legs.len());
+        sim.enter_step(leg.step);
+        drive_leg(&mut sim, leg, &mut |o, pose| {
+            poses.push(pose);
+            frames.push(o, sink)
+        })?;
+        if events.last().is_some_and(|e| e.frame == sim.frame()) {
+            // Taught twice in a row at one spot: the second event gets its own frame.
+            frames.push(sim.stay()?, sink)?;
+            poses.push(sim.true_pose());
+        }
+        let taught = sim.teach(leg.step, leg.place)?;
+        frames.pending.teaching = Some(taught.teaching);
+        events.push(taught.event);
+        utterances.push(taught.utterance);
+    }
+    let observations = frames.finish(sink)?;
+    progress("driving", legs.len(), legs.len());
     let (queries, query_truth) = test_utterances(scenario)?;
     Ok(Session {
-        meta: session_meta(scenario, drive.poses.len()),
+        meta: session_meta(scenario, poses.len()),
         observations,
         queries,
         truth: GroundTruth {
-            poses: drive.poses,
+            poses,
             events,
             map: scenario.final_phase().terrain.occupancy.clone(),
             utterances,
@@ -145,180 +162,93 @@ pub fn simulate(scenario: &Scenario, progress: Progress<'_>) -> Result<Session, 
     })
 }
 
+/// The frames simulated so far: the latest is held until no teaching can be attached to
+/// it any more, then handed on and kept.
+struct Frames {
+    pending: Observation,
+    kept: Vec<Observation>,
+    keep_ranges: bool,
+}
+
+impl Frames {
+    /// Hands the pending frame to `sink` and keeps it; `next` is pending.
+    fn push<E>(
+        &mut self,
+        next: Observation,
+        sink: &mut dyn FnMut(&Observation) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let mut done = std::mem::replace(&mut self.pending, next);
+        sink(&done)?;
+        if !self.keep_ranges {
+            done.ranges = Vec::new();
+        }
+        self.kept.push(done);
+        Ok(())
+    }
+
+    /// Hands the last frame on; every frame, in order.
+    fn finish<E>(
+        mut self,
+        sink: &mut dyn FnMut(&Observation) -> Result<(), E>,
+    ) -> Result<Vec<Observation>, E> {
+        sink(&self.pending)?;
+        if !self.keep_ranges {
+            self.pending.ranges = Vec::new();
+        }
+        self.kept.push(self.pending);
+        Ok(self.kept)
+    }
+}
+
 /// Seconds between frames: one frame per lidar scan.
 fn frame_period(scenario: &Scenario) -> f64 {
     1.0 / scenario.lidar.rate_hz
 }
 
-/// The tour as driven: the true pose of every frame.
-struct Drive {
-    /// True pose per frame, the start first.
-    poses: Vec<Pose2>,
-    /// The frame of each teaching event (the last frame of its leg).
-    teaching_frames: Vec<usize>,
-    /// `(first frame, phase index)` of each layout the frames were driven in.
-    layouts: Vec<(usize, usize)>,
+/// Drives `leg` in `sim` within the robot's speed limits, following its way points from
+/// the true pose (the tour is ground truth's plan, not the robot's), each frame handed
+/// to `frame` with its true pose. A leg that takes far longer than its length and turns
+/// allow is an error, and so is a pose overlapping a wall.
+fn drive_leg<E: From<SimError>>(
+    sim: &mut Sim,
+    leg: &Leg,
+    frame: &mut dyn FnMut(Observation, Pose2) -> Result<(), E>,
+) -> Result<(), E> {
+    let scenario = sim.scenario();
+    let robot = scenario.robot;
+    let dt = sim.frame_period();
+    let length: f64 = leg
+        .waypoints
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum();
+    let turns = leg.waypoints.len() as f64 * std::f64::consts::PI / robot.max_angular;
+    let allowed = 10.0 * (length / robot.max_linear + turns) + 60.0;
+    let stuck = SimError::Stuck {
+        step: leg.step,
+        place: scenario.world.places[leg.place].id.clone(),
+        seconds: allowed,
+    };
+    let max_periods = (allowed / dt) as usize;
+    let mut follower = WaypointFollower::new(&leg.waypoints, robot.max_linear, robot.max_angular);
+    let mut periods = 0;
+    while let Some(command) = follower.command(&sim.true_pose(), dt) {
+        if periods >= max_periods {
+            return Err(stuck.into());
+        }
+        let observation = sim.step(command)?;
+        frame(observation, sim.true_pose())?;
+        periods += 1;
+    }
+    Ok(())
 }
 
-/// Stage 3: drives each leg within the robot's speed limits; the last frame of a leg is
-/// its teaching event. The world changes (if the scenario says so) as the drive to a
-/// step begins. A leg that takes far longer than its length and turns allow, or a pose
-/// overlapping a wall, is an error.
-fn drive_tour(
+/// The place-recognition test utterances of `scenario` and what each says: one per place
+/// with its final name, then one per name a place bore before a rename. They do not
+/// depend on the drive, so a learner in the loop has them from the start.
+pub fn test_utterances(
     scenario: &Scenario,
-    legs: &[Leg],
-    scene: &mut Scene,
-    progress: Progress<'_>,
-) -> Result<Drive, SimError> {
-    let dt = frame_period(scenario);
-    let robot = &scenario.robot;
-    let mut poses = vec![scenario.world.start];
-    let mut teaching_frames = Vec::with_capacity(legs.len());
-    let mut layouts: Vec<(usize, usize)> = Vec::new();
-    for leg in legs {
-        let phase = scenario.phase_index(leg.step);
-        if layouts.last().map(|l| l.1) != Some(phase) {
-            scene.set_layout(&scenario.phases[phase].layout);
-            let first_frame = if layouts.is_empty() { 0 } else { poses.len() };
-            layouts.push((first_frame, phase));
-        }
-        progress("driving", leg.step - 1, legs.len());
-        let length: f64 = leg
-            .waypoints
-            .windows(2)
-            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
-            .sum();
-        let turns = leg.waypoints.len() as f64 * std::f64::consts::PI / robot.max_angular;
-        let allowed = 10.0 * (length / robot.max_linear + turns) + 60.0;
-        let start = *poses.last().unwrap_or(&scenario.world.start);
-        let driven = follow(
-            start,
-            &leg.waypoints,
-            robot.max_linear,
-            robot.max_angular,
-            dt,
-            (allowed / dt) as usize,
-        )
-        .ok_or_else(|| SimError::Stuck {
-            step: leg.step,
-            place: scenario.world.places[leg.place].id.clone(),
-            seconds: allowed,
-        })?;
-        for pose in driven {
-            scene.set_robot_pose(&pose);
-            if scene.disc_collides([pose.x, pose.y]) {
-                return Err(SimError::Collision {
-                    frame: poses.len(),
-                    x: pose.x,
-                    y: pose.y,
-                });
-            }
-            poses.push(pose);
-        }
-        if teaching_frames.last() == Some(&(poses.len() - 1)) {
-            // Taught twice in a row at one spot: the second event gets its own frame.
-            poses.push(*poses.last().unwrap_or(&scenario.world.start));
-        }
-        teaching_frames.push(poses.len() - 1);
-    }
-    progress("driving", legs.len(), legs.len());
-    Ok(Drive {
-        poses,
-        teaching_frames,
-        layouts,
-    })
-}
-
-/// Stage 5: the lidar scan of every frame, in parallel, in the layout the frame was
-/// driven in; frame k always draws from its own stream.
-fn scan_frames(
-    scenario: &Scenario,
-    scene: &mut Scene,
-    drive: &Drive,
-    progress: Progress<'_>,
-) -> Vec<Vec<f32>> {
-    let (poses, lidar) = (&drive.poses, &scenario.lidar);
-    let mut ranges: Vec<Vec<f32>> = Vec::with_capacity(poses.len());
-    for (n, &(begin, phase)) in drive.layouts.iter().enumerate() {
-        let end = drive.layouts.get(n + 1).map_or(poses.len(), |l| l.0);
-        scene.set_layout(&scenario.phases[phase].layout);
-        for chunk_start in (begin..end).step_by(SCAN_CHUNK) {
-            progress("scanning", chunk_start, poses.len());
-            let chunk = &poses[chunk_start..end.min(chunk_start + SCAN_CHUNK)];
-            let scene = &*scene;
-            let scans: Vec<Vec<f32>> = chunk
-                .par_iter()
-                .enumerate()
-                .map(|(k, pose)| {
-                    let frame = (chunk_start + k) as u64;
-                    let mut rng = stream(scenario.seed, Channel::Lidar, frame);
-                    noisy_scan(&exact_scan(scene, pose, lidar), lidar, &mut rng)
-                })
-                .collect();
-            ranges.extend(scans);
-        }
-    }
-    progress("scanning", poses.len(), poses.len());
-    ranges
-}
-
-/// Stage 6: the teaching events — at each one's frame the image features (one
-/// prototype per scene category, in order of first appearance in the world) and the
-/// utterance heard go to the observations; the place, its name then, its category and
-/// the true pose go to the ground truth, with what was said.
-fn teach(
-    scenario: &Scenario,
-    legs: &[Leg],
-    drive: &Drive,
-    observations: &mut [Observation],
-) -> Result<(Vec<TruthEvent>, Vec<UtteranceTruth>), SimError> {
-    let mut categories: Vec<&str> = Vec::new();
-    for p in &scenario.world.places {
-        if !categories.contains(&p.category.as_str()) {
-            categories.push(&p.category);
-        }
-    }
-    let prototypes = (0..categories.len())
-        .map(|c| prototype(&scenario.vision, scenario.seed, c))
-        .collect::<Result<Vec<_>, _>>()?;
-    let mut events = Vec::with_capacity(legs.len());
-    let mut utterances = Vec::with_capacity(legs.len());
-    for (leg, &frame) in legs.iter().zip(&drive.teaching_frames) {
-        let place = &scenario.world.places[leg.place];
-        let category = categories
-            .iter()
-            .position(|c| *c == place.category)
-            .unwrap_or(0);
-        let image = view(
-            &scenario.vision,
-            &prototypes[category],
-            scenario.seed,
-            leg.step,
-        )?;
-        let name = scenario.name_at(leg.place, leg.step);
-        let (lattice, truth) =
-            utterance(scenario, leg.place, leg.step, Occasion::Teaching(leg.step))?;
-        utterances.push(truth);
-        observations[frame].teaching = Some(Teaching {
-            step: leg.step,
-            image,
-            lattice,
-        });
-        events.push(TruthEvent {
-            step: leg.step,
-            frame,
-            place: place.id.clone(),
-            name: name.to_string(),
-            category: place.category.clone(),
-            pose: drive.poses[frame],
-        });
-    }
-    Ok((events, utterances))
-}
-
-/// Stage 7: the place-recognition test utterances: one per place with its final name,
-/// then one per name a place bore before a rename.
-fn test_utterances(scenario: &Scenario) -> Result<(Vec<Lattice>, Vec<UtteranceTruth>), SimError> {
+) -> Result<(Vec<Lattice>, Vec<UtteranceTruth>), SimError> {
     Ok(test_names(scenario)
         .into_iter()
         .map(|(place, held, index)| {
@@ -350,9 +280,6 @@ fn session_meta(scenario: &Scenario, frames: usize) -> SessionMeta {
     }
 }
 
-/// Stream index of the first test utterance; teaching steps use indices below it.
-const QUERY_STREAM_BASE: u64 = 1 << 32;
-
 /// The names to test: per place, `(place, [first, last] step it bears the name, query
 /// number)`; the final names first (query number 0), then every earlier name (1, 2, …).
 fn test_names(scenario: &Scenario) -> Vec<(usize, [usize; 2], u64)> {
@@ -381,50 +308,4 @@ fn test_names(scenario: &Scenario) -> Vec<(usize, [usize; 2], u64)> {
     }
     finals.extend(earlier);
     finals
-}
-
-/// When something is said about a place.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Occasion {
-    /// At this teaching step (1-based): a carrier phrase from the scenario's set.
-    Teaching(usize),
-    /// A test utterance "{name} ni iqte"; the number tells a place's test utterances
-    /// (one per name it bore) apart, each with its own stream.
-    Test(u64),
-}
-
-/// What is said about place `place` with its name at `step`, and what is heard.
-pub fn utterance(
-    scenario: &Scenario,
-    place: usize,
-    step: usize,
-    occasion: Occasion,
-) -> Result<(Lattice, UtteranceTruth), SimError> {
-    let places = scenario.world.places.len() as u64;
-    let index = match occasion {
-        Occasion::Teaching(step) => step as u64,
-        Occasion::Test(query) => QUERY_STREAM_BASE + place as u64 + query * places,
-    };
-    let mut rng = stream(scenario.seed, Channel::Speech, index);
-    let (phrase, teaching) = match occasion {
-        Occasion::Teaching(step) => (
-            scenario.phrases[rng.random_range(0..scenario.phrases.len())].clone(),
-            Some(step),
-        ),
-        Occasion::Test(_) => (Phrase::parse(TEST_PHRASE)?, None),
-    };
-    let name = scenario.name_at(place, step);
-    let syllables =
-        parse_romaji(name).map_err(|e| SimError::Config(scenario.error("world", e.to_string())))?;
-    let spoken = phrase.say(&syllables);
-    let lattice = hear(&spoken.syllables, &scenario.speech.channel, &mut rng)?;
-    let truth = UtteranceTruth {
-        step: teaching,
-        place: scenario.world.places[place].id.clone(),
-        name: name.to_string(),
-        phrase: phrase.template.clone(),
-        held: None,
-        spoken,
-    };
-    Ok((lattice, truth))
 }

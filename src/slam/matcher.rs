@@ -17,7 +17,7 @@
 use super::map::OccupancyMap;
 use super::params::SlamParams;
 use super::scan::PreparedScan;
-use crate::math::log_sum_exp;
+use crate::math::{ln_sum_exp, log_sum_exp};
 use crate::math::{normalize_angle, Pose2};
 
 /// Entries of the tabulated beam log-likelihood.
@@ -217,9 +217,8 @@ pub fn fit_proposal(
             }
         }
     }
-    let log_eta = samples
-        .iter()
-        .fold(f64::NEG_INFINITY, |m, (_, l)| log_sum_exp(m, *l));
+    let logs: Vec<f64> = samples.iter().map(|(_, l)| *l).collect();
+    let log_eta = ln_sum_exp(&logs);
     let mut mean = [0.0; 3];
     for (o, l) in &samples {
         let w = (l - log_eta).exp();

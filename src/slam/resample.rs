@@ -1,12 +1,10 @@
 //! Weight normalisation, effective sample size and systematic resampling.
 
-use crate::math::log_sum_exp;
+use crate::math::ln_sum_exp;
 
 /// Normalised weights `exp(l_i − log Σ_j exp l_j)` of log-weights `l`.
 pub fn normalized_weights(log_weights: &[f64]) -> Vec<f64> {
-    let total = log_weights
-        .iter()
-        .fold(f64::NEG_INFINITY, |m, &l| log_sum_exp(m, l));
+    let total = ln_sum_exp(log_weights);
     log_weights.iter().map(|l| (l - total).exp()).collect()
 }
 

@@ -1,13 +1,73 @@
-//! Helpers shared by the integration tests.
+//! The harness the integration tests share: the binary, temporary work directories and
+//! small scenarios on the shipped office world. Each test file compiles this module on
+//! its own and uses part of it, so the rest is unused there.
+#![allow(dead_code)]
 
 use spcoslam::sim::Scenario;
+use std::path::{Path, PathBuf};
+use std::process::Command;
 
-/// A scenario on the shipped office world with `keys` (TOML, after `world = …`),
-/// written to a temporary file and loaded.
+/// The `spcoslam` binary of this build.
+pub fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_spcoslam"))
+}
+
+/// Runs `cmd`, asserts that it succeeded (showing its stderr if not); its stdout.
+pub fn ok(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Runs the binary with `args` (split at whitespace) in `cwd`: whether it succeeded, and
+/// its stderr.
+pub fn spcoslam(args: &str, cwd: &Path) -> (bool, String) {
+    let out = bin()
+        .args(args.split_whitespace())
+        .current_dir(cwd)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Runs the binary with `args` in `cwd` and asserts that it fails, without panicking,
+/// with an error containing `needle`: the error.
+pub fn refused(args: &str, cwd: &Path, needle: &str) -> String {
+    let (ok, err) = spcoslam(args, cwd);
+    assert!(
+        !ok && !err.contains("panicked") && err.contains(needle),
+        "{args}: {err}"
+    );
+    err
+}
+
+/// A temporary directory holding `files` (name, text).
+pub fn workdir(files: &[(&str, &str)]) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, text) in files {
+        std::fs::write(dir.path().join(name), text).unwrap();
+    }
+    dir
+}
+
+/// Writes `dir/name` as a scenario on the shipped office world with `keys` (TOML, after
+/// `world = …`); its path.
+pub fn office_scenario_file(dir: &Path, name: &str, keys: &str) -> PathBuf {
+    let world = std::fs::canonicalize("worlds/office.toml").unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, format!("world = \"{}\"\n{keys}", world.display())).unwrap();
+    path
+}
+
+/// A scenario on the shipped office world with `keys`, loaded.
 pub fn office_scenario(keys: &str) -> Scenario {
     let tmp = tempfile::tempdir().unwrap();
-    let world = std::fs::canonicalize("worlds/office.toml").unwrap();
-    let path = tmp.path().join("scenario.toml");
-    std::fs::write(&path, format!("world = \"{}\"\n{keys}", world.display())).unwrap();
-    Scenario::load(&path).unwrap()
+    Scenario::load(&office_scenario_file(tmp.path(), "scenario.toml", keys)).unwrap()
 }

@@ -1,0 +1,90 @@
+//! Learning in the loop: the scenario simulated frame by frame and every online method
+//! learning from each frame as it is produced, with no session written or held in full.
+
+use super::learn::{check_snapshots, learn_and_score, score};
+use super::run_dir::write_run;
+use super::{ExperimentError, Observer};
+use crate::engine::{EngineError, EngineParams, Learned, Method, OnlineRun, UpdateView};
+use crate::session::Session;
+use crate::sim::{simulate_streamed, test_utterances, Scenario, SimError};
+use std::path::Path;
+
+/// Why a frame could not be simulated or learned from.
+enum LoopError {
+    Sim(SimError),
+    Learn(Method, EngineError),
+}
+
+impl From<SimError> for LoopError {
+    fn from(e: SimError) -> Self {
+        LoopError::Sim(e)
+    }
+}
+
+/// Simulates `scenario` while every online one of `methods` learns from each frame as it
+/// is simulated ([`OnlineRun`]); the batch method (D), if asked for, learns from the
+/// session afterwards. The session returned holds the scans only if `keep_ranges` (or D
+/// needs them). Per online method what it learned, in `methods` order.
+pub fn simulate_and_learn(
+    scenario: &Scenario,
+    methods: &[Method],
+    params: &EngineParams,
+    keep_ranges: bool,
+    observer: &dyn Observer,
+) -> Result<(Session, Vec<(Method, Learned)>), ExperimentError> {
+    let sim_error = |source| ExperimentError::Sim {
+        scenario: scenario.source.path().to_path_buf(),
+        source,
+    };
+    let (queries, _) = test_utterances(scenario).map_err(sim_error)?;
+    let mut runs = Vec::new();
+    for &method in methods.iter().filter(|m| m.online()) {
+        let run = OnlineRun::new(&scenario.lidar, &queries, method, params)
+            .map_err(|source| ExperimentError::Learn { method, source })?;
+        runs.push((method, run));
+    }
+    let keep_ranges = keep_ranges || methods.iter().any(|m| !m.online());
+    let mut sink = |o: &crate::session::Observation| {
+        for (method, run) in runs.iter_mut() {
+            let watch = |view: &UpdateView<'_>| observer.update(*method, params, view);
+            run.observe(o, &watch)
+                .map_err(|e| LoopError::Learn(*method, e))?;
+        }
+        Ok(())
+    };
+    let session = simulate_streamed(scenario, &|_, _, _| {}, keep_ranges, &mut sink).map_err(
+        |e| match e {
+            LoopError::Sim(source) => sim_error(source),
+            LoopError::Learn(method, source) => ExperimentError::Learn { method, source },
+        },
+    )?;
+    let learned = runs.into_iter().map(|(m, run)| (m, run.finish())).collect();
+    Ok((session, learned))
+}
+
+/// [`simulate_and_learn`], then the run directory under `out` as
+/// [`super::learn_into`] writes it for a saved session; returns the session and the
+/// scorecard table.
+pub fn simulate_and_learn_into(
+    scenario: &Scenario,
+    methods: &[Method],
+    params: &EngineParams,
+    keep_ranges: bool,
+    out: &Path,
+    observer: &dyn Observer,
+) -> Result<(Session, String), ExperimentError> {
+    let (session, learned) = simulate_and_learn(scenario, methods, params, keep_ranges, observer)?;
+    check_snapshots(&session, params)?;
+    let mut learned: Vec<Option<(Method, Learned)>> = learned.into_iter().map(Some).collect();
+    let mut take = |method: Method| {
+        let slot = learned
+            .iter_mut()
+            .find(|l| l.as_ref().is_some_and(|(m, _)| *m == method));
+        match slot.and_then(Option::take) {
+            Some((_, l)) => Ok(score(&session, l, params)),
+            None => learn_and_score(&session, method, params, observer),
+        }
+    };
+    let table = write_run(&session, methods, params, out, observer, &mut take)?;
+    Ok((session, table))
+}
