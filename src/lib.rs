@@ -17,6 +17,7 @@ pub mod grid;
 pub mod io;
 pub mod lexicon;
 pub mod math;
+pub mod nav;
 pub mod render;
 pub mod report;
 pub mod rng;

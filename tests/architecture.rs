@@ -54,11 +54,12 @@ const ALLOWED: &[(&str, &[&str])] = &[
         ],
     ),
     ("render", &["engine", "grid", "io", "math", "report", "sim"]),
+    ("nav", &["grid", "io", "math", "sensors", "sim", "slam"]),
     (
         "experiment",
         &[
-            "concepts", "config", "engine", "eval", "io", "lexicon", "math", "render", "report",
-            "rng", "sensors", "session", "sim", "slam", "speech",
+            "concepts", "config", "engine", "eval", "io", "lexicon", "math", "nav", "render",
+            "report", "rng", "sensors", "session", "sim", "slam", "speech",
         ],
     ),
 ];

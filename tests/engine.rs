@@ -325,7 +325,10 @@ fn learning_in_the_loop_equals_learning_from_the_saved_session() {
     let (lean, _) = simulate_and_learn(&scenario, &online, &p, false, &Quiet).unwrap();
     assert!(lean.observations.iter().all(|o| o.ranges.is_empty()));
     let saved = simulate(&scenario, &|_, _, _| {}).unwrap();
-    assert_eq!(live, saved, "the session of the loop, scans kept, is the saved one");
+    assert_eq!(
+        live, saved,
+        "the session of the loop, scans kept, is the saved one"
+    );
     assert_eq!(lean.truth, saved.truth);
     assert_eq!(learned.len(), 2, "one per online method");
     let strip = |mut s: spcoslam::experiment::Scored| {

@@ -221,6 +221,64 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
         (ate - want).abs() < 1e-9,
         "ATE {ate} from the files, {want} in the scorecard"
     );
+    // Issue 25: after learning, one drive per name in use; a success is a stop inside
+    // the teaching positions, grown by 0.5 m, of a place bearing the name (the PRR rule,
+    // recomputed here from the session), and SR and SPL are the drives' mean success and
+    // S·ℓ/max(p, ℓ).
+    let session_truth = spcoslam::session::load_session(&out.join("session")).unwrap();
+    let drives = card["drives"].as_array().unwrap();
+    let truth = &session_truth.truth;
+    // A name no taught place bears has no rectangle to arrive in: it is not driven to.
+    let taught = |place: &str| truth.events.iter().any(|e| e.place == place);
+    let borne = |name: &str| {
+        truth
+            .queries
+            .iter()
+            .any(|u| u.name == name && taught(&u.place))
+    };
+    let driven: Vec<_> = truth.queries.iter().filter(|q| borne(&q.name)).collect();
+    assert!(!driven.is_empty());
+    assert_eq!(drives.len(), driven.len());
+    let (mut successes, mut spl, mut bumps) = (0, 0.0, 0);
+    for (d, q) in drives.iter().zip(&driven) {
+        assert_eq!(d["place"].as_str().unwrap(), q.place);
+        let (x, y) = (d["end"][0].as_f64().unwrap(), d["end"][1].as_f64().unwrap());
+        let same_name = truth.queries.iter().filter(|u| u.name == q.name);
+        let inside = same_name.into_iter().any(|u| {
+            let at: Vec<_> = truth.events.iter().filter(|e| e.place == u.place).collect();
+            let lo_x = at.iter().map(|e| e.pose.x).fold(f64::INFINITY, f64::min);
+            let hi_x = at
+                .iter()
+                .map(|e| e.pose.x)
+                .fold(f64::NEG_INFINITY, f64::max);
+            let lo_y = at.iter().map(|e| e.pose.y).fold(f64::INFINITY, f64::min);
+            let hi_y = at
+                .iter()
+                .map(|e| e.pose.y)
+                .fold(f64::NEG_INFINITY, f64::max);
+            !at.is_empty()
+                && x >= lo_x - 0.5
+                && x <= hi_x + 0.5
+                && y >= lo_y - 0.5
+                && y <= hi_y + 0.5
+        });
+        assert_eq!(d["success"].as_bool().unwrap(), inside, "{d}");
+        if inside {
+            successes += 1;
+            let (p, l) = (
+                d["length"].as_f64().unwrap(),
+                d["shortest"].as_f64().unwrap(),
+            );
+            spl += if l <= 0.0 { 1.0 } else { l / p.max(l) };
+        }
+        bumps += d["bumps"].as_u64().unwrap();
+    }
+    assert_eq!(card["navigation"]["bumps"].as_u64().unwrap(), bumps);
+    let nav = &card["navigation"];
+    let n = drives.len() as f64;
+    assert_eq!(nav["success_rate"].as_f64().unwrap(), successes as f64 / n);
+    assert!((nav["spl"].as_f64().unwrap() - spl / n).abs() < 1e-12);
+    assert!(table.contains("A: drove to"), "{table}");
     // The final particles' labels and weights recompute the scorecard's `mean` block.
     let session = spcoslam::session::load_session(&out.join("session")).unwrap();
     let particles: Vec<serde_json::Value> = std::fs::read_to_string(out.join("A/particles.jsonl"))

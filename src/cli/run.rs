@@ -197,7 +197,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
         // Each frame to every online method as the robot drives; the scans are kept
         // only if the session is written.
         let keep = args.keep_session;
-        simulate_and_learn_into(&scenario, &methods, &params, keep, staged.path(), &progress)?
+        let limits = spcoslam::nav::NavLimits::default();
+        let out = staged.path();
+        simulate_and_learn_into(&scenario, &methods, &params, keep, &limits, out, &progress)?
     };
     eprintln!(
         "simulated {} (seed {}): {} teaching steps, {} frames",

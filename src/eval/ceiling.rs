@@ -50,6 +50,8 @@ pub fn truth_scorecard(
     let scores = concept_scores(&labels, &tc, &ti);
     let prr = rates.current.unwrap_or(0.0);
     Ok(Scorecard {
+        navigation: None,
+        drives: Vec::new(),
         method: Method::Truth,
         best: scores,
         mean: scores,

@@ -15,6 +15,7 @@ use super::segmentation::{phoneme_accuracy, word_scores, WordScores};
 use super::shared_concepts::places_sharing_a_concept;
 use crate::concepts::ConceptParams;
 use crate::engine::{labels_at, Learned, Method};
+use crate::eval::navigation::{DriveScore, NavScores};
 use crate::lexicon::Scales;
 use crate::math::Pose2;
 use crate::rng::{stream, Channel};
@@ -212,6 +213,13 @@ pub struct Scorecard {
     /// ([`explain_answers`]).
     #[serde(default)]
     pub queries: Vec<QueryAnswer>,
+    /// Navigation from speech after learning ([`crate::eval::navigation`]): `None` when
+    /// no drive was made (a saved session's learning, the `truth` row).
+    #[serde(default)]
+    pub navigation: Option<NavScores>,
+    /// Each drive of it.
+    #[serde(default)]
+    pub drives: Vec<DriveScore>,
     /// Final segmentation scores (max-weight particle).
     pub words: WordScores,
     /// Mean PAR of the utterances recognised with LM_{t−1} (online methods).
@@ -361,6 +369,8 @@ fn score_final(
         (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
     };
     Scorecard {
+        navigation: None,
+        drives: Vec::new(),
         method: learned.method,
         best: concept_scores(&finals[learned.best], tc, ti),
         mean: ConceptScores::mean(

@@ -6,6 +6,7 @@ pub mod clustering;
 pub mod learning;
 pub mod map_quality;
 pub mod naming;
+pub mod navigation;
 pub mod place_recognition;
 pub mod queries;
 pub mod relations;

@@ -120,6 +120,13 @@ pub fn answered_correctly(
     q: usize,
     answer: &Option<[f64; 2]>,
 ) -> Option<bool> {
+    let rectangles = name_rectangles(session, step, q)?;
+    Some(rectangles.iter().any(|r| inside(answer, r)))
+}
+
+/// The rectangles ([`place_rectangle`]) of every place bearing test utterance `q`'s name
+/// at step `step`: where a correct answer lies; `None` if the query is not current then.
+pub fn name_rectangles(session: &Session, step: usize, q: usize) -> Option<Vec<[f64; 4]>> {
     let truths = &session.truth.queries;
     let truth = &truths[q];
     let bears = |u: &UtteranceTruth| (held(session, u)[0]..=held(session, u)[1]).contains(&step);
@@ -132,7 +139,7 @@ pub fn answered_correctly(
         .filter(|u| u.name == truth.name && bears(u))
         .filter_map(|u| place_rectangle(session, &u.place, step))
         .collect();
-    (!rectangles.is_empty()).then(|| rectangles.iter().any(|r| inside(answer, r)))
+    (!rectangles.is_empty()).then_some(rectangles)
 }
 
 /// Answers of one particle's model to every test utterance of `session`.

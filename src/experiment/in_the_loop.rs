@@ -2,9 +2,11 @@
 //! learning from each frame as it is produced, with no session written or held in full.
 
 use super::learn::{check_snapshots, learn_and_score, score};
+use super::navigate::navigate;
 use super::run_dir::write_run;
 use super::{ExperimentError, Observer};
 use crate::engine::{EngineError, EngineParams, Learned, Method, OnlineRun, UpdateView};
+use crate::nav::NavLimits;
 use crate::session::Session;
 use crate::sim::{simulate_streamed, test_utterances, Scenario, SimError};
 use std::path::Path;
@@ -62,14 +64,16 @@ pub fn simulate_and_learn(
     Ok((session, learned))
 }
 
-/// [`simulate_and_learn`], then the run directory under `out` as
-/// [`super::learn_into`] writes it for a saved session; returns the session and the
-/// scorecard table.
+/// [`simulate_and_learn`], then each method's drives to the places its test utterances
+/// name ([`navigate`], within `limits`), then the run directory under `out` as
+/// [`super::learn_into`] writes it for a saved session, the drives in each scorecard;
+/// returns the session and the scorecard table.
 pub fn simulate_and_learn_into(
     scenario: &Scenario,
     methods: &[Method],
     params: &EngineParams,
     keep_ranges: bool,
+    limits: &NavLimits,
     out: &Path,
     observer: &dyn Observer,
 ) -> Result<(Session, String), ExperimentError> {
@@ -80,10 +84,20 @@ pub fn simulate_and_learn_into(
         let slot = learned
             .iter_mut()
             .find(|l| l.as_ref().is_some_and(|(m, _)| *m == method));
-        match slot.and_then(Option::take) {
-            Some((_, l)) => Ok(score(&session, l, params)),
-            None => learn_and_score(&session, method, params, observer),
-        }
+        let mut scored = match slot.and_then(Option::take) {
+            Some((_, l)) => score(&session, l, params),
+            None => learn_and_score(&session, method, params, observer)?,
+        };
+        let learned = &scored.learned;
+        let started = std::time::Instant::now();
+        let (drives, scores) = navigate(scenario, &session, method, learned, params, limits)?;
+        let seconds = started.elapsed().as_secs_f64();
+        observer.note(&format!(
+            "{method}: {} drives in {seconds:.1} s",
+            drives.len()
+        ));
+        (scored.card.drives, scored.card.navigation) = (drives, scores);
+        Ok(scored)
     };
     let table = write_run(&session, methods, params, out, observer, &mut take)?;
     Ok((session, table))

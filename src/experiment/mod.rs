@@ -12,6 +12,7 @@ pub mod learn;
 #[cfg(feature = "rerun")]
 pub mod live;
 pub mod model_scores;
+pub mod navigate;
 pub mod observer;
 pub mod run_dir;
 pub mod segment_session;
@@ -23,6 +24,7 @@ pub use error::ExperimentError;
 pub use in_the_loop::{simulate_and_learn, simulate_and_learn_into};
 pub use learn::{check_snapshots, learn_and_score, score, truth_card, Scored};
 pub use model_scores::{score_model, ModelScores};
+pub use navigate::navigate;
 pub use observer::{Observer, Quiet};
 pub use run_dir::{learn_into, write_run, write_slam_params};
 pub use segment_session::{

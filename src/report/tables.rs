@@ -61,6 +61,23 @@ pub fn scorecard_table(cards: &[Scorecard]) -> String {
         );
     }
     out.push_str(SCORECARD_COLUMNS);
+    for c in cards {
+        if let Some(n) = &c.navigation {
+            let successes = n
+                .spl_of_successes
+                .map_or("-".to_string(), |s| format!("{s:.2}"));
+            let _ = writeln!(
+                out,
+                "{}: drove to {} places: SR {:.2}, SPL {:.2} ({successes} over the arrivals), {} bumps, {:.0} s per drive",
+                c.method.name(),
+                n.drives,
+                n.success_rate,
+                n.spl,
+                n.bumps,
+                n.seconds
+            );
+        }
+    }
     for c in cards.iter().filter(|c| !c.shared_concepts.is_empty()) {
         let pairs: Vec<String> = c
             .shared_concepts

@@ -52,13 +52,14 @@ pub fn integrate(pose: &Pose2, c: Command, dt: f64) -> Pose2 {
 
 /// A policy that follows a polyline of way points (the first is where the robot
 /// stands): at each control period, the command towards the first way point not yet
-/// reached within [`ARRIVAL_TOLERANCE`].
+/// reached within [`ARRIVAL_TOLERANCE`] (or the tolerance given).
 #[derive(Debug, Clone)]
 pub struct WaypointFollower<'a> {
     waypoints: &'a [[f64; 2]],
     next: usize,
     max_linear: f64,
     max_angular: f64,
+    tolerance: f64,
 }
 
 impl<'a> WaypointFollower<'a> {
@@ -69,14 +70,22 @@ impl<'a> WaypointFollower<'a> {
             next: 1,
             max_linear,
             max_angular,
+            tolerance: ARRIVAL_TOLERANCE,
         }
+    }
+
+    /// The same, a way point counting as reached within `tolerance` (m): for a robot
+    /// steering by its own estimate of its pose, which wavers by more than a centimetre.
+    pub fn with_tolerance(mut self, tolerance: f64) -> Self {
+        self.tolerance = tolerance;
+        self
     }
 
     /// The command for the period of `dt` seconds from `pose`; `None` once the last way
     /// point is reached.
     pub fn command(&mut self, pose: &Pose2, dt: f64) -> Option<Command> {
         while let Some(target) = self.waypoints.get(self.next) {
-            if (target[0] - pose.x).hypot(target[1] - pose.y) > ARRIVAL_TOLERANCE {
+            if (target[0] - pose.x).hypot(target[1] - pose.y) > self.tolerance {
                 return Some(command_towards(
                     pose,
                     *target,

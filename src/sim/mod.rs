@@ -36,7 +36,7 @@ pub use drive::{command_towards, integrate, Command, WaypointFollower, ARRIVAL_T
 pub use geometry::{Obstacle, Rect};
 pub use lidar::{exact_scan, noisy_scan};
 pub use odometry::{integrate_odometry, noisy_motion};
-pub use planner::{plan_path, reachable};
+pub use planner::{geodesic_distance, plan_path, reachable};
 pub use raster::{occupancy, FreeSpace, GOAL_INSET, RASTER_RESOLUTION};
 pub use scenario::{Phase, Rename, Scenario, Tour, BALANCED, DEFAULT_SCENARIO};
 pub use scene::Scene;

@@ -69,18 +69,12 @@ pub fn plan_path(free: &FreeSpace, start: [f64; 2], goal: [f64; 2]) -> Option<Ve
             continue;
         }
         let (i, j) = (cell % g.width, cell / g.width);
-        for (di, dj) in NEIGHBOURS {
-            let (ni, nj) = (i as isize + di, j as isize + dj);
-            if ni < 0 || nj < 0 || ni as usize >= g.width || nj as usize >= g.height {
-                continue;
-            }
-            let (ni, nj) = (ni as usize, nj as usize);
+        for (ni, nj, step) in neighbours(&g, i, j) {
             // The start cell may be tight (the robot is already there); others must be free.
             if !free.is_free(ni, nj) {
                 continue;
             }
             let next = g.index(ni, nj);
-            let step = (di as f64).hypot(dj as f64) * g.resolution;
             let tight = (free.min_clearance + COMFORT_MARGIN - free.clearance.cells[next]).max(0.0);
             let c = cost[cell] + step * (1.0 + 4.0 * tight / COMFORT_MARGIN);
             if c < cost[next] {
@@ -110,6 +104,20 @@ pub fn plan_path(free: &FreeSpace, start: [f64; 2], goal: [f64; 2]) -> Option<Ve
     Some(shortcut(free, &points))
 }
 
+/// The 8-connected neighbours of cell `(i, j)` inside `g`, each with the distance to it
+/// (m).
+fn neighbours(
+    g: &crate::grid::GridGeometry,
+    i: usize,
+    j: usize,
+) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
+    NEIGHBOURS.into_iter().filter_map(move |(di, dj)| {
+        let (ni, nj) = (i.checked_add_signed(di)?, j.checked_add_signed(dj)?);
+        let step = (di as f64).hypot(dj as f64) * g.resolution;
+        (ni < g.width && nj < g.height).then_some((ni, nj, step))
+    })
+}
+
 const NEIGHBOURS: [(isize, isize); 8] = [
     (1, 0),
     (-1, 0),
@@ -136,6 +144,52 @@ fn shortcut(free: &FreeSpace, points: &[[f64; 2]]) -> Vec<[f64; 2]> {
     out
 }
 
+/// The length of the shortest 8-connected path through free cells from the cell of
+/// `start` to any free cell whose centre `target` accepts (Dijkstra; cell centre to cell
+/// centre, so within a cell's diagonal of the continuous geodesic); `None` if none is
+/// reachable. The start cell may be tight, as in [`plan_path`].
+pub fn geodesic_distance(
+    free: &FreeSpace,
+    start: [f64; 2],
+    target: &dyn Fn([f64; 2]) -> bool,
+) -> Option<f64> {
+    let g = free.clearance.geometry;
+    let (si, sj) = g.cell_of(start)?;
+    let mut cost = vec![f64::INFINITY; g.len()];
+    let s = g.index(si, sj);
+    cost[s] = 0.0;
+    let mut heap = BinaryHeap::from([Open {
+        f: 0.0,
+        g: 0.0,
+        cell: s,
+    }]);
+    while let Some(Open {
+        g: reached, cell, ..
+    }) = heap.pop()
+    {
+        if reached > cost[cell] {
+            continue;
+        }
+        let (i, j) = (cell % g.width, cell / g.width);
+        if target(g.center_of(i, j)) && (cell == s || free.is_free(i, j)) {
+            return Some(reached);
+        }
+        for (ni, nj, step) in neighbours(&g, i, j) {
+            let next = g.index(ni, nj);
+            let c = reached + step;
+            if free.is_free(ni, nj) && c < cost[next] {
+                cost[next] = c;
+                heap.push(Open {
+                    f: c,
+                    g: c,
+                    cell: next,
+                });
+            }
+        }
+    }
+    None
+}
+
 /// Cells reachable from the cell of `start` through free cells (flood fill).
 pub fn reachable(free: &FreeSpace, start: [f64; 2]) -> Vec<bool> {
     let g = free.clearance.geometry;
@@ -146,12 +200,7 @@ pub fn reachable(free: &FreeSpace, start: [f64; 2]) -> Vec<bool> {
     let mut queue = VecDeque::from([(si, sj)]);
     seen[g.index(si, sj)] = true;
     while let Some((i, j)) = queue.pop_front() {
-        for (di, dj) in NEIGHBOURS {
-            let (ni, nj) = (i as isize + di, j as isize + dj);
-            if ni < 0 || nj < 0 || ni as usize >= g.width || nj as usize >= g.height {
-                continue;
-            }
-            let (ni, nj) = (ni as usize, nj as usize);
+        for (ni, nj, _) in neighbours(&g, i, j) {
             let k = g.index(ni, nj);
             if !seen[k] && free.is_free(ni, nj) {
                 seen[k] = true;

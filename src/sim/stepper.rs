@@ -74,6 +74,23 @@ impl Sim {
         })
     }
 
+    /// Puts the robot at true pose `pose` with odometry reading `odometry` at frame
+    /// `frame`, in the layout of the session's last step: where a drive after the
+    /// session starts. Later frames draw from their own streams as any frame does.
+    pub fn resume(&mut self, frame: usize, pose: Pose2, odometry: Pose2) -> Result<(), SimError> {
+        self.enter_step(self.scenario.steps);
+        if self.scene.disc_collides([pose.x, pose.y]) {
+            return Err(SimError::Collision {
+                frame,
+                x: pose.x,
+                y: pose.y,
+            });
+        }
+        self.scene.set_robot_pose(&pose);
+        (self.frame, self.pose, self.odometry) = (frame, pose, odometry);
+        Ok(())
+    }
+
     /// The scenario simulated.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario

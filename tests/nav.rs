@@ -1,0 +1,167 @@
+//! Issue 25: driving to a goal on the robot's own map, in the simulated world.
+
+use spcoslam::math::Pose2;
+use spcoslam::nav::{drive_to, free_space, Localizer, NavLimits, Outcome};
+use spcoslam::sim::{simulate, Scenario, Sim};
+use spcoslam::slam::{integrate_scan, BeamTable, OccupancyMap, PreparedScan, SlamParams};
+
+mod common;
+
+/// Two rooms, 10 × 6 m inside walls, joined by a door: the wall at x = 5 stands from
+/// y = 0 to 4.
+const WORLD: &str = r#"name = "two-rooms"
+[bounds]
+min = [-0.5, -0.5]
+max = [10.5, 6.5]
+[start]
+position = [2.0, 3.0]
+[[walls]]
+from = [0.0, 0.0]
+to = [10.0, 0.0]
+[[walls]]
+from = [10.0, 0.0]
+to = [10.0, 6.0]
+[[walls]]
+from = [10.0, 6.0]
+to = [0.0, 6.0]
+[[walls]]
+from = [0.0, 6.0]
+to = [0.0, 0.0]
+[[walls]]
+from = [5.0, 0.0]
+to = [5.0, 4.0]
+[[places]]
+id = "west"
+name = "koko"
+category = "room"
+center = [2.0, 3.0]
+size = [1.0, 1.0]
+[[places]]
+id = "east"
+name = "soko"
+category = "room"
+center = [8.0, 2.0]
+size = [1.0, 1.0]
+"#;
+
+/// The scenario on the two rooms, its session, and the map a perfect mapper would have
+/// made of it: every scan integrated at its true pose.
+fn mapped() -> (
+    tempfile::TempDir,
+    Scenario,
+    spcoslam::session::Session,
+    OccupancyMap,
+) {
+    let dir = common::workdir(&[
+        ("world.toml", WORLD),
+        (
+            "scenario.toml",
+            "world = \"world.toml\"\nseed = 3\nsteps = 4\ntour = [\"east\", \"west\"]\n",
+        ),
+    ]);
+    let scenario = Scenario::load(&dir.path().join("scenario.toml")).unwrap();
+    let session = simulate(&scenario, &|_, _, _| {}).unwrap();
+    let params = SlamParams::default();
+    let mut map = OccupancyMap::new(params.resolution, params.occupied_threshold);
+    let table = BeamTable::new(scenario.lidar.geometry(), scenario.lidar.beams);
+    for (o, pose) in session.observations.iter().zip(&session.truth.poses) {
+        let scan = PreparedScan::new(&o.ranges, &table, &Pose2::default(), params.usable_range, 1);
+        integrate_scan(&mut map, pose, &scan);
+    }
+    (dir, scenario, session, map)
+}
+
+/// A simulator with the robot where the session left it.
+fn resumed(scenario: &Scenario, session: &spcoslam::session::Session) -> Sim {
+    let mut sim = Sim::new(scenario.clone()).unwrap();
+    let last = session.observations.len() - 1;
+    let (pose, odometry) = (
+        session.truth.poses[last],
+        session.observations[last].odometry,
+    );
+    sim.resume(last, pose, odometry).unwrap();
+    sim
+}
+
+#[test]
+fn a_drive_through_the_door_arrives_in_the_other_room() {
+    let (_dir, scenario, session, map) = mapped();
+    let params = SlamParams::default();
+    let mut sim = resumed(&scenario, &session);
+    let start = sim.true_pose();
+    assert!(start.x < 5.0, "the tour ends in the west room: {start:?}");
+    let odometry = session.observations.last().unwrap().odometry;
+    let mut localizer = Localizer::new(&map, params, &scenario.lidar, start, odometry);
+    let clearance = scenario.robot.radius + scenario.robot.margin;
+    let free = free_space(&map, params.occupied_threshold, clearance);
+    let drive = drive_to(
+        &mut sim,
+        &mut localizer,
+        &free,
+        Some([8.0, 2.0]),
+        &NavLimits::default(),
+    );
+    assert_eq!(drive.outcome, Outcome::Stopped, "{drive:?}");
+    assert_eq!(drive.bumps, 0);
+    let end = sim.true_pose();
+    assert!((end.x - 8.0).hypot(end.y - 2.0) < 0.3, "stopped at {end:?}");
+    // Through the door: the path rises above the wall's end at y = 4.
+    assert!(drive
+        .poses
+        .iter()
+        .any(|p| (p.x - 5.0).abs() < 0.3 && p.y > 4.0));
+    let straight = (8.0 - start.x).hypot(2.0 - start.y);
+    assert!(
+        drive.length() > straight + 1.0,
+        "{} m driven",
+        drive.length()
+    );
+    assert!(
+        drive.length() < 2.0 * straight + 4.0,
+        "{} m driven",
+        drive.length()
+    );
+    // The estimate stayed with the truth.
+    assert!((localizer.pose().x - end.x).hypot(localizer.pose().y - end.y) < 0.1);
+}
+
+#[test]
+fn a_goal_the_map_does_not_let_the_robot_reach_is_an_outcome_not_a_hang() {
+    let (_dir, scenario, session, map) = mapped();
+    let params = SlamParams::default();
+    let odometry = session.observations.last().unwrap().odometry;
+    let clearance = scenario.robot.radius + scenario.robot.margin;
+    let free = free_space(&map, params.occupied_threshold, clearance);
+    let mut sim = resumed(&scenario, &session);
+    let start = sim.true_pose();
+    let mut localizer = Localizer::new(&map, params, &scenario.lidar, start, odometry);
+    let limits = NavLimits::default();
+    // Outside anything the map has seen.
+    let far = drive_to(&mut sim, &mut localizer, &free, Some([40.0, 40.0]), &limits);
+    assert_eq!((far.outcome, far.poses.len()), (Outcome::Unreachable, 1));
+    let none = drive_to(&mut sim, &mut localizer, &free, None, &limits);
+    assert_eq!(none.outcome, Outcome::NoGoal);
+    // A map on which the door is shut: the other room is there but cannot be reached.
+    let mut shut = free.clone();
+    let g = shut.clearance.geometry;
+    for j in 0..g.height {
+        for i in 0..g.width {
+            let [x, y] = g.center_of(i, j);
+            if (x - 5.0).abs() < 0.3 && y >= 3.9 {
+                shut.clearance.cells[g.index(i, j)] = 0.0;
+            }
+        }
+    }
+    let started = std::time::Instant::now();
+    let blocked = drive_to(&mut sim, &mut localizer, &shut, Some([8.0, 2.0]), &limits);
+    assert_eq!(blocked.outcome, Outcome::Unreachable);
+    assert!(started.elapsed().as_secs_f64() < 10.0);
+    // A limit of one second is a time-out, not a hang.
+    let short = NavLimits {
+        seconds: 1.0,
+        ..limits
+    };
+    let timed = drive_to(&mut sim, &mut localizer, &free, Some([8.0, 2.0]), &short);
+    assert_eq!(timed.outcome, Outcome::TimedOut);
+    assert!(timed.seconds <= 1.0 + 1e-9);
+}
