@@ -14,6 +14,9 @@ pub struct DriveScore {
     pub goal: Option<[f64; 2]>,
     /// Where it truly stopped.
     pub end: [f64; 2],
+    /// The true path driven, every fifth frame and the last.
+    #[serde(default)]
+    pub path: Vec<[f64; 2]>,
     /// Whether the robot's true pose at the end lies inside the place's rectangle (its
     /// teaching positions grown by the PRR margin).
     pub success: bool,
@@ -89,6 +92,7 @@ mod tests {
             outcome: "stopped".into(),
             goal: None,
             end: [0.0, 0.0],
+            path: Vec::new(),
             success,
             length,
             shortest,

@@ -1,7 +1,7 @@
 //! Learning in the loop: the scenario simulated frame by frame and every online method
 //! learning from each frame as it is produced, with no session written or held in full.
 
-use super::learn::{check_snapshots, learn_and_score, score};
+use super::learn::{check_snapshots, learn_and_score, score, Scored};
 use super::navigate::navigate;
 use super::run_dir::write_run;
 use super::{ExperimentError, Observer};
@@ -81,24 +81,40 @@ pub fn simulate_and_learn_into(
     check_snapshots(&session, params)?;
     let mut learned: Vec<Option<(Method, Learned)>> = learned.into_iter().map(Some).collect();
     let mut take = |method: Method| {
-        let slot = learned
-            .iter_mut()
-            .find(|l| l.as_ref().is_some_and(|(m, _)| *m == method));
-        let mut scored = match slot.and_then(Option::take) {
-            Some((_, l)) => score(&session, l, params),
-            None => learn_and_score(&session, method, params, observer)?,
-        };
-        let learned = &scored.learned;
-        let started = std::time::Instant::now();
-        let (drives, scores) = navigate(scenario, &session, method, learned, params, limits)?;
-        let seconds = started.elapsed().as_secs_f64();
-        observer.note(&format!(
-            "{method}: {} drives in {seconds:.1} s",
-            drives.len()
-        ));
-        (scored.card.drives, scored.card.navigation) = (drives, scores);
-        Ok(scored)
+        let learned = &mut learned;
+        scored_with_drives(
+            scenario, &session, learned, method, params, limits, observer,
+        )
     };
     let table = write_run(&session, methods, params, out, observer, &mut take)?;
     Ok((session, table))
+}
+
+/// What `method` learned in the loop (taken from `learned`; a method not there, the
+/// batch one, learns from `session` now), scored, with its drives after learning.
+pub(super) fn scored_with_drives(
+    scenario: &Scenario,
+    session: &Session,
+    learned: &mut [Option<(Method, Learned)>],
+    method: Method,
+    params: &EngineParams,
+    limits: &NavLimits,
+    observer: &dyn Observer,
+) -> Result<Scored, ExperimentError> {
+    let slot = learned
+        .iter_mut()
+        .find(|l| l.as_ref().is_some_and(|(m, _)| *m == method));
+    let mut scored = match slot.and_then(Option::take) {
+        Some((_, l)) => score(session, l, params),
+        None => learn_and_score(session, method, params, observer)?,
+    };
+    let started = std::time::Instant::now();
+    let (drives, scores) = navigate(scenario, session, method, &scored.learned, params, limits)?;
+    let seconds = started.elapsed().as_secs_f64();
+    observer.note(&format!(
+        "{method}: {} drives in {seconds:.1} s",
+        drives.len()
+    ));
+    (scored.card.drives, scored.card.navigation) = (drives, scores);
+    Ok(scored)
 }

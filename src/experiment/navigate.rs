@@ -87,6 +87,7 @@ pub fn navigate(
                 .unwrap_or_default(),
             goal: drive.goal,
             end: [end.x, end.y],
+            path: drawn(&drive.poses),
             success: inside([end.x, end.y]),
             length: drive.length(),
             shortest: geodesic_distance(truth_free, [start.x, start.y], &inside),
@@ -103,4 +104,13 @@ fn sim_error(scenario: &Scenario, source: crate::sim::SimError) -> ExperimentErr
         scenario: scenario.source.path().to_path_buf(),
         source,
     }
+}
+
+/// Every fifth pose of `poses` and the last, as points: a drive's path to draw.
+fn drawn(poses: &[crate::math::Pose2]) -> Vec<[f64; 2]> {
+    let mut points: Vec<[f64; 2]> = poses.iter().step_by(5).map(|p| [p.x, p.y]).collect();
+    if poses.len() % 5 != 1 {
+        points.extend(poses.last().map(|p| [p.x, p.y]));
+    }
+    points
 }

@@ -111,7 +111,12 @@ fn write_method(
     let model = ModelFile::new(best, method, &concepts);
     write_model(&dir.join("model.json"), &model)?;
     let frames = session.truth.poses.len();
-    let picture = draw_map(session, &learned.map, &model, params, frames);
+    let drives: Vec<(Vec<[f64; 2]>, bool)> = card
+        .drives
+        .iter()
+        .map(|d| (d.path.clone(), d.success))
+        .collect();
+    let picture = draw_map(session, &learned.map, &model, params, frames, &drives);
     picture.save_png(&dir.join("map.png"))?;
     write_path_and_map(session, learned, params, dir)?;
     write_atomic(
@@ -125,7 +130,7 @@ fn write_method(
     for s in &learned.snapshots {
         let model = ModelFile::new(&s.learner, method, &concepts);
         let frame = session.truth.events.get(s.step - 1).map_or(0, |e| e.frame);
-        let picture = draw_map(session, &s.map, &model, params, frame + 1);
+        let picture = draw_map(session, &s.map, &model, params, frame + 1, &[]);
         let name = format!("map-step{:03}.png", s.step);
         picture.save_png(&dir.join(&name))?;
         snapshots.push((s.step, png(&picture, &name)?));
@@ -160,13 +165,14 @@ fn particles_jsonl(learned: &Learned) -> String {
 }
 
 /// The learned `map` with the position distributions of `model`, the true tour of the
-/// first `frames` frames faint underneath.
+/// first `frames` frames faint underneath and the `drives` after learning over it.
 fn draw_map(
     session: &Session,
     map: &OccupancyMap,
     model: &ModelFile,
     params: &EngineParams,
     frames: usize,
+    drives: &[(Vec<[f64; 2]>, bool)],
 ) -> Canvas {
     let grid = map_server_grid(map, params.slam.occupied_threshold);
     let tour: Vec<[f64; 2]> = session.truth.poses[..frames.min(session.truth.poses.len())]
@@ -174,7 +180,7 @@ fn draw_map(
         .step_by(5)
         .map(|p| [p.x, p.y])
         .collect();
-    render_concepts(&grid, &model.estimates, &tour, MAP_SCALE)
+    render_concepts(&grid, &model.estimates, &tour, drives, MAP_SCALE)
 }
 
 /// `picture` as PNG bytes; `name` says which in an error.

@@ -2,14 +2,16 @@
 //! them, each trial's scorecards kept in `trials/trial-NNN.json`; and merging the trials
 //! of several sweep directories into one table with its curves.
 
-use super::learn::{learn_and_score, truth_card};
+use super::in_the_loop::{scored_with_drives, simulate_and_learn};
+use super::learn::truth_card;
 use super::run_dir::write_slam_params;
 use super::{ExperimentError, Observer, Quiet};
-use crate::engine::{EngineParams, Method};
+use crate::engine::{EngineParams, Learned, Method};
 use crate::io::{is_non_empty_dir, read_text, write_atomic, FileError};
+use crate::nav::NavLimits;
 use crate::render::render_curves;
 use crate::report::{sweep_curves, sweep_curves_csv, sweep_table, SweepSetup, TrialResult};
-use crate::sim::{simulate, Scenario};
+use crate::sim::Scenario;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -30,6 +32,8 @@ pub struct SweepPlan {
     pub parallel: usize,
     /// Run kept trials again instead of keeping them.
     pub force: bool,
+    /// The limits of each drive after learning.
+    pub limits: NavLimits,
 }
 
 impl SweepPlan {
@@ -175,22 +179,34 @@ fn run_trial(
 ) -> Result<TrialResult, ExperimentError> {
     let seed = plan.scenario.seed.wrapping_add(j as u64);
     let scenario = plan.scenario.clone().with_seed(seed);
-    let session = simulate(&scenario, &|_, _, _| {}).map_err(|source| ExperimentError::Sim {
-        scenario: scenario.source.path().to_path_buf(),
-        source,
-    })?;
     let params = EngineParams {
         seed,
         snapshots: Vec::new(),
         ..plan.params.clone()
     };
+    // Learned in the loop, as `run` learns, then driven: the same scorecards as learning
+    // from the saved session, with the drives.
+    let (session, learned) = simulate_and_learn(&scenario, &plan.methods, &params, false, &Quiet)?;
+    let mut learned: Vec<Option<(Method, Learned)>> = learned.into_iter().map(Some).collect();
     let mut methods = Vec::new();
     for &m in &plan.methods {
-        let scored = learn_and_score(&session, m, &params, &Quiet)?;
+        let scored = scored_with_drives(
+            &scenario,
+            &session,
+            &mut learned,
+            m,
+            &params,
+            &plan.limits,
+            &Quiet,
+        )?;
         let card = scored.card;
         observer.note(&format!(
-            "trial {j} (seed {seed}) {m}: NMI(C) {:.3} NMI(i) {:.3} PRR {:.2} in {:.1} s",
-            card.best.nmi_c, card.best.nmi_i, card.prr, card.seconds
+            "trial {j} (seed {seed}) {m}: NMI(C) {:.3} NMI(i) {:.3} PRR {:.2} SR {:.2} in {:.1} s",
+            card.best.nmi_c,
+            card.best.nmi_i,
+            card.prr,
+            card.navigation.map_or(f64::NAN, |n| n.success_rate),
+            card.seconds
         ));
         methods.push((card, scored.steps));
     }

@@ -15,6 +15,8 @@ const UNKNOWN_COLOUR: Rgb = [205, 205, 205];
 const FREE_COLOUR: Rgb = [255, 255, 255];
 const OCCUPIED_COLOUR: Rgb = [30, 30, 30];
 const TOUR: Rgb = [120, 160, 230];
+const ARRIVED: Rgb = [40, 160, 60];
+const MISSED: Rgb = [210, 40, 40];
 const TEXT: Rgb = [0, 0, 0];
 const LABEL_BOX: Rgb = [255, 255, 255];
 
@@ -38,11 +40,13 @@ pub fn ellipse(mean: [f64; 2], cov: [[f64; 2]; 2], points: usize) -> Vec<[f64; 2
 }
 
 /// Draws `map` (map_server values) at `scale` pixels per metre, the `tour` (true
-/// positions) faint, and the position distributions of `estimates`.
+/// positions) faint, the `drives` after learning (true paths; green if the drive
+/// arrived, red if not) and the position distributions of `estimates`.
 pub fn render_concepts(
     map: &Grid<u8>,
     estimates: &Estimates,
     tour: &[[f64; 2]],
+    drives: &[(Vec<[f64; 2]>, bool)],
     scale: f64,
 ) -> Canvas {
     let g = map.geometry;
@@ -72,6 +76,15 @@ pub fn render_concepts(
     }
     for w in tour.windows(2) {
         c.line(view.px(w[0]), view.px(w[1]), TOUR, 1.0);
+    }
+    for (path, arrived) in drives {
+        let colour = if *arrived { ARRIVED } else { MISSED };
+        for w in path.windows(2) {
+            c.line(view.px(w[0]), view.px(w[1]), colour, 2.0);
+        }
+        if let Some(&end) = path.last() {
+            c.disc(view.px(end), 3.0, colour);
+        }
     }
     // Each position distribution in the colour of the concept that uses it most.
     let owner = |k: usize| {
@@ -183,7 +196,7 @@ mod tests {
             ],
         };
         let scale = 20.0;
-        let c = render_concepts(&map, &estimates, &[[1.0, 1.0], [9.0, 5.0]], scale);
+        let c = render_concepts(&map, &estimates, &[[1.0, 1.0], [9.0, 5.0]], &[], scale);
         let view = View::new([0.0, 0.0], [10.0, 6.0], scale);
         assert_eq!([c.width(), c.height()], view.size());
         // 2σ along x is 1 m, along y 0.6 m: the ellipse passes through (4, 3) (left of
@@ -212,7 +225,7 @@ mod tests {
         // Near the right edge the label goes left of the mean, inside the picture.
         let mut near_edge = estimates.clone();
         near_edge.positions[0].mean = [9.5, 3.0];
-        let e = render_concepts(&map, &near_edge, &[], scale);
+        let e = render_concepts(&map, &near_edge, &[], &[], scale);
         let mean = view.px([9.5, 3.0]);
         let width = Canvas::text_width("0 C1: toire", 1);
         assert!(mean[0] as i64 + 6 + width > e.width() as i64);

@@ -89,8 +89,14 @@ impl SweepSetup {
 
 /// The scorecard values aggregated, with their column names; with `renames`, also the
 /// retired-name rate and the steps needed to recover after a rename (a rename never
-/// recovered from counts as the steps left in the session).
-fn card_values(c: &Scorecard, renames: bool, steps: usize) -> Vec<(&'static str, f64)> {
+/// recovered from counts as the steps left in the session); with `navigation`, SR and SPL
+/// (NaN for a card without drives, the `truth` row's).
+fn card_values(
+    c: &Scorecard,
+    renames: bool,
+    navigation: bool,
+    steps: usize,
+) -> Vec<(&'static str, f64)> {
     let mut v: Vec<(&'static str, f64)> = ConceptScores::NAMES
         .iter()
         .copied()
@@ -122,8 +128,15 @@ fn card_values(c: &Scorecard, renames: bool, steps: usize) -> Vec<(&'static str,
         ("naming", c.naming.unwrap_or(f64::NAN)),
         ("token F", c.words.token.f),
         ("ATE m", c.ate),
-        ("time s", c.seconds),
     ]);
+    if navigation {
+        let nav = c.navigation.as_ref();
+        v.extend([
+            ("SR", nav.map_or(f64::NAN, |n| n.success_rate)),
+            ("SPL", nav.map_or(f64::NAN, |n| n.spl)),
+        ]);
+    }
+    v.push(("time s", c.seconds));
     v
 }
 
@@ -152,8 +165,12 @@ pub fn sweep_table(trials: &[TrialResult]) -> String {
         .iter()
         .flat_map(|t| &t.methods)
         .any(|(c, _)| !c.recovery.is_empty() || c.prr_retired.is_some());
+    let navigation = trials
+        .iter()
+        .flat_map(|t| &t.methods)
+        .any(|(c, _)| c.navigation.is_some());
     let steps = first.1.last().map_or(0, |s| s.step);
-    let values = |c: &Scorecard| card_values(c, renames, steps);
+    let values = |c: &Scorecard| card_values(c, renames, navigation, steps);
     let names: Vec<&str> = values(&first.0).iter().map(|v| v.0).collect();
     let _ = write!(out, "{:<15} {:>3}", "method", "n");
     for n in &names {
