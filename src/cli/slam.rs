@@ -29,10 +29,10 @@ pub struct SlamArgs {
     #[arg(long)]
     pub force: bool,
     /// Number of particles.
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = SlamParams::default().particles, value_parser = super::at_least_one)]
     pub particles: usize,
     /// Map resolution (m).
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = SlamParams::default().resolution, value_parser = super::positive)]
     pub resolution: f64,
     /// Seed of the filter's random streams.
     #[arg(long, default_value_t = 1)]
