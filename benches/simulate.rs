@@ -1,12 +1,13 @@
-//! Simulator benchmarks (issue 2): 360-beam scans on the office world, and the whole
-//! default session (simulation alone, and simulation plus writing the directory).
+//! Simulator benchmarks (issue 2): 360-beam scans on the office world, one frame of the
+//! stepping simulator, and the whole default session (simulation alone, and simulation
+//! plus writing the directory).
 //!
 //! `cargo bench --bench simulate`
 
 use spcoslam::math::Pose2;
 use spcoslam::sensors::LidarConfig;
 use spcoslam::session::write_session;
-use spcoslam::sim::{exact_scan, simulate, Scenario, Scene};
+use spcoslam::sim::{exact_scan, simulate, Command, Scenario, Scene, Sim};
 
 fn main() {
     divan::main();
@@ -30,6 +31,19 @@ fn scan_360_beams(bencher: divan::Bencher) {
         let pose = Pose2::new(3.0 + f64::from(k % 200) * 0.12, 9.5, f64::from(k) * 0.01);
         divan::black_box(exact_scan(&scene, &pose, &lidar))
     });
+}
+
+/// One frame of the stepping simulator on the office world (issue 25): the robot turning
+/// on the spot in the corridor, each frame its odometry noise and a 360-beam scan.
+#[divan::bench]
+fn sim_step(bencher: divan::Bencher) {
+    let scenario = Scenario::embedded_default().unwrap();
+    let mut sim = Sim::new(scenario).unwrap();
+    let turn = Command {
+        linear: 0.0,
+        angular: 0.5,
+    };
+    bencher.bench_local(|| divan::black_box(sim.step(turn).unwrap()));
 }
 
 /// The whole default session, in memory.

@@ -165,3 +165,62 @@ fn a_goal_the_map_does_not_let_the_robot_reach_is_an_outcome_not_a_hang() {
     assert_eq!(timed.outcome, Outcome::TimedOut);
     assert!(timed.seconds <= 1.0 + 1e-9);
 }
+
+/// The map a perfect mapper makes of the frames `frames` of `session`.
+fn map_of(
+    scenario: &Scenario,
+    session: &spcoslam::session::Session,
+    frames: std::ops::Range<usize>,
+) -> OccupancyMap {
+    let params = SlamParams::default();
+    let mut map = OccupancyMap::new(params.resolution, params.occupied_threshold);
+    let table = BeamTable::new(scenario.lidar.geometry(), scenario.lidar.beams);
+    for k in frames {
+        let ranges = &session.observations[k].ranges;
+        let scan = PreparedScan::new(ranges, &table, &Pose2::default(), params.usable_range, 1);
+        integrate_scan(&mut map, &session.truth.poses[k], &scan);
+    }
+    map
+}
+
+/// In a world that changes (`new-room.toml`: the lobby's door is a wall until step 30),
+/// a goal behind the opened door is reachable only on a map that has seen it open.
+#[test]
+fn a_goal_behind_a_door_that_opened_is_reached_only_on_a_map_that_saw_it_open() {
+    let scenario = Scenario::embedded("scenarios/new-room.toml").unwrap();
+    let session = simulate(&scenario, &|_, _, _| {}).unwrap();
+    let params = SlamParams::default();
+    let lobby = scenario
+        .world
+        .places
+        .iter()
+        .find(|p| p.id == "lobby")
+        .unwrap();
+    let goal = [
+        (lobby.rect.min[0] + lobby.rect.max[0]) / 2.0,
+        (lobby.rect.min[1] + lobby.rect.max[1]) / 2.0,
+    ];
+    // From where step 29 was taught, the door still shut then.
+    let before = session.truth.events[28].frame;
+    let (start, odometry) = (
+        session.truth.poses[before],
+        session.observations[before].odometry,
+    );
+    let clearance = scenario.robot.radius + scenario.robot.margin;
+    let limits = NavLimits::default();
+    let drive_on = |map: &OccupancyMap| {
+        let mut sim = Sim::new(scenario.clone()).unwrap();
+        sim.resume(before, start, odometry).unwrap();
+        let mut localizer = Localizer::new(map, params, &scenario.lidar, start, odometry);
+        let free = free_space(map, params.occupied_threshold, clearance);
+        let drive = drive_to(&mut sim, &mut localizer, &free, Some(goal), &limits);
+        (drive, sim.true_pose())
+    };
+    let shut = map_of(&scenario, &session, 0..before + 1);
+    let (old, _) = drive_on(&shut);
+    assert_eq!(old.outcome, Outcome::Unreachable, "{old:?}");
+    let open = map_of(&scenario, &session, 0..session.observations.len());
+    let (new, end) = drive_on(&open);
+    assert_eq!((new.outcome, new.bumps), (Outcome::Stopped, 0), "{new:?}");
+    assert!(lobby.rect.contains([end.x, end.y]), "stopped at {end:?}");
+}
