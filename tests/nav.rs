@@ -79,7 +79,7 @@ fn resumed(scenario: &Scenario, session: &spcoslam::session::Session) -> Sim {
         session.truth.poses[last],
         session.observations[last].odometry,
     );
-    sim.resume(last, pose, odometry).unwrap();
+    sim.resume(last, pose, odometry, scenario.steps).unwrap();
     sim
 }
 
@@ -210,7 +210,7 @@ fn a_goal_behind_a_door_that_opened_is_reached_only_on_a_map_that_saw_it_open() 
     let limits = NavLimits::default();
     let drive_on = |map: &OccupancyMap| {
         let mut sim = Sim::new(scenario.clone()).unwrap();
-        sim.resume(before, start, odometry).unwrap();
+        sim.resume(before, start, odometry, scenario.steps).unwrap();
         let mut localizer = Localizer::new(map, params, &scenario.lidar, start, odometry);
         let free = free_space(map, params.occupied_threshold, clearance);
         let drive = drive_to(&mut sim, &mut localizer, &free, Some(goal), &limits);

@@ -150,6 +150,34 @@ fn two_shards_merge_into_the_table_of_one_sweep() {
     assert!(!kept.status.success() && err.contains(says), "{err}");
 }
 
+/// Whether `end` lies in the teaching positions, up to step `step` and grown by 0.5 m, of
+/// a place named `name`: the PRR rule, computed here from the session's truth.
+fn stops_in_a_place_named(
+    truth: &spcoslam::session::GroundTruth,
+    name: &str,
+    [x, y]: [f64; 2],
+    step: usize,
+) -> bool {
+    truth.queries.iter().filter(|u| u.name == name).any(|u| {
+        let at: Vec<_> = truth
+            .events
+            .iter()
+            .filter(|e| e.place == u.place && e.step <= step)
+            .collect();
+        let lo_x = at.iter().map(|e| e.pose.x).fold(f64::INFINITY, f64::min);
+        let hi_x = at
+            .iter()
+            .map(|e| e.pose.x)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let lo_y = at.iter().map(|e| e.pose.y).fold(f64::INFINITY, f64::min);
+        let hi_y = at
+            .iter()
+            .map(|e| e.pose.y)
+            .fold(f64::NEG_INFINITY, f64::max);
+        !at.is_empty() && x >= lo_x - 0.5 && x <= hi_x + 0.5 && y >= lo_y - 0.5 && y <= hi_y + 0.5
+    })
+}
+
 #[test]
 fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
     let tmp = tempfile::tempdir().unwrap();
@@ -157,7 +185,8 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
     let out = tmp.path().join("run");
     let table = ok(bin()
         .args(SMALL_RUN)
-        .args(["--keep-session", "--snapshots", "3,5", "--scenario"])
+        .args(["--keep-session", "--snapshots", "3,5", "--nav-steps", "4"])
+        .arg("--scenario")
         .arg(&s)
         .arg("--out")
         .arg(&out));
@@ -185,7 +214,7 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
             .clone();
         assert!(snapshot.width > 100 && snapshot.height > 100, "step {step}");
     }
-    assert!(!out.join("A/map-step004.png").exists());
+    assert!(!out.join("A/map-step002.png").exists());
     // The saved model re-scored from its file agrees with the run's scorecard.
     let card: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("A/scorecard.json")).unwrap())
@@ -243,25 +272,7 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
     for (d, q) in drives.iter().zip(&driven) {
         assert_eq!(d["place"].as_str().unwrap(), q.place);
         let (x, y) = (d["end"][0].as_f64().unwrap(), d["end"][1].as_f64().unwrap());
-        let same_name = truth.queries.iter().filter(|u| u.name == q.name);
-        let inside = same_name.into_iter().any(|u| {
-            let at: Vec<_> = truth.events.iter().filter(|e| e.place == u.place).collect();
-            let lo_x = at.iter().map(|e| e.pose.x).fold(f64::INFINITY, f64::min);
-            let hi_x = at
-                .iter()
-                .map(|e| e.pose.x)
-                .fold(f64::NEG_INFINITY, f64::max);
-            let lo_y = at.iter().map(|e| e.pose.y).fold(f64::INFINITY, f64::min);
-            let hi_y = at
-                .iter()
-                .map(|e| e.pose.y)
-                .fold(f64::NEG_INFINITY, f64::max);
-            !at.is_empty()
-                && x >= lo_x - 0.5
-                && x <= hi_x + 0.5
-                && y >= lo_y - 0.5
-                && y <= hi_y + 0.5
-        });
+        let inside = stops_in_a_place_named(truth, &q.name, [x, y], usize::MAX);
         assert_eq!(d["success"].as_bool().unwrap(), inside, "{d}");
         if inside {
             successes += 1;
@@ -274,6 +285,40 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
         bumps += d["bumps"].as_u64().unwrap();
     }
     assert_eq!(card["navigation"]["bumps"].as_u64().unwrap(), bumps);
+    // At --nav-steps 4: one drive per name borne by a place taught by then, each a
+    // success as its stop lies in such a place's teaching positions up to step 4.
+    let at = &card["navigation_at"][0];
+    assert_eq!(at["step"], 4);
+    let taught_by = |place: &str| truth.events.iter().any(|e| e.place == place && e.step <= 4);
+    let then = |name: &str| {
+        truth
+            .queries
+            .iter()
+            .any(|u| u.name == name && taught_by(&u.place))
+    };
+    let at_drives = at["drives"].as_array().unwrap();
+    assert_eq!(
+        at_drives.len(),
+        truth.queries.iter().filter(|q| then(&q.name)).count()
+    );
+    let mut arrived = 0;
+    for d in at_drives {
+        let q = truth
+            .queries
+            .iter()
+            .find(|q| q.place == d["place"].as_str().unwrap())
+            .unwrap();
+        let (x, y) = (d["end"][0].as_f64().unwrap(), d["end"][1].as_f64().unwrap());
+        let inside = stops_in_a_place_named(truth, &q.name, [x, y], 4);
+        assert_eq!(d["success"].as_bool().unwrap(), inside, "{d}");
+        arrived += usize::from(inside);
+    }
+    let rate = at["scores"]["success_rate"].as_f64().unwrap();
+    assert_eq!(rate, arrived as f64 / at_drives.len() as f64);
+    assert!(
+        out.join("A/map-step004.png").exists(),
+        "a navigation step is drawn"
+    );
     let nav = &card["navigation"];
     let n = drives.len() as f64;
     assert_eq!(nav["success_rate"].as_f64().unwrap(), successes as f64 / n);

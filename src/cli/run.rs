@@ -5,7 +5,7 @@ use super::simulate::load_scenario;
 use anyhow::{Context, Result};
 use clap::Args;
 use spcoslam::engine::{EngineParams, Method};
-use spcoslam::experiment::{learn_into, simulate_and_learn_into};
+use spcoslam::experiment::{learn_into, simulate_and_learn_into, Navigation};
 use spcoslam::io::{check_inputs_survive, StagedDir};
 use spcoslam::session::{load_session, Session};
 use spcoslam::sim::{simulate, Scenario};
@@ -136,6 +136,11 @@ pub struct RunArgs {
     /// Also write the simulated session into the output directory (`session/`).
     #[arg(long)]
     pub keep_session: bool,
+    /// Teaching steps at which each method also drives to every name in use then, from
+    /// where the robot stood, on the map it had (e.g. 10,30,50; a snapshot picture is
+    /// drawn at each too). It always drives after the session.
+    #[arg(long, value_delimiter = ',')]
+    pub nav_steps: Vec<usize>,
     /// Stream the run to this rerun file (`.rrd`).
     #[cfg(feature = "rerun")]
     #[arg(long)]
@@ -185,7 +190,13 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .dir_or_fresh(&format!("runs/{}-seed{}-run", scenario.name, scenario.seed));
     let inputs = [scenario.source.path(), scenario.world_source.path()];
     let staged = stage(&out, &args.learn, &inputs)?;
-    let params = args.learn.engine_params(scenario.seed, slam);
+    let mut params = args.learn.engine_params(scenario.seed, slam);
+    // The learner and map at a navigation step are kept as a snapshot's are.
+    for &step in &args.nav_steps {
+        if !params.snapshots.contains(&step) {
+            params.snapshots.push(step);
+        }
+    }
     let progress = Progress::new(args.learn.output.shows_progress());
     #[cfg(feature = "rerun")]
     let streamed = args.rerun.is_some() || args.rerun_connect;
@@ -197,9 +208,20 @@ pub fn run(args: &RunArgs) -> Result<()> {
         // Each frame to every online method as the robot drives; the scans are kept
         // only if the session is written.
         let keep = args.keep_session;
-        let limits = spcoslam::nav::NavLimits::default();
+        let navigation = Navigation {
+            at_steps: args.nav_steps.clone(),
+            ..Navigation::default()
+        };
         let out = staged.path();
-        simulate_and_learn_into(&scenario, &methods, &params, keep, &limits, out, &progress)?
+        simulate_and_learn_into(
+            &scenario,
+            &methods,
+            &params,
+            keep,
+            &navigation,
+            out,
+            &progress,
+        )?
     };
     eprintln!(
         "simulated {} (seed {}): {} teaching steps, {} frames",

@@ -105,7 +105,7 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
         shard: args.shard.unwrap_or((1, 1)),
         parallel: args.parallel,
         force: args.output.force,
-        limits: spcoslam::nav::NavLimits::default(),
+        navigation: spcoslam::experiment::Navigation::default(),
     };
     let aggregate = run_sweep(&plan, out, &Progress::new(false))?;
     say!("{}", aggregate.table)?;

@@ -52,6 +52,7 @@ pub fn truth_scorecard(
     Ok(Scorecard {
         navigation: None,
         drives: Vec::new(),
+        navigation_at: Vec::new(),
         method: Method::Truth,
         best: scores,
         mean: scores,

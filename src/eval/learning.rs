@@ -15,7 +15,7 @@ use super::segmentation::{phoneme_accuracy, word_scores, WordScores};
 use super::shared_concepts::places_sharing_a_concept;
 use crate::concepts::ConceptParams;
 use crate::engine::{labels_at, Learned, Method};
-use crate::eval::navigation::{DriveScore, NavScores};
+use crate::eval::navigation::{DriveScore, NavAtStep, NavScores};
 use crate::lexicon::Scales;
 use crate::math::Pose2;
 use crate::rng::{stream, Channel};
@@ -220,6 +220,9 @@ pub struct Scorecard {
     /// Each drive of it.
     #[serde(default)]
     pub drives: Vec<DriveScore>,
+    /// The drives made at chosen teaching steps (`run --nav-steps`).
+    #[serde(default)]
+    pub navigation_at: Vec<NavAtStep>,
     /// Final segmentation scores (max-weight particle).
     pub words: WordScores,
     /// Mean PAR of the utterances recognised with LM_{t−1} (online methods).
@@ -371,6 +374,7 @@ fn score_final(
     Scorecard {
         navigation: None,
         drives: Vec::new(),
+        navigation_at: Vec::new(),
         method: learned.method,
         best: concept_scores(&finals[learned.best], tc, ti),
         mean: ConceptScores::mean(

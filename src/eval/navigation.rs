@@ -82,6 +82,17 @@ impl NavScores {
     }
 }
 
+/// The drives made at one teaching step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NavAtStep {
+    /// The teaching step.
+    pub step: usize,
+    /// The scores of its drives.
+    pub scores: Option<NavScores>,
+    /// Its drives.
+    pub drives: Vec<DriveScore>,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

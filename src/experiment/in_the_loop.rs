@@ -2,11 +2,11 @@
 //! learning from each frame as it is produced, with no session written or held in full.
 
 use super::learn::{check_snapshots, learn_and_score, score, Scored};
-use super::navigate::navigate;
+use super::navigate::{navigate, navigate_at, Navigation};
 use super::run_dir::write_run;
 use super::{ExperimentError, Observer};
 use crate::engine::{EngineError, EngineParams, Learned, Method, OnlineRun, UpdateView};
-use crate::nav::NavLimits;
+use crate::eval::navigation::NavAtStep;
 use crate::session::Session;
 use crate::sim::{simulate_streamed, test_utterances, Scenario, SimError};
 use std::path::Path;
@@ -65,7 +65,7 @@ pub fn simulate_and_learn(
 }
 
 /// [`simulate_and_learn`], then each method's drives to the places its test utterances
-/// name ([`navigate`], within `limits`), then the run directory under `out` as
+/// name ([`navigate`]; and at `navigation.at_steps`), then the run directory under `out` as
 /// [`super::learn_into`] writes it for a saved session, the drives in each scorecard;
 /// returns the session and the scorecard table.
 pub fn simulate_and_learn_into(
@@ -73,7 +73,7 @@ pub fn simulate_and_learn_into(
     methods: &[Method],
     params: &EngineParams,
     keep_ranges: bool,
-    limits: &NavLimits,
+    navigation: &Navigation,
     out: &Path,
     observer: &dyn Observer,
 ) -> Result<(Session, String), ExperimentError> {
@@ -83,7 +83,7 @@ pub fn simulate_and_learn_into(
     let mut take = |method: Method| {
         let learned = &mut learned;
         scored_with_drives(
-            scenario, &session, learned, method, params, limits, observer,
+            scenario, &session, learned, method, params, navigation, observer,
         )
     };
     let table = write_run(&session, methods, params, out, observer, &mut take)?;
@@ -98,7 +98,7 @@ pub(super) fn scored_with_drives(
     learned: &mut [Option<(Method, Learned)>],
     method: Method,
     params: &EngineParams,
-    limits: &NavLimits,
+    navigation: &Navigation,
     observer: &dyn Observer,
 ) -> Result<Scored, ExperimentError> {
     let slot = learned
@@ -109,6 +109,7 @@ pub(super) fn scored_with_drives(
         None => learn_and_score(session, method, params, observer)?,
     };
     let started = std::time::Instant::now();
+    let limits = &navigation.limits;
     let (drives, scores) = navigate(scenario, session, method, &scored.learned, params, limits)?;
     let seconds = started.elapsed().as_secs_f64();
     observer.note(&format!(
@@ -116,5 +117,16 @@ pub(super) fn scored_with_drives(
         drives.len()
     ));
     (scored.card.drives, scored.card.navigation) = (drives, scores);
+    for &step in &navigation.at_steps {
+        let at = navigate_at(scenario, session, &scored.learned, step, params, limits)?;
+        if let Some((drives, scores)) = at {
+            let at_step = NavAtStep {
+                step,
+                scores,
+                drives,
+            };
+            scored.card.navigation_at.push(at_step);
+        }
+    }
     Ok(scored)
 }

@@ -24,7 +24,7 @@ pub use error::ExperimentError;
 pub use in_the_loop::{simulate_and_learn, simulate_and_learn_into};
 pub use learn::{check_snapshots, learn_and_score, score, truth_card, Scored};
 pub use model_scores::{score_model, ModelScores};
-pub use navigate::navigate;
+pub use navigate::{navigate, navigate_at, Navigation};
 pub use observer::{Observer, Quiet};
 pub use run_dir::{learn_into, write_run, write_slam_params};
 pub use segment_session::{

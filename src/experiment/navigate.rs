@@ -6,18 +6,36 @@ use super::ExperimentError;
 use crate::engine::{EngineParams, Learned, Method};
 use crate::eval::navigation::{DriveScore, NavScores};
 use crate::eval::place_recognition::{answers, name_rectangles};
+use crate::math::Pose2;
 use crate::nav::{drive_to, free_space, Localizer, NavLimits};
 use crate::rng::{stream, Channel};
 use crate::session::Session;
 use crate::sim::{geodesic_distance, Scenario, Sim};
+use crate::slam::OccupancyMap;
+
+/// When and how a learner drives: after the session, and at the teaching steps
+/// `at_steps` (from where the robot stood then, on the map it had then), each drive
+/// within `limits`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Navigation {
+    /// The limits of each drive.
+    pub limits: NavLimits,
+    /// Teaching steps at which to drive too.
+    pub at_steps: Vec<usize>,
+}
+
+/// A set of drives and their scores (`None` for no drives).
+pub type Drives = (Vec<DriveScore>, Option<NavScores>);
 
 /// Stream offset between two drives' frames: each drive's lidar and odometry noise come
 /// from frames no other drive (nor the session) uses.
 const DRIVE_FRAMES: usize = 1 << 24;
 
-/// The drives of `method`'s learning (`learned`, from `session` of `scenario`), one per
-/// test utterance of a name in use at the end, and their scores: a drive succeeds as an
-/// answer is right, by stopping inside the rectangle of a place bearing the name.
+/// The drives of `method`'s learning (`learned`, from `session` of `scenario`) after the
+/// session, one per test utterance of a name in use at the end, and their scores: a
+/// drive succeeds as an answer is right, by stopping inside the rectangle of a place
+/// bearing the name. The goals are the scorecard's answers (the same candidates drawn),
+/// so that a drive fails beyond recognition only by driving.
 pub fn navigate(
     scenario: &Scenario,
     session: &Session,
@@ -25,10 +43,7 @@ pub fn navigate(
     learned: &Learned,
     params: &EngineParams,
     limits: &NavLimits,
-) -> Result<(Vec<DriveScore>, Option<NavScores>), ExperimentError> {
-    let steps = session.meta.steps;
-    // The goals are the scorecard's answers (the same candidates drawn), so that a drive
-    // fails beyond recognition only by driving.
+) -> Result<Drives, ExperimentError> {
     let learner = &learned.learners[learned.best];
     let concepts = params.concepts_for(method);
     let mut rng = stream(params.seed, Channel::Evaluation, learned.best as u64);
@@ -42,23 +57,92 @@ pub fn navigate(
         &concepts,
         &mut rng,
     );
+    let last = session.observations.len() - 1;
+    let estimate = learned
+        .path
+        .last()
+        .map_or(session.observations[last].odometry, |p| p.1);
+    let from = DriveStart {
+        step: session.meta.steps,
+        frame: last,
+        estimate,
+    };
+    drive_all(
+        scenario,
+        session,
+        &goals,
+        &learned.map,
+        &from,
+        params,
+        limits,
+    )
+}
+
+/// The drives at teaching step `step` of `learned`'s run (a snapshot kept at that step):
+/// from where the robot stood then, on the map it had, to the goals its answers then
+/// gave (the step's PRR answers), scored in the layout of that step.
+pub fn navigate_at(
+    scenario: &Scenario,
+    session: &Session,
+    learned: &Learned,
+    step: usize,
+    params: &EngineParams,
+    limits: &NavLimits,
+) -> Result<Option<Drives>, ExperimentError> {
+    let snapshot = learned.snapshots.iter().find(|s| s.step == step);
+    let record = learned.steps.iter().find(|r| r.step == step);
+    let (Some(snapshot), Some(record)) = (snapshot, record) else {
+        return Ok(None);
+    };
+    let from = DriveStart {
+        step,
+        frame: record.frame,
+        estimate: record.pose,
+    };
+    let drives = drive_all(
+        scenario,
+        session,
+        &record.answers,
+        &snapshot.map,
+        &from,
+        params,
+        limits,
+    )?;
+    Ok(Some(drives))
+}
+
+/// Where a set of drives starts: at teaching step `step`'s frame, the robot believing
+/// itself at `estimate`.
+struct DriveStart {
+    step: usize,
+    frame: usize,
+    estimate: Pose2,
+}
+
+/// One drive per test utterance of a name in use at `from.step` to its goal in `goals`
+/// on `map`, each from the true pose of `from.frame`, and their scores.
+fn drive_all(
+    scenario: &Scenario,
+    session: &Session,
+    goals: &[Option<[f64; 2]>],
+    map: &OccupancyMap,
+    from: &DriveStart,
+    params: &EngineParams,
+    limits: &NavLimits,
+) -> Result<Drives, ExperimentError> {
     let robot = scenario.robot;
     let free = free_space(
-        &learned.map,
+        map,
         params.slam.occupied_threshold,
         robot.radius + robot.margin,
     );
-    let truth_free = &scenario.final_phase().terrain.free;
-    let last = session.observations.len() - 1;
-    let (start, odometry) = (
-        session.truth.poses[last],
-        session.observations[last].odometry,
-    );
-    let estimate = learned.path.last().map_or(odometry, |&(_, pose)| pose);
+    let truth_free = &scenario.phase_at(from.step).terrain.free;
+    let start = session.truth.poses[from.frame];
+    let odometry = session.observations[from.frame].odometry;
     let mut drives = Vec::new();
-    for (q, (truth, goal)) in session.truth.queries.iter().zip(&goals).enumerate() {
+    for (q, (truth, goal)) in session.truth.queries.iter().zip(goals).enumerate() {
         // Where a drive for this name ends well: as its answer is right (the PRR rule).
-        let Some(rectangles) = name_rectangles(session, steps, q) else {
+        let Some(rectangles) = name_rectangles(session, from.step, q) else {
             continue;
         };
         let inside = |p: [f64; 2]| {
@@ -67,16 +151,11 @@ pub fn navigate(
             rectangles.iter().any(within)
         };
         let mut sim = Sim::new(scenario.clone()).map_err(|source| sim_error(scenario, source))?;
-        let frame = last + (q + 1) * DRIVE_FRAMES;
-        sim.resume(frame, start, odometry)
+        let frame = from.frame + (q + 1) * DRIVE_FRAMES;
+        sim.resume(frame, start, odometry, from.step)
             .map_err(|source| sim_error(scenario, source))?;
-        let mut localizer = Localizer::new(
-            &learned.map,
-            params.slam,
-            &scenario.lidar,
-            estimate,
-            odometry,
-        );
+        let mut localizer =
+            Localizer::new(map, params.slam, &scenario.lidar, from.estimate, odometry);
         let drive = drive_to(&mut sim, &mut localizer, &free, *goal, limits);
         let end = sim.true_pose();
         drives.push(DriveScore {
@@ -107,7 +186,7 @@ fn sim_error(scenario: &Scenario, source: crate::sim::SimError) -> ExperimentErr
 }
 
 /// Every fifth pose of `poses` and the last, as points: a drive's path to draw.
-fn drawn(poses: &[crate::math::Pose2]) -> Vec<[f64; 2]> {
+fn drawn(poses: &[Pose2]) -> Vec<[f64; 2]> {
     let mut points: Vec<[f64; 2]> = poses.iter().step_by(5).map(|p| [p.x, p.y]).collect();
     if poses.len() % 5 != 1 {
         points.extend(poses.last().map(|p| [p.x, p.y]));

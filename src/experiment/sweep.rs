@@ -4,11 +4,11 @@
 
 use super::in_the_loop::{scored_with_drives, simulate_and_learn};
 use super::learn::truth_card;
+use super::navigate::Navigation;
 use super::run_dir::write_slam_params;
 use super::{ExperimentError, Observer, Quiet};
 use crate::engine::{EngineParams, Learned, Method};
 use crate::io::{is_non_empty_dir, read_text, write_atomic, FileError};
-use crate::nav::NavLimits;
 use crate::render::render_curves;
 use crate::report::{sweep_curves, sweep_curves_csv, sweep_table, SweepSetup, TrialResult};
 use crate::sim::Scenario;
@@ -32,8 +32,8 @@ pub struct SweepPlan {
     pub parallel: usize,
     /// Run kept trials again instead of keeping them.
     pub force: bool,
-    /// The limits of each drive after learning.
-    pub limits: NavLimits,
+    /// The drives after learning (and at chosen steps).
+    pub navigation: Navigation,
 }
 
 impl SweepPlan {
@@ -196,7 +196,7 @@ fn run_trial(
             &mut learned,
             m,
             &params,
-            &plan.limits,
+            &plan.navigation,
             &Quiet,
         )?;
         let card = scored.card;

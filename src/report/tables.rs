@@ -62,6 +62,20 @@ pub fn scorecard_table(cards: &[Scorecard]) -> String {
     }
     out.push_str(SCORECARD_COLUMNS);
     for c in cards {
+        for at in &c.navigation_at {
+            if let Some(n) = &at.scores {
+                let _ = writeln!(
+                    out,
+                    "{} at step {}: drove to {} places: SR {:.2}, SPL {:.2}, {} bumps",
+                    c.method.name(),
+                    at.step,
+                    n.drives,
+                    n.success_rate,
+                    n.spl,
+                    n.bumps
+                );
+            }
+        }
         if let Some(n) = &c.navigation {
             let successes = n
                 .spl_of_successes

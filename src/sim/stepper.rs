@@ -75,10 +75,16 @@ impl Sim {
     }
 
     /// Puts the robot at true pose `pose` with odometry reading `odometry` at frame
-    /// `frame`, in the layout of the session's last step: where a drive after the
+    /// `frame`, in the layout of teaching step `step`: where a drive during or after the
     /// session starts. Later frames draw from their own streams as any frame does.
-    pub fn resume(&mut self, frame: usize, pose: Pose2, odometry: Pose2) -> Result<(), SimError> {
-        self.enter_step(self.scenario.steps);
+    pub fn resume(
+        &mut self,
+        frame: usize,
+        pose: Pose2,
+        odometry: Pose2,
+        step: usize,
+    ) -> Result<(), SimError> {
+        self.enter_step(step);
         if self.scene.disc_collides([pose.x, pose.y]) {
             return Err(SimError::Collision {
                 frame,
