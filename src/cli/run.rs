@@ -5,7 +5,7 @@ use super::simulate::load_scenario;
 use anyhow::{Context, Result};
 use clap::Args;
 use spcoslam::engine::{EngineParams, Method};
-use spcoslam::experiment::{learn_into, simulate_and_learn_into, Navigation};
+use spcoslam::experiment::{learn_and_drive_into, learn_into, simulate_and_learn_into, Navigation};
 use spcoslam::io::{check_inputs_survive, StagedDir};
 use spcoslam::session::{load_session, Session};
 use spcoslam::sim::{simulate, Scenario};
@@ -202,24 +202,32 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let streamed = args.rerun.is_some() || args.rerun_connect;
     #[cfg(not(feature = "rerun"))]
     let streamed = false;
+    let navigation = Navigation {
+        at_steps: args.nav_steps.clone(),
+        ..Navigation::default()
+    };
+    let into = staged.path();
     let (session, table) = if streamed {
-        simulate_then_learn(args, &scenario, &methods, &params, staged.path(), &progress)?
+        simulate_then_learn(
+            args,
+            &scenario,
+            &methods,
+            &params,
+            &navigation,
+            into,
+            &progress,
+        )?
     } else {
         // Each frame to every online method as the robot drives; the scans are kept
         // only if the session is written.
         let keep = args.keep_session;
-        let navigation = Navigation {
-            at_steps: args.nav_steps.clone(),
-            ..Navigation::default()
-        };
-        let out = staged.path();
         simulate_and_learn_into(
             &scenario,
             &methods,
             &params,
             keep,
             &navigation,
-            out,
+            into,
             &progress,
         )?
     };
@@ -268,13 +276,16 @@ fn simulate_then_learn(
     scenario: &Scenario,
     methods: &[Method],
     params: &EngineParams,
+    navigation: &Navigation,
     out: &Path,
     progress: &Progress,
 ) -> Result<(Session, String)> {
     let session = simulate(scenario, &|_, _, _| {})
         .with_context(|| format!("simulating {}", scenario.source.path().display()))?;
     let learn = |observer: &dyn spcoslam::experiment::Observer| {
-        learn_into(&session, methods, params, out, observer)
+        learn_and_drive_into(
+            scenario, &session, methods, params, navigation, out, observer,
+        )
     };
     #[cfg(feature = "rerun")]
     let table = spcoslam::experiment::live::streamed(

@@ -90,6 +90,34 @@ pub fn simulate_and_learn_into(
     Ok((session, table))
 }
 
+/// Learns every one of `methods` from the saved or simulated `session` of `scenario`,
+/// drives as [`simulate_and_learn_into`] does, and writes the run directory under `out`;
+/// returns the scorecard table. (For a run that must simulate first, as the rerun
+/// stream, which shows the ground truth with every update, does.)
+pub fn learn_and_drive_into(
+    scenario: &Scenario,
+    session: &Session,
+    methods: &[Method],
+    params: &EngineParams,
+    navigation: &Navigation,
+    out: &Path,
+    observer: &dyn Observer,
+) -> Result<String, ExperimentError> {
+    check_snapshots(session, params)?;
+    let mut take = |method: Method| {
+        scored_with_drives(
+            scenario,
+            session,
+            &mut [],
+            method,
+            params,
+            navigation,
+            observer,
+        )
+    };
+    write_run(session, methods, params, out, observer, &mut take)
+}
+
 /// What `method` learned in the loop (taken from `learned`; a method not there, the
 /// batch one, learns from `session` now), scored, with its drives after learning.
 pub(super) fn scored_with_drives(

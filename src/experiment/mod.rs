@@ -21,7 +21,7 @@ pub mod sweep;
 
 pub use ask::{ask, model_path, Answer, ConceptAnswer};
 pub use error::ExperimentError;
-pub use in_the_loop::{simulate_and_learn, simulate_and_learn_into};
+pub use in_the_loop::{learn_and_drive_into, simulate_and_learn, simulate_and_learn_into};
 pub use learn::{check_snapshots, learn_and_score, score, truth_card, Scored};
 pub use model_scores::{score_model, ModelScores};
 pub use navigate::{navigate, navigate_at, Navigation};
