@@ -153,6 +153,16 @@ pub struct RunArgs {
     pub learn: LearnOptions,
 }
 
+impl RunArgs {
+    /// Whether the run goes to the rerun viewer.
+    fn streams(&self) -> bool {
+        #[cfg(feature = "rerun")]
+        return self.rerun.is_some() || self.rerun_connect;
+        #[cfg(not(feature = "rerun"))]
+        false
+    }
+}
+
 /// Arguments of `spcoslam learn`.
 #[derive(Debug, Clone, Args)]
 pub struct LearnArgs {
@@ -179,35 +189,18 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let methods = parse_methods(&args.learn.method)?;
     let slam = args.learn.model.slam()?;
     let scenario = load_scenario(args.scenario.as_deref())?;
-    let scenario = match args.learn.seed {
-        Some(seed) => scenario.with_seed(seed),
-        None => scenario,
-    };
+    // `run --seed N` is the sweep trial of seed N: session and learner.
+    let seed = args.learn.seed.unwrap_or(scenario.seed);
+    let scenario = scenario.with_seed(seed);
     // The output directory first: one that cannot be written fails before any work.
-    let out = args
-        .learn
-        .output
-        .dir_or_fresh(&format!("runs/{}-seed{}-run", scenario.name, scenario.seed));
+    let base = format!("runs/{}-seed{}-run", scenario.name, scenario.seed);
+    let out = args.learn.output.dir_or_fresh(&base);
     let inputs = [scenario.source.path(), scenario.world_source.path()];
     let staged = stage(&out, &args.learn, &inputs)?;
-    let mut params = args.learn.engine_params(scenario.seed, slam);
-    // The learner and map at a navigation step are kept as a snapshot's are.
-    for &step in &args.nav_steps {
-        if !params.snapshots.contains(&step) {
-            params.snapshots.push(step);
-        }
-    }
+    let (params, navigation) = run_plan(args, scenario.seed, slam);
     let progress = Progress::new(args.learn.output.shows_progress());
-    #[cfg(feature = "rerun")]
-    let streamed = args.rerun.is_some() || args.rerun_connect;
-    #[cfg(not(feature = "rerun"))]
-    let streamed = false;
-    let navigation = Navigation {
-        at_steps: args.nav_steps.clone(),
-        ..Navigation::default()
-    };
     let into = staged.path();
-    let (session, table) = if streamed {
+    let (session, table) = if args.streams() {
         simulate_then_learn(
             args,
             &scenario,
@@ -267,6 +260,22 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
     say!("{table}")?;
     eprintln!("-> {}", dir.display());
     Ok(())
+}
+
+/// The engine's parameters of `run` and its drives: `--nav-steps` are kept as snapshots
+/// too (the learner and map at a navigation step are what a snapshot keeps).
+fn run_plan(args: &RunArgs, seed: u64, slam: SlamParams) -> (EngineParams, Navigation) {
+    let mut params = args.learn.engine_params(seed, slam);
+    for &step in &args.nav_steps {
+        if !params.snapshots.contains(&step) {
+            params.snapshots.push(step);
+        }
+    }
+    let navigation = Navigation {
+        at_steps: args.nav_steps.clone(),
+        ..Navigation::default()
+    };
+    (params, navigation)
 }
 
 /// `run --rerun`: the session simulated first (the stream shows its ground truth with
