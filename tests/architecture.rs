@@ -54,7 +54,10 @@ const ALLOWED: &[(&str, &[&str])] = &[
         ],
     ),
     ("render", &["engine", "grid", "io", "math", "report", "sim"]),
-    ("nav", &["grid", "io", "math", "sensors", "sim", "slam"]),
+    (
+        "nav",
+        &["eval", "grid", "io", "math", "sensors", "sim", "slam"],
+    ),
     (
         "experiment",
         &[

@@ -154,7 +154,10 @@ fn a_goal_the_map_does_not_let_the_robot_reach_is_an_outcome_not_a_hang() {
     }
     let blocked = drive_to(&mut sim, &mut localizer, &shut, Some([8.0, 2.0]), &limits);
     // Known unreachable before a single frame is driven.
-    assert_eq!((blocked.outcome, blocked.poses.len()), (Outcome::Unreachable, 1));
+    assert_eq!(
+        (blocked.outcome, blocked.poses.len()),
+        (Outcome::Unreachable, 1)
+    );
     // A limit of one second is a time-out, not a hang.
     let short = NavLimits {
         seconds: 1.0,

@@ -3,13 +3,29 @@
 
 use serde::{Deserialize, Serialize};
 
+/// How a drive ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// At its goal, by its own estimate (whether it truly arrived is for scoring).
+    Stopped,
+    /// No goal: the utterance gave no position.
+    NoGoal,
+    /// No free cell near the goal, or no path to it, on the robot's map.
+    Unreachable,
+    /// The time limit passed first.
+    TimedOut,
+    /// It bumped into something more often than the limit allows.
+    Blocked,
+}
+
 /// One drive, as scored.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DriveScore {
     /// The place the utterance names.
     pub place: String,
-    /// How the drive ended (`stopped`, `no_goal`, `unreachable`, `timed_out`, `blocked`).
-    pub outcome: String,
+    /// How the drive ended.
+    pub outcome: Outcome,
     /// The goal it drove to (the recognized position moved into free space), if any.
     pub goal: Option<[f64; 2]>,
     /// Where it truly stopped.
@@ -100,7 +116,7 @@ mod tests {
     fn drive(success: bool, length: f64, shortest: Option<f64>) -> DriveScore {
         DriveScore {
             place: "p".into(),
-            outcome: "stopped".into(),
+            outcome: Outcome::Stopped,
             goal: None,
             end: [0.0, 0.0],
             path: Vec::new(),

@@ -77,8 +77,9 @@ pub fn simulate_and_learn_into(
     out: &Path,
     observer: &dyn Observer,
 ) -> Result<(Session, String), ExperimentError> {
+    // Before any work: a snapshot outside the session is refused, not found at the end.
+    check_snapshots(scenario.steps, params)?;
     let (session, learned) = simulate_and_learn(scenario, methods, params, keep_ranges, observer)?;
-    check_snapshots(&session, params)?;
     let mut learned: Vec<Option<(Method, Learned)>> = learned.into_iter().map(Some).collect();
     let mut take = |method: Method| {
         let learned = &mut learned;
@@ -103,7 +104,7 @@ pub fn learn_and_drive_into(
     out: &Path,
     observer: &dyn Observer,
 ) -> Result<String, ExperimentError> {
-    check_snapshots(session, params)?;
+    check_snapshots(session.meta.steps, params)?;
     let mut take = |method: Method| {
         scored_with_drives(
             scenario,

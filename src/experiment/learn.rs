@@ -62,9 +62,9 @@ pub fn truth_card(session: &Session, params: &EngineParams) -> Result<Scorecard,
     .map_err(ExperimentError::Truth)
 }
 
-/// Checks that every snapshot step of `params` is a teaching step of `session`.
-pub fn check_snapshots(session: &Session, params: &EngineParams) -> Result<(), ExperimentError> {
-    let steps = session.meta.steps;
+/// Checks that every snapshot step of `params` is a teaching step of a session of
+/// `steps` teaching steps.
+pub fn check_snapshots(steps: usize, params: &EngineParams) -> Result<(), ExperimentError> {
     match params.snapshots.iter().find(|&&s| s == 0 || s > steps) {
         Some(s) => Err(ExperimentError::Invalid(format!(
             "snapshots: step {s} is outside the session's teaching steps 1..={steps}"

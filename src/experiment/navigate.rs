@@ -139,6 +139,8 @@ fn drive_all(
     let truth_free = &scenario.phase_at(from.step).terrain.free;
     let start = session.truth.poses[from.frame];
     let odometry = session.observations[from.frame].odometry;
+    // One simulator for every drive: each starts it afresh where the drives start.
+    let mut sim = Sim::new(scenario.clone()).map_err(|source| sim_error(scenario, source))?;
     let mut drives = Vec::new();
     for (q, (truth, goal)) in session.truth.queries.iter().zip(goals).enumerate() {
         // Where a drive for this name ends well: as its answer is right (the PRR rule).
@@ -150,7 +152,6 @@ fn drive_all(
                 |r: &[f64; 4]| (r[0]..=r[2]).contains(&p[0]) && (r[1]..=r[3]).contains(&p[1]);
             rectangles.iter().any(within)
         };
-        let mut sim = Sim::new(scenario.clone()).map_err(|source| sim_error(scenario, source))?;
         let frame = from.frame + (q + 1) * DRIVE_FRAMES;
         sim.resume(frame, start, odometry, from.step)
             .map_err(|source| sim_error(scenario, source))?;
@@ -160,10 +161,7 @@ fn drive_all(
         let end = sim.true_pose();
         drives.push(DriveScore {
             place: truth.place.clone(),
-            outcome: serde_json::to_value(drive.outcome)
-                .ok()
-                .and_then(|v| v.as_str().map(str::to_string))
-                .unwrap_or_default(),
+            outcome: drive.outcome,
             goal: drive.goal,
             end: [end.x, end.y],
             path: drawn(&drive.poses),

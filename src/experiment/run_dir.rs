@@ -28,7 +28,7 @@ pub fn learn_into(
     out: &Path,
     observer: &dyn Observer,
 ) -> Result<String, ExperimentError> {
-    check_snapshots(session, params)?;
+    check_snapshots(session.meta.steps, params)?;
     let learn = &mut |method| learn_and_score(session, method, params, observer);
     write_run(session, methods, params, out, observer, learn)
 }

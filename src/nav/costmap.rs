@@ -30,14 +30,11 @@ pub fn nearest_free(free: &FreeSpace, goal: [f64; 2], reach: f64) -> Option<[f64
         return Some(goal);
     }
     let cells = (reach / g.resolution).ceil() as i64;
-    let origin = g
-        .cell_of(goal)
-        .map(|(i, j)| (i as i64, j as i64))
-        .unwrap_or_else(|| {
-            let i = ((goal[0] - g.origin[0]) / g.resolution).floor() as i64;
-            let j = ((goal[1] - g.origin[1]) / g.resolution).floor() as i64;
-            (i, j)
-        });
+    // The goal's cell, which may lie outside the grid.
+    let origin = (
+        ((goal[0] - g.origin[0]) / g.resolution).floor() as i64,
+        ((goal[1] - g.origin[1]) / g.resolution).floor() as i64,
+    );
     let mut best: Option<(f64, [f64; 2])> = None;
     for j in origin.1 - cells..=origin.1 + cells {
         for i in origin.0 - cells..=origin.0 + cells {

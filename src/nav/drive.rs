@@ -4,6 +4,7 @@
 
 use super::costmap::{nearest_free, GOAL_REACH};
 use super::localizer::Localizer;
+pub use crate::eval::navigation::Outcome;
 use crate::math::Pose2;
 use crate::sim::{plan_path, Command, FreeSpace, Sim, SimError, WaypointFollower};
 
@@ -28,22 +29,6 @@ impl Default for NavLimits {
             tolerance: 0.05,
         }
     }
-}
-
-/// How a drive ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Outcome {
-    /// At its goal, by its own estimate (whether it truly arrived is for scoring).
-    Stopped,
-    /// No goal: the utterance gave no position.
-    NoGoal,
-    /// No free cell near the goal, or no path to it, on the robot's map.
-    Unreachable,
-    /// The time limit passed first.
-    TimedOut,
-    /// It bumped into something more often than the limit allows.
-    Blocked,
 }
 
 /// A drive, as it happened.

@@ -48,6 +48,11 @@ impl Default for LidarConfig {
 }
 
 impl LidarConfig {
+    /// Seconds between scans, which are the simulator's frames.
+    pub fn frame_period(&self) -> f64 {
+        1.0 / self.rate_hz
+    }
+
     /// The ray geometry, as the SLAM filter and CARMEN logs describe it.
     pub fn geometry(&self) -> LaserGeometry {
         LaserGeometry {

@@ -177,32 +177,39 @@ impl Frames {
         next: Observation,
         sink: &mut dyn FnMut(&Observation) -> Result<(), E>,
     ) -> Result<(), E> {
-        let mut done = std::mem::replace(&mut self.pending, next);
-        sink(&done)?;
-        if !self.keep_ranges {
-            done.ranges = Vec::new();
-        }
-        self.kept.push(done);
-        Ok(())
+        let done = std::mem::replace(&mut self.pending, next);
+        keep(&mut self.kept, self.keep_ranges, done, sink)
     }
 
     /// Hands the last frame on; every frame, in order.
     fn finish<E>(
-        mut self,
+        self,
         sink: &mut dyn FnMut(&Observation) -> Result<(), E>,
     ) -> Result<Vec<Observation>, E> {
-        sink(&self.pending)?;
-        if !self.keep_ranges {
-            self.pending.ranges = Vec::new();
-        }
-        self.kept.push(self.pending);
-        Ok(self.kept)
+        let Frames {
+            pending,
+            mut kept,
+            keep_ranges,
+        } = self;
+        keep(&mut kept, keep_ranges, pending, sink)?;
+        Ok(kept)
     }
 }
 
-/// Seconds between frames: one frame per lidar scan.
-fn frame_period(scenario: &Scenario) -> f64 {
-    1.0 / scenario.lidar.rate_hz
+/// Hands `done` to `sink`, then adds it to `kept` (without its scan unless
+/// `keep_ranges`).
+fn keep<E>(
+    kept: &mut Vec<Observation>,
+    keep_ranges: bool,
+    mut done: Observation,
+    sink: &mut dyn FnMut(&Observation) -> Result<(), E>,
+) -> Result<(), E> {
+    sink(&done)?;
+    if !keep_ranges {
+        done.ranges = Vec::new();
+    }
+    kept.push(done);
+    Ok(())
 }
 
 /// Drives `leg` in `sim` within the robot's speed limits, following its way points from
@@ -271,7 +278,7 @@ fn session_meta(scenario: &Scenario, frames: usize) -> SessionMeta {
         seed: scenario.seed,
         steps: scenario.steps,
         frames,
-        frame_period: frame_period(scenario),
+        frame_period: scenario.lidar.frame_period(),
         robot: scenario.robot,
         lidar: scenario.lidar,
         odometry: scenario.odometry,

@@ -109,7 +109,7 @@ impl Sim {
 
     /// Seconds between frames: one frame per lidar scan.
     pub fn frame_period(&self) -> f64 {
-        1.0 / self.scenario.lidar.rate_hz
+        self.scenario.lidar.frame_period()
     }
 
     /// The robot's true pose: ground truth, for scoring and for a tour that follows its
