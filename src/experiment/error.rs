@@ -3,10 +3,8 @@
 use crate::config::ParamError;
 use crate::engine::{EngineError, Method};
 use crate::io::FileError;
-use crate::report::ModelError;
 use crate::sim::SimError;
-use crate::slam::SlamError;
-use crate::speech::{LatticeError, SyllableError};
+use crate::speech::SyllableError;
 use std::path::PathBuf;
 
 /// An experiment that could not be run, read or written.
@@ -37,12 +35,6 @@ pub enum ExperimentError {
     /// A parameter is out of range.
     #[error(transparent)]
     Params(#[from] ParamError),
-    /// The SLAM filter refused its input or parameters.
-    #[error(transparent)]
-    Slam(#[from] SlamError),
-    /// A saved model could not be read.
-    #[error(transparent)]
-    Model(#[from] ModelError),
     /// An utterance could not be heard.
     #[error("the utterance `{utterance}`: {message}")]
     Utterance {
@@ -51,9 +43,6 @@ pub enum ExperimentError {
         /// What is wrong with it.
         message: String,
     },
-    /// A lattice had no path.
-    #[error(transparent)]
-    Lattice(#[from] LatticeError),
     /// An output could not be encoded.
     #[error("encoding {what}: {message}")]
     Encode {
