@@ -479,7 +479,7 @@ fn the_command_line_reports_errors_without_panicking() {
     refused(
         "run --scenario scenario.toml --snapshots 2,9 --out snap",
         cwd,
-        "snapshots: step 9 is outside the session's teaching steps 1..=4",
+        "snapshots (--snapshots, --nav-steps): step 9 is outside the session's teaching steps 1..=4",
     );
     assert!(!cwd.join("snap").exists());
     // And reals that must be positive (`--max-range nan` used to run, every update a

@@ -148,6 +148,35 @@ fn two_shards_merge_into_the_table_of_one_sweep() {
     let err = String::from_utf8_lossy(&kept.stderr);
     let says = "kept trial was run with acoustic_scale = 1, not 2 as now";
     assert!(!kept.status.success() && err.contains(says), "{err}");
+
+    // `--nav-steps`: the trial drives at step 3 too; its SR and SPL there are in the
+    // trial's step record and the curves, and a shard driven otherwise does not merge.
+    let driven = sweep_with("d", Some("2/2"), &["--nav-steps", "3"]);
+    assert!(driven.status.success());
+    let trial = json(&tmp.path().join("d/trials/trial-001.json"));
+    let (card, steps) = (&trial["methods"][0][0], &trial["methods"][0][1]);
+    let at = &card["navigation_at"][0];
+    assert_eq!(at["step"], 3);
+    let record = steps
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["step"] == 3)
+        .unwrap();
+    assert_eq!(record["nav_sr"], at["scores"]["success_rate"]);
+    assert_eq!(record["nav_spl"], at["scores"]["spl"]);
+    let curves = std::fs::read_to_string(tmp.path().join("d/curves.csv")).unwrap();
+    let header: Vec<&str> = curves.lines().next().unwrap().split(',').collect();
+    let sr = header.iter().position(|h| *h == "nav_sr_mean").unwrap();
+    let row = curves.lines().find(|l| l.starts_with("C,3,")).unwrap();
+    let value: f64 = row.split(',').nth(sr).unwrap().parse().unwrap();
+    assert_eq!(value, at["scores"]["success_rate"].as_f64().unwrap());
+    let mixed = merge("a", "d", "mixed");
+    let err = String::from_utf8_lossy(&mixed.stderr);
+    assert!(
+        !mixed.status.success() && err.contains("nav_steps"),
+        "{err}"
+    );
 }
 
 /// Whether `end` lies in the teaching positions, up to step `step` and grown by 0.5 m, of
@@ -315,6 +344,39 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
     }
     let rate = at["scores"]["success_rate"].as_f64().unwrap();
     assert_eq!(rate, arrived as f64 / at_drives.len() as f64);
+    // steps.csv: SR and SPL at the steps driven from (4, and the last, after the
+    // session), empty at the others.
+    let csv = std::fs::read_to_string(out.join("A/steps.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (sr_column, spl_column) = (column("nav_sr"), column("nav_spl"));
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let last = rows.len();
+    let value = |row: &[&str], k: usize| row[k].parse::<f64>().ok();
+    for row in &rows {
+        let step: usize = row[0].parse().unwrap();
+        let (want_sr, want_spl) = match step {
+            4 => (Some(rate), at["scores"]["spl"].as_f64()),
+            s if s == last => (
+                card["navigation"]["success_rate"].as_f64(),
+                card["navigation"]["spl"].as_f64(),
+            ),
+            _ => (None, None),
+        };
+        let near = |a: Option<f64>, b: Option<f64>| match (a, b) {
+            (Some(a), Some(b)) => (a - b).abs() < 1e-6,
+            (a, b) => a.is_none() && b.is_none(),
+        };
+        assert!(near(value(row, sr_column), want_sr), "step {step}: {row:?}");
+        assert!(
+            near(value(row, spl_column), want_spl),
+            "step {step}: {row:?}"
+        );
+    }
     assert!(
         out.join("A/map-step004.png").exists(),
         "a navigation step is drawn"

@@ -27,6 +27,10 @@ pub struct SweepArgs {
     pub methods: String,
     #[command(flatten)]
     pub model: ModelOptions,
+    /// Teaching steps at which each method also drives to every name in use then (as
+    /// `run --nav-steps`); SR and SPL at them go into the curves.
+    #[arg(long, value_delimiter = ',')]
+    pub nav_steps: Vec<usize>,
     /// Run only shard i of n (1-based): trials j with j mod n = i − 1.
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<(usize, usize)>,
@@ -105,7 +109,10 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
         shard: args.shard.unwrap_or((1, 1)),
         parallel: args.parallel,
         force: args.output.force,
-        navigation: spcoslam::experiment::Navigation::default(),
+        navigation: spcoslam::experiment::Navigation {
+            at_steps: args.nav_steps.clone(),
+            ..Default::default()
+        },
     };
     let aggregate = run_sweep(&plan, out, &Progress::new(false))?;
     say!("{}", aggregate.table)?;

@@ -161,6 +161,13 @@ pub struct StepScores {
     /// events so far (each the max-weight particle's pose at its event); `None` for
     /// batch (D), which estimates no path online.
     pub ate_online: Option<f64>,
+    /// Success rate SR of the drives made at this step (`None`: no drives here; see
+    /// [`crate::eval::navigation`]).
+    #[serde(default)]
+    pub nav_sr: Option<f64>,
+    /// Their mean SPL.
+    #[serde(default)]
+    pub nav_spl: Option<f64>,
     /// Concepts L and position distributions K of the max-weight particle.
     pub counts: [usize; 2],
     /// Distinct names and places taught so far (the true L and K).
@@ -300,6 +307,8 @@ fn score_steps(
                 naming: naming_accuracy(&session.truth.events, &ls, &r.names),
                 prr_retired: rates.retired,
                 ate_online,
+                nav_sr: None,
+                nav_spl: None,
                 counts: [distinct(&ls), distinct(&ks)],
                 true_counts: [
                     distinct_so_far(tc, best.len()),

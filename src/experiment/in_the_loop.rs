@@ -6,7 +6,8 @@ use super::navigate::{navigate, navigate_at, Navigation};
 use super::run_dir::write_run;
 use super::{ExperimentError, Observer};
 use crate::engine::{EngineError, EngineParams, Learned, Method, OnlineRun, UpdateView};
-use crate::eval::navigation::NavAtStep;
+use crate::eval::learning::StepScores;
+use crate::eval::navigation::{NavAtStep, NavScores};
 use crate::session::Session;
 use crate::sim::{simulate_streamed, test_utterances, Scenario, SimError};
 use std::path::Path;
@@ -145,10 +146,15 @@ pub(super) fn scored_with_drives(
         "{method}: {} drives in {seconds:.1} s",
         drives.len()
     ));
+    let last = session.meta.steps;
+    record_drives(&mut scored.steps, last, scores.as_ref());
     (scored.card.drives, scored.card.navigation) = (drives, scores);
     for &step in &navigation.at_steps {
         let at = navigate_at(scenario, session, &scored.learned, step, params, limits)?;
         if let Some((drives, scores)) = at {
+            if step != last {
+                record_drives(&mut scored.steps, step, scores.as_ref());
+            }
             let at_step = NavAtStep {
                 step,
                 scores,
@@ -158,4 +164,13 @@ pub(super) fn scored_with_drives(
         }
     }
     Ok(scored)
+}
+
+/// The SR and SPL of drives at teaching `step` in its record of `steps` (the drives
+/// after the session belong to the last step).
+fn record_drives(steps: &mut [StepScores], step: usize, scores: Option<&NavScores>) {
+    if let Some(record) = steps.iter_mut().find(|s| s.step == step) {
+        record.nav_sr = scores.map(|s| s.success_rate);
+        record.nav_spl = scores.map(|s| s.spl);
+    }
 }

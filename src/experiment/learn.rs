@@ -67,7 +67,7 @@ pub fn truth_card(session: &Session, params: &EngineParams) -> Result<Scorecard,
 pub fn check_snapshots(steps: usize, params: &EngineParams) -> Result<(), ExperimentError> {
     match params.snapshots.iter().find(|&&s| s == 0 || s > steps) {
         Some(s) => Err(ExperimentError::Invalid(format!(
-            "snapshots: step {s} is outside the session's teaching steps 1..={steps}"
+            "snapshots (--snapshots, --nav-steps): step {s} is outside the session's teaching steps 1..={steps}"
         ))),
         None => Ok(()),
     }

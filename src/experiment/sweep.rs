@@ -3,7 +3,7 @@
 //! of several sweep directories into one table with its curves.
 
 use super::in_the_loop::{scored_with_drives, simulate_and_learn};
-use super::learn::truth_card;
+use super::learn::{check_snapshots, truth_card};
 use super::navigate::Navigation;
 use super::run_dir::write_slam_params;
 use super::{ExperimentError, Observer, Quiet};
@@ -24,7 +24,8 @@ pub struct SweepPlan {
     pub trials: usize,
     /// The methods, in table order.
     pub methods: Vec<Method>,
-    /// The learners' parameters (each trial's seed and no snapshots replace theirs).
+    /// The learners' parameters (each trial's seed replaces theirs, and its snapshots are
+    /// the steps of `navigation`).
     pub params: EngineParams,
     /// Run only shard `i` of `n` (1-based): trials j with j mod n = i − 1.
     pub shard: (usize, usize),
@@ -46,9 +47,21 @@ impl SweepPlan {
             seed: scenario.seed,
             trials: self.trials,
             methods: self.methods.iter().map(|m| m.name().to_string()).collect(),
-            settings: settings(&self.params),
+            settings: self.settings(),
             generator: format!("spcoslam {}", env!("CARGO_PKG_VERSION")),
         }
+    }
+
+    /// [`settings`] of its learners, and the steps they drive at too if any (not written
+    /// without, so that trials run before drives at steps existed still match).
+    fn settings(&self) -> Vec<(String, String)> {
+        let mut out = settings(&self.params);
+        let steps = &self.navigation.at_steps;
+        if !steps.is_empty() {
+            let list: Vec<String> = steps.iter().map(usize::to_string).collect();
+            out.push(("nav_steps".into(), list.join(",")));
+        }
+        out
     }
 
     /// The trials of this shard.
@@ -104,6 +117,12 @@ pub fn run_sweep(
     out: &Path,
     observer: &dyn Observer,
 ) -> Result<Aggregate, ExperimentError> {
+    // Before any work: a step to drive at outside the session is refused.
+    let driven = EngineParams {
+        snapshots: plan.navigation.at_steps.clone(),
+        ..plan.params.clone()
+    };
+    check_snapshots(plan.scenario.steps, &driven)?;
     let trials_dir = out.join("trials");
     std::fs::create_dir_all(&trials_dir).map_err(|e| FileError::io(&trials_dir, e))?;
     write_slam_params(&plan.params.slam, out)?;
@@ -179,9 +198,10 @@ fn run_trial(
 ) -> Result<TrialResult, ExperimentError> {
     let seed = plan.scenario.seed.wrapping_add(j as u64);
     let scenario = plan.scenario.clone().with_seed(seed);
+    // A step driven at keeps its learner and map (a snapshot), which the drives need.
     let params = EngineParams {
         seed,
-        snapshots: Vec::new(),
+        snapshots: plan.navigation.at_steps.clone(),
         ..plan.params.clone()
     };
     // Learned in the loop, as `run` learns, then driven: the same scorecards as learning

@@ -16,7 +16,7 @@ const TEXT: Rgb = [0, 0, 0];
 /// `None` to fit the data), and the metrics drawn as grey reference lines (the truth,
 /// the same for every method: taken from the first curve).
 type Panel = (&'static str, usize, Option<[f64; 2]>, &'static [usize]);
-const PANELS: [Panel; 10] = [
+const PANELS: [Panel; 12] = [
     ("NMI(C)", 0, Some([0.0, 1.0]), &[]),
     ("NMI(i)", 1, Some([0.0, 1.0]), &[]),
     ("EAR(L)", 4, Some([0.0, 1.0]), &[]),
@@ -27,6 +27,8 @@ const PANELS: [Panel; 10] = [
     ("names discovered", 7, None, &[]),
     ("online ATE (m)", 10, None, &[]),
     ("naming accuracy", 13, Some([0.0, 1.0]), &[]),
+    ("navigation SR", 14, Some([0.0, 1.0]), &[]),
+    ("navigation SPL", 15, Some([0.0, 1.0]), &[]),
 ];
 const REFERENCE: Rgb = [150, 150, 150];
 

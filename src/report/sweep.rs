@@ -197,7 +197,7 @@ pub fn sweep_table(trials: &[TrialResult]) -> String {
 }
 
 /// Names of the curve metrics, in [`Curve::values`] order.
-pub const CURVE_METRICS: [&str; 14] = [
+pub const CURVE_METRICS: [&str; 16] = [
     "nmi_c",
     "nmi_i",
     "ari_c",
@@ -212,6 +212,8 @@ pub const CURVE_METRICS: [&str; 14] = [
     "morphemes",
     "phrase_words",
     "naming",
+    "nav_sr",
+    "nav_spl",
 ];
 
 /// The curve metrics of one step (`None`: not defined at this step).
@@ -232,6 +234,8 @@ fn curve_values(s: &StepScores) -> [Option<f64>; CURVE_METRICS.len()] {
         Some(s.words.morphemes as f64),
         Some(s.words.phrase_words as f64),
         s.naming,
+        s.nav_sr,
+        s.nav_spl,
     ]
 }
 

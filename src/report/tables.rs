@@ -138,7 +138,7 @@ pub fn steps_csv(steps: &[StepScores]) -> String {
     out.push_str(&column("best").join(","));
     out.push(',');
     out.push_str(&column("mean").join(","));
-    out.push_str(",words,morphemes,phrase_words,token_f,names_found,names_taught,name_par,par_heard,par_recognized,prr,prr_retired,naming,concepts,positions,true_concepts,true_positions,seconds\n");
+    out.push_str(",words,morphemes,phrase_words,token_f,names_found,names_taught,name_par,par_heard,par_recognized,prr,prr_retired,naming,nav_sr,nav_spl,concepts,positions,true_concepts,true_positions,seconds\n");
     for s in steps {
         let w = &s.words;
         let _ = write!(out, "{}", s.step);
@@ -147,7 +147,7 @@ pub fn steps_csv(steps: &[StepScores]) -> String {
         }
         let _ = writeln!(
             out,
-            ",{},{},{},{:.6},{},{},{:.6},{:.6},{},{},{},{},{},{},{},{},{:.3}",
+            ",{},{},{},{:.6},{},{},{:.6},{:.6},{},{},{},{},{},{},{},{},{},{},{:.3}",
             w.words,
             w.morphemes,
             w.phrase_words,
@@ -160,6 +160,8 @@ pub fn steps_csv(steps: &[StepScores]) -> String {
             optional(s.prr),
             optional(s.prr_retired),
             optional(s.naming),
+            optional(s.nav_sr),
+            optional(s.nav_spl),
             s.counts[0],
             s.counts[1],
             s.true_counts[0],
