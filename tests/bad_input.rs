@@ -435,6 +435,40 @@ fn the_command_line_reports_errors_without_panicking() {
         ".: holds the input scenario.toml",
     );
     assert!(cwd.join("world.toml").exists());
+    // Nor may an output be an input file, or lie inside an input directory (issue 27:
+    // each of these used to destroy its input and exit 0).
+    let world = std::fs::read(cwd.join("world.toml")).unwrap();
+    for (args, says) in [
+        (
+            "world render world.toml --png world.toml",
+            "world.toml: is an input",
+        ),
+        (
+            "world render world.toml --scenario scenario.toml --png scenario.toml",
+            "scenario.toml: is an input",
+        ),
+        (
+            "segment --session full --out full/observations.jsonl",
+            "lies inside the input full",
+        ),
+        (
+            "learn --session full --out full/lattices --force",
+            "lies inside the input full",
+        ),
+        (
+            "slam --session full --out full/truth --force",
+            "lies inside the input full",
+        ),
+    ] {
+        refused(args, cwd, says);
+    }
+    assert_eq!(std::fs::read(cwd.join("world.toml")).unwrap(), world);
+    assert!(cwd.join("full/observations.jsonl").exists());
+    assert!(cwd.join("full/truth/poses.tum").exists());
+    let lattices = std::fs::read_dir(cwd.join("full/lattices"))
+        .unwrap()
+        .count();
+    assert!(lattices > 0);
     // `run` checks its output directory before it simulates anything.
     let err = refused("run --scenario scenario.toml --out full", cwd, "--force");
     assert!(!err.contains("simulated"), "{err}");

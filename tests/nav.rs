@@ -102,7 +102,11 @@ fn a_drive_through_the_door_arrives_in_the_other_room() {
         &NavLimits::default(),
     );
     assert_eq!(drive.outcome, Outcome::Stopped, "{drive:?}");
-    assert_eq!(drive.bumps, 0);
+    assert_eq!(
+        (drive.bumps, drive.stops),
+        (0, 0),
+        "on a right map, no block"
+    );
     let end = sim.true_pose();
     assert!((end.x - 8.0).hypot(end.y - 2.0) < 0.3, "stopped at {end:?}");
     // Through the door: the path rises above the wall's end at y = 4.
@@ -225,4 +229,43 @@ fn a_goal_behind_a_door_that_opened_is_reached_only_on_a_map_that_saw_it_open() 
     let (new, end) = drive_on(&open);
     assert_eq!((new.outcome, new.bumps), (Outcome::Stopped, 0), "{new:?}");
     assert!(lobby.rect.contains([end.x, end.y]), "stopped at {end:?}");
+}
+
+/// A map that is wrong — the door open on it while in the world it is still a wall —
+/// sends the robot at the wall: the lidar sees it in the way and the robot stops short
+/// (safety stops), backs off and replans, and gives up, without ever touching it.
+#[test]
+fn a_wall_the_map_does_not_show_is_met_with_safety_stops_not_bumps() {
+    let scenario = Scenario::embedded("scenarios/new-room.toml").unwrap();
+    let session = simulate(&scenario, &|_, _, _| {}).unwrap();
+    let params = SlamParams::default();
+    let lobby = scenario
+        .world
+        .places
+        .iter()
+        .find(|p| p.id == "lobby")
+        .unwrap();
+    let goal = [
+        (lobby.rect.min[0] + lobby.rect.max[0]) / 2.0,
+        (lobby.rect.min[1] + lobby.rect.max[1]) / 2.0,
+    ];
+    let before = session.truth.events[28].frame;
+    let (start, odometry) = (
+        session.truth.poses[before],
+        session.observations[before].odometry,
+    );
+    let open = map_of(&scenario, &session, 0..session.observations.len());
+    let clearance = scenario.robot.radius + scenario.robot.margin;
+    let free = free_space(&open, params.occupied_threshold, clearance);
+    let mut sim = Sim::new(scenario.clone()).unwrap();
+    // The world of step 29: the door is shut.
+    sim.resume(before, start, odometry, 29).unwrap();
+    let mut localizer = Localizer::new(&open, params, &scenario.lidar, start, odometry);
+    let limits = NavLimits::default();
+    let drive = drive_to(&mut sim, &mut localizer, &free, Some(goal), &limits);
+    assert_eq!(drive.outcome, Outcome::Blocked, "{drive:?}");
+    assert_eq!(drive.bumps, 0, "{drive:?}");
+    assert_eq!(drive.stops, limits.blocks + 1);
+    let end = sim.true_pose();
+    assert!(!lobby.rect.contains([end.x, end.y]), "stopped at {end:?}");
 }

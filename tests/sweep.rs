@@ -179,34 +179,6 @@ fn two_shards_merge_into_the_table_of_one_sweep() {
     );
 }
 
-/// Whether `end` lies in the teaching positions, up to step `step` and grown by 0.5 m, of
-/// a place named `name`: the PRR rule, computed here from the session's truth.
-fn stops_in_a_place_named(
-    truth: &spcoslam::session::GroundTruth,
-    name: &str,
-    [x, y]: [f64; 2],
-    step: usize,
-) -> bool {
-    truth.queries.iter().filter(|u| u.name == name).any(|u| {
-        let at: Vec<_> = truth
-            .events
-            .iter()
-            .filter(|e| e.place == u.place && e.step <= step)
-            .collect();
-        let lo_x = at.iter().map(|e| e.pose.x).fold(f64::INFINITY, f64::min);
-        let hi_x = at
-            .iter()
-            .map(|e| e.pose.x)
-            .fold(f64::NEG_INFINITY, f64::max);
-        let lo_y = at.iter().map(|e| e.pose.y).fold(f64::INFINITY, f64::min);
-        let hi_y = at
-            .iter()
-            .map(|e| e.pose.y)
-            .fold(f64::NEG_INFINITY, f64::max);
-        !at.is_empty() && x >= lo_x - 0.5 && x <= hi_x + 0.5 && y >= lo_y - 0.5 && y <= hi_y + 0.5
-    })
-}
-
 #[test]
 fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
     let tmp = tempfile::tempdir().unwrap();
@@ -301,7 +273,7 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
     for (d, q) in drives.iter().zip(&driven) {
         assert_eq!(d["place"].as_str().unwrap(), q.place);
         let (x, y) = (d["end"][0].as_f64().unwrap(), d["end"][1].as_f64().unwrap());
-        let inside = stops_in_a_place_named(truth, &q.name, [x, y], usize::MAX);
+        let inside = common::stops_in_a_place_named(truth, &q.name, [x, y], usize::MAX);
         assert_eq!(d["success"].as_bool().unwrap(), inside, "{d}");
         if inside {
             successes += 1;
@@ -338,7 +310,7 @@ fn run_writes_a_model_that_ask_answers_from_and_bad_names_are_explained() {
             .find(|q| q.place == d["place"].as_str().unwrap())
             .unwrap();
         let (x, y) = (d["end"][0].as_f64().unwrap(), d["end"][1].as_f64().unwrap());
-        let inside = stops_in_a_place_named(truth, &q.name, [x, y], 4);
+        let inside = common::stops_in_a_place_named(truth, &q.name, [x, y], 4);
         assert_eq!(d["success"].as_bool().unwrap(), inside, "{d}");
         arrived += usize::from(inside);
     }

@@ -11,6 +11,7 @@ macro_rules! say {
 }
 pub mod ask;
 pub mod eval;
+pub mod navigate;
 pub mod output;
 pub mod run;
 pub mod segment;
@@ -44,6 +45,8 @@ enum Command {
     Merge(sweep::MergeArgs),
     /// Place recognition with a saved model: where is the place named in an utterance?
     Ask(ask::AskArgs),
+    /// "Go to X" with a saved run: recognize the utterance, drive there on its map.
+    Navigate(navigate::NavigateArgs),
     /// Simulate a teaching session into a session directory.
     Simulate(simulate::SimulateArgs),
     /// Inspect world files.
@@ -99,6 +102,7 @@ pub fn main() -> ExitCode {
         Some(Command::Run(args)) => run::run(&args),
         Some(Command::Learn(args)) => run::run_learn(&args),
         Some(Command::Ask(args)) => ask::run(&args),
+        Some(Command::Navigate(args)) => navigate::run(&args),
         Some(Command::Sweep(args)) => sweep::run(&args),
         Some(Command::Merge(args)) => sweep::run_merge(&args),
         Some(Command::Simulate(args)) => simulate::run(&args),

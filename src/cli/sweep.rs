@@ -87,6 +87,11 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         _ => "scenarios".to_string(),
     };
     let out = args.output.dir_or_fresh(&format!("runs/{name}-sweep"));
+    let sources = scenarios
+        .iter()
+        .flat_map(|s| [s.source.path(), s.world_source.path()]);
+    let slam_params = args.model.slam_params.as_deref();
+    spcoslam::io::check_inputs_survive(&out, sources.chain(slam_params))?;
     for scenario in &scenarios {
         let dir = match scenarios.len() {
             1 => out.clone(),
@@ -127,6 +132,7 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
 
 /// Runs `spcoslam merge`.
 pub fn run_merge(args: &MergeArgs) -> Result<()> {
+    spcoslam::io::check_inputs_survive(&args.out, &args.dirs)?;
     let aggregate = merge(&args.dirs, &args.out)?;
     say!("{}", aggregate.table)?;
     eprintln!("{} trials -> {}", aggregate.trials, args.out.display());

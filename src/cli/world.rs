@@ -41,6 +41,8 @@ pub fn run(cmd: &WorldCommand) -> Result<()> {
             args.scale
         );
     }
+    let inputs = std::iter::once(&args.world).chain(&args.scenario);
+    spcoslam::io::check_inputs_survive(&args.png, inputs)?;
     let file = SourceFile::read(&args.world)?;
     let world = World::from_source(&file)?;
     // With a scenario, its version of the world: its scene categories, its own walls

@@ -15,7 +15,7 @@ pub enum Outcome {
     Unreachable,
     /// The time limit passed first.
     TimedOut,
-    /// It bumped into something more often than the limit allows.
+    /// Its way was blocked (a safety stop or a bump) more often than the limit allows.
     Blocked,
 }
 
@@ -43,6 +43,9 @@ pub struct DriveScore {
     pub shortest: Option<f64>,
     /// Moves refused because the robot would have touched a wall or box.
     pub bumps: usize,
+    /// Moves not made because the lidar saw something in the way (safety stops).
+    #[serde(default)]
+    pub stops: usize,
     /// Simulated time (s).
     pub seconds: f64,
 }
@@ -74,6 +77,9 @@ pub struct NavScores {
     pub spl_of_successes: Option<f64>,
     /// Bumps in all.
     pub bumps: usize,
+    /// Safety stops in all.
+    #[serde(default)]
+    pub stops: usize,
     /// Mean simulated time per drive (s).
     pub seconds: f64,
 }
@@ -93,6 +99,7 @@ impl NavScores {
             spl_of_successes: (!successes.is_empty())
                 .then(|| successes.iter().map(|d| d.spl()).sum::<f64>() / successes.len() as f64),
             bumps: drives.iter().map(|d| d.bumps).sum(),
+            stops: drives.iter().map(|d| d.stops).sum(),
             seconds: drives.iter().map(|d| d.seconds).sum::<f64>() / n,
         })
     }
@@ -124,6 +131,7 @@ mod tests {
             length,
             shortest,
             bumps: 1,
+            stops: 2,
             seconds: 10.0,
         }
     }
@@ -144,7 +152,7 @@ mod tests {
         assert_eq!(s.success_rate, 0.75);
         assert!((s.spl - 2.3 / 4.0).abs() < 1e-15);
         assert!((s.spl_of_successes.unwrap() - 2.3 / 3.0).abs() < 1e-15);
-        assert_eq!((s.bumps, s.seconds), (4, 10.0));
+        assert_eq!((s.bumps, s.stops, s.seconds), (4, 8, 10.0));
         assert_eq!(NavScores::of(&[]), None);
         assert_eq!(drive(true, 0.0, Some(0.0)).spl(), 1.0, "already there");
         assert_eq!(drive(true, 5.0, None).spl(), 0.0, "no true path: no credit");

@@ -1,8 +1,9 @@
 //! Why an experiment failed: the error of the stage that failed, with what it was doing.
 
-use crate::config::ParamError;
+use crate::config::{ConfigError, ParamError};
 use crate::engine::{EngineError, Method};
 use crate::io::FileError;
+use crate::report::ModelError;
 use crate::sim::SimError;
 use crate::speech::SyllableError;
 use std::path::PathBuf;
@@ -13,6 +14,12 @@ pub enum ExperimentError {
     /// A file could not be read, written or parsed.
     #[error(transparent)]
     File(#[from] FileError),
+    /// A scenario, world or parameter file is malformed.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// A model file cannot be used.
+    #[error(transparent)]
+    Model(#[from] ModelError),
     /// The scenario could not be simulated.
     #[error("simulating {}: {source}", scenario.display())]
     Sim {

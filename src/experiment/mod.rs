@@ -13,6 +13,7 @@ pub mod learn;
 pub mod live;
 pub mod model_scores;
 pub mod navigate;
+pub mod navigate_saved;
 pub mod observer;
 pub mod run_dir;
 pub mod segment_session;
@@ -25,6 +26,7 @@ pub use in_the_loop::{learn_and_drive_into, simulate_and_learn, simulate_and_lea
 pub use learn::{check_snapshots, learn_and_score, score, truth_card, Scored};
 pub use model_scores::{score_model, ModelScores};
 pub use navigate::{navigate, navigate_at, Navigation};
+pub use navigate_saved::{navigate_saved, saved_map, SavedDrive, SavedRun};
 pub use observer::{Observer, Quiet};
 pub use run_dir::{learn_into, write_run, write_slam_params};
 pub use segment_session::{

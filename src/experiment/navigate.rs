@@ -10,8 +10,8 @@ use crate::math::Pose2;
 use crate::nav::{drive_to, free_space, Localizer, NavLimits};
 use crate::rng::{stream, Channel};
 use crate::session::Session;
-use crate::sim::{geodesic_distance, Scenario, Sim};
-use crate::slam::OccupancyMap;
+use crate::sim::{geodesic_distance, FreeSpace, Scenario, Sim};
+use crate::slam::{OccupancyMap, SlamParams};
 
 /// When and how a learner drives: after the session, and at the teaching steps
 /// `at_steps` (from where the robot stood then, on the map it had then), each drive
@@ -29,7 +29,7 @@ pub type Drives = (Vec<DriveScore>, Option<NavScores>);
 
 /// Stream offset between two drives' frames: each drive's lidar and odometry noise come
 /// from frames no other drive (nor the session) uses.
-const DRIVE_FRAMES: usize = 1 << 24;
+pub(super) const DRIVE_FRAMES: usize = 1 << 24;
 
 /// The drives of `method`'s learning (`learned`, from `session` of `scenario`) after the
 /// session, one per test utterance of a name in use at the end, and their scores: a
@@ -113,10 +113,10 @@ pub fn navigate_at(
 
 /// Where a set of drives starts: at teaching step `step`'s frame, the robot believing
 /// itself at `estimate`.
-struct DriveStart {
-    step: usize,
-    frame: usize,
-    estimate: Pose2,
+pub(super) struct DriveStart {
+    pub step: usize,
+    pub frame: usize,
+    pub estimate: Pose2,
 }
 
 /// One drive per test utterance of a name in use at `from.step` to its goal in `goals`
@@ -130,50 +130,106 @@ fn drive_all(
     params: &EngineParams,
     limits: &NavLimits,
 ) -> Result<Drives, ExperimentError> {
-    let robot = scenario.robot;
-    let free = free_space(
-        map,
-        params.slam.occupied_threshold,
-        robot.radius + robot.margin,
-    );
-    let truth_free = &scenario.phase_at(from.step).terrain.free;
-    let start = session.truth.poses[from.frame];
-    let odometry = session.observations[from.frame].odometry;
-    // One simulator for every drive: each starts it afresh where the drives start.
-    let mut sim = Sim::new(scenario.clone()).map_err(|source| sim_error(scenario, source))?;
+    let mut driver = Driver::new(scenario, session, map, from, &params.slam)?;
     let mut drives = Vec::new();
     for (q, (truth, goal)) in session.truth.queries.iter().zip(goals).enumerate() {
         // Where a drive for this name ends well: as its answer is right (the PRR rule).
         let Some(rectangles) = name_rectangles(session, from.step, q) else {
             continue;
         };
+        let target = Target {
+            place: &truth.place,
+            rectangles: Some(&rectangles),
+            frame: from.frame + (q + 1) * DRIVE_FRAMES,
+        };
+        drives.push(driver.drive(*goal, &target, limits)?);
+    }
+    let scores = NavScores::of(&drives);
+    Ok((drives, scores))
+}
+
+/// What a drive is for: the place meant, where arriving counts (`None`: not known, so
+/// not scored) and the first frame of its noise streams.
+pub(super) struct Target<'t> {
+    pub place: &'t str,
+    pub rectangles: Option<&'t [[f64; 4]]>,
+    pub frame: usize,
+}
+
+/// Drives from one start on one map, in one simulator restarted for each drive.
+pub(super) struct Driver<'a> {
+    scenario: &'a Scenario,
+    session: &'a Session,
+    map: &'a OccupancyMap,
+    free: FreeSpace,
+    from: &'a DriveStart,
+    slam: SlamParams,
+    sim: Sim,
+}
+
+impl<'a> Driver<'a> {
+    /// Drives from `from` in `session` of `scenario`, on `map` (a learner's, with its
+    /// filter's parameters `slam`).
+    pub fn new(
+        scenario: &'a Scenario,
+        session: &'a Session,
+        map: &'a OccupancyMap,
+        from: &'a DriveStart,
+        slam: &SlamParams,
+    ) -> Result<Self, ExperimentError> {
+        let robot = scenario.robot;
+        let clearance = robot.radius + robot.margin;
+        Ok(Self {
+            free: free_space(map, slam.occupied_threshold, clearance),
+            sim: Sim::new(scenario.clone()).map_err(|source| sim_error(scenario, source))?,
+            scenario,
+            session,
+            map,
+            from,
+            slam: *slam,
+        })
+    }
+
+    /// Drives to `goal` for `target` within `limits`, scored by the true pose.
+    pub fn drive(
+        &mut self,
+        goal: Option<[f64; 2]>,
+        target: &Target<'_>,
+        limits: &NavLimits,
+    ) -> Result<DriveScore, ExperimentError> {
+        let (scenario, from) = (self.scenario, self.from);
+        let start = self.session.truth.poses[from.frame];
+        let odometry = self.session.observations[from.frame].odometry;
+        self.sim
+            .resume(target.frame, start, odometry, from.step)
+            .map_err(|source| sim_error(scenario, source))?;
+        let lidar = &scenario.lidar;
+        let mut localizer = Localizer::new(self.map, self.slam, lidar, from.estimate, odometry);
+        let drive = drive_to(&mut self.sim, &mut localizer, &self.free, goal, limits);
+        let end = self.sim.true_pose();
         let inside = |p: [f64; 2]| {
             let within =
                 |r: &[f64; 4]| (r[0]..=r[2]).contains(&p[0]) && (r[1]..=r[3]).contains(&p[1]);
-            rectangles.iter().any(within)
+            target.rectangles.is_some_and(|rs| rs.iter().any(within))
         };
-        let frame = from.frame + (q + 1) * DRIVE_FRAMES;
-        sim.resume(frame, start, odometry, from.step)
-            .map_err(|source| sim_error(scenario, source))?;
-        let mut localizer =
-            Localizer::new(map, params.slam, &scenario.lidar, from.estimate, odometry);
-        let drive = drive_to(&mut sim, &mut localizer, &free, *goal, limits);
-        let end = sim.true_pose();
-        drives.push(DriveScore {
-            place: truth.place.clone(),
+        let truth_free = &scenario.phase_at(from.step).terrain.free;
+        let shortest = target
+            .rectangles
+            .and_then(|_| geodesic_distance(truth_free, [start.x, start.y], &inside));
+        Ok(DriveScore {
+            place: target.place.to_string(),
             outcome: drive.outcome,
             goal: drive.goal,
             end: [end.x, end.y],
             path: drawn(&drive.poses),
             success: inside([end.x, end.y]),
             length: drive.length(),
-            shortest: geodesic_distance(truth_free, [start.x, start.y], &inside),
+            shortest,
             bumps: drive.bumps,
+            stops: drive.stops,
             seconds: drive.seconds,
-        });
+        })
     }
-    let scores = NavScores::of(&drives);
-    Ok((drives, scores))
 }
 
 fn sim_error(scenario: &Scenario, source: crate::sim::SimError) -> ExperimentError {

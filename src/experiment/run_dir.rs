@@ -116,7 +116,14 @@ fn write_method(
         .iter()
         .map(|d| (d.path.clone(), d.success))
         .collect();
-    let picture = draw_map(session, &learned.map, &model, params, frames, &drives);
+    let picture = draw_map(
+        session,
+        &learned.map,
+        &model,
+        params.slam.occupied_threshold,
+        frames,
+        &drives,
+    );
     picture.save_png(&dir.join("map.png"))?;
     write_path_and_map(session, learned, params, dir)?;
     write_atomic(
@@ -130,7 +137,14 @@ fn write_method(
     for s in &learned.snapshots {
         let model = ModelFile::new(&s.learner, method, &concepts);
         let frame = session.truth.events.get(s.step - 1).map_or(0, |e| e.frame);
-        let picture = draw_map(session, &s.map, &model, params, frame + 1, &[]);
+        let picture = draw_map(
+            session,
+            &s.map,
+            &model,
+            params.slam.occupied_threshold,
+            frame + 1,
+            &[],
+        );
         let name = format!("map-step{:03}.png", s.step);
         picture.save_png(&dir.join(&name))?;
         snapshots.push((s.step, png(&picture, &name)?));
@@ -164,17 +178,18 @@ fn particles_jsonl(learned: &Learned) -> String {
         .collect()
 }
 
-/// The learned `map` with the position distributions of `model`, the true tour of the
-/// first `frames` frames faint underneath and the `drives` after learning over it.
-fn draw_map(
+/// The learned `map` (its cells occupied above `occupied_threshold`) with the position
+/// distributions of `model`, the true tour of the first `frames` frames faint underneath
+/// and the `drives` after learning over it.
+pub(super) fn draw_map(
     session: &Session,
     map: &OccupancyMap,
     model: &ModelFile,
-    params: &EngineParams,
+    occupied_threshold: f64,
     frames: usize,
     drives: &[(Vec<[f64; 2]>, bool)],
 ) -> Canvas {
-    let grid = map_server_grid(map, params.slam.occupied_threshold);
+    let grid = map_server_grid(map, occupied_threshold);
     let tour: Vec<[f64; 2]> = session.truth.poses[..frames.min(session.truth.poses.len())]
         .iter()
         .step_by(5)

@@ -57,36 +57,70 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     })
 }
 
-/// Fails if writing `target` would destroy one of `inputs`: `target` is an input or
-/// holds one (an output directory replaced with `--force` is deleted first, an output
-/// file overwritten). Paths that do not exist are no danger.
+/// Fails if writing `target` could destroy one of `inputs`: `target` is an input, holds
+/// one (an output directory replaced with `--force` is deleted first, an output file
+/// overwritten), or lies inside an input directory (whose files it would add to or
+/// replace). Inputs that do not exist are no danger.
 pub fn check_inputs_survive<P: AsRef<Path>>(
     target: &Path,
     inputs: impl IntoIterator<Item = P>,
 ) -> Result<(), FileError> {
-    let Ok(out) = target.canonicalize() else {
-        return Ok(());
-    };
+    let out = resolved(target);
     for input in inputs {
         let input = input.as_ref();
         let Ok(inside) = input.canonicalize() else {
             continue;
         };
-        if inside.starts_with(&out) {
-            let message = if inside == out {
-                "is an input, which writing the output here would destroy; choose another output"
-                    .to_string()
-            } else {
-                format!(
-                    "holds the input {}, which writing the output here would delete; choose another output",
-                    input.display()
-                )
-            };
-            let e = std::io::Error::new(std::io::ErrorKind::InvalidInput, message);
-            return Err(FileError::io(target, e));
-        }
+        let message = if inside == out {
+            "is an input, which writing the output here would destroy; choose another output"
+                .to_string()
+        } else if inside.starts_with(&out) {
+            format!(
+                "holds the input {}, which writing the output here would delete; choose another output",
+                input.display()
+            )
+        } else if out.starts_with(&inside) {
+            format!(
+                "lies inside the input {}, which writing the output here would change; choose another output",
+                input.display()
+            )
+        } else {
+            continue;
+        };
+        let e = std::io::Error::new(std::io::ErrorKind::InvalidInput, message);
+        return Err(FileError::io(target, e));
     }
     Ok(())
+}
+
+/// `path` made absolute with its links resolved as far as it exists: its nearest
+/// existing ancestor canonicalized, the rest appended (`..` taken lexically there).
+fn resolved(path: &Path) -> PathBuf {
+    let given = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut absolute = PathBuf::new();
+    for part in given.components() {
+        match part {
+            std::path::Component::ParentDir => {
+                absolute.pop();
+            }
+            std::path::Component::CurDir => {}
+            other => absolute.push(other),
+        }
+    }
+    let mut rest = Vec::new();
+    let mut at = absolute.as_path();
+    loop {
+        if let Ok(real) = at.canonicalize() {
+            return rest.iter().rev().fold(real, |p, part| p.join(part));
+        }
+        match (at.parent(), at.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_os_string());
+                at = parent;
+            }
+            _ => return absolute,
+        }
+    }
 }
 
 /// An output directory under construction: files go into a hidden sibling directory,
@@ -241,5 +275,31 @@ mod tests {
         staged.write("a.txt", b"a").unwrap();
         assert_eq!(staged.commit().unwrap(), empty);
         assert!(empty.join("a.txt").exists());
+    }
+
+    #[test]
+    fn an_output_that_is_holds_or_lies_inside_an_input_is_refused() {
+        let tmp = tempfile::tempdir().unwrap();
+        let session = tmp.path().join("session");
+        fs::create_dir_all(session.join("lattices")).unwrap();
+        fs::write(session.join("observations.jsonl"), b"{}").unwrap();
+        let world = tmp.path().join("world.toml");
+        fs::write(&world, b"").unwrap();
+        let refused = |target: &Path, input: &Path, says: &str| {
+            let e = check_inputs_survive(target, [input])
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(says), "{}: {e}", target.display());
+        };
+        refused(&world, &world, "is an input");
+        refused(tmp.path(), &session, "holds the input");
+        refused(&session.join("lattices"), &session, "lies inside the input");
+        refused(&session.join("observations.jsonl"), &session, "lies inside");
+        // Not yet there, and reached through `..`: still inside.
+        refused(&session.join("new/out.csv"), &session, "lies inside");
+        refused(&tmp.path().join("x/../session/y"), &session, "lies inside");
+        // Beside an input, or an input that does not exist, is fine.
+        check_inputs_survive(&tmp.path().join("out"), [&session, &world]).unwrap();
+        check_inputs_survive(&session, [tmp.path().join("absent")]).unwrap();
     }
 }

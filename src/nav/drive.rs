@@ -1,6 +1,6 @@
 //! One drive to a goal on the robot's own map: plan (A* keeping the robot's clearance),
-//! follow the plan by the localizer's estimate, back off and replan after a bump, stop
-//! at the goal or give up.
+//! follow the plan by the localizer's estimate, stop short of what the lidar sees in the
+//! way (a safety stop) or after a bump, back off and replan, stop at the goal or give up.
 
 use super::costmap::{nearest_free, GOAL_REACH};
 use super::localizer::Localizer;
@@ -13,19 +13,19 @@ use crate::sim::{plan_path, Command, FreeSpace, Sim, SimError, WaypointFollower}
 pub struct NavLimits {
     /// Time allowed (s of simulated time).
     pub seconds: f64,
-    /// Bumps after which the robot gives up; each one is followed by a back-off and a
-    /// new plan from where the robot believes it is.
-    pub bumps: usize,
+    /// Times the way may be blocked — a safety stop or a bump — before the robot gives
+    /// up; each is followed by a back-off and a new plan from where it believes it is.
+    pub blocks: usize,
     /// Distance (m) at which a way point counts as reached by the estimate.
     pub tolerance: f64,
 }
 
 impl Default for NavLimits {
-    /// Two minutes (the longest default tour leg takes under one), three bumps, 5 cm.
+    /// Two minutes (the longest default tour leg takes under one), three blocks, 5 cm.
     fn default() -> Self {
         Self {
             seconds: 120.0,
-            bumps: 3,
+            blocks: 3,
             tolerance: 0.05,
         }
     }
@@ -42,6 +42,8 @@ pub struct Drive {
     pub poses: Vec<Pose2>,
     /// Moves refused because the robot's disc would have touched a wall or box.
     pub bumps: usize,
+    /// Moves not made because the last scan saw something in the way.
+    pub stops: usize,
     /// Simulated time (s).
     pub seconds: f64,
 }
@@ -70,6 +72,7 @@ pub fn drive_to(
         goal: None,
         poses: vec![sim.true_pose()],
         bumps: 0,
+        stops: 0,
         seconds: 0.0,
     };
     let Some(asked) = goal else {
@@ -84,7 +87,7 @@ pub fn drive_to(
     drive
 }
 
-/// Plans from the estimate and follows, replanning after each bump; how it ended.
+/// Plans from the estimate and follows, replanning after each block; how it ended.
 fn follow_plans(
     sim: &mut Sim,
     localizer: &mut Localizer<'_>,
@@ -95,6 +98,7 @@ fn follow_plans(
 ) -> Outcome {
     let robot = sim.scenario().robot;
     let dt = sim.frame_period();
+    let mut scan = sim.observe().ranges;
     loop {
         let here = localizer.pose();
         let Some(path) = plan_path(free, [here.x, here.y], goal) else {
@@ -109,39 +113,98 @@ fn follow_plans(
             if drive.seconds + dt > limits.seconds {
                 return Outcome::TimedOut;
             }
-            match advance(sim, localizer, command, drive) {
-                Ok(()) => {}
-                Err(_) if drive.bumps < limits.bumps => {
-                    drive.bumps += 1;
-                    // Back off half a second, then plan again from there.
-                    let back = Command {
-                        linear: -robot.max_linear / 2.0,
-                        angular: 0.0,
-                    };
-                    for _ in 0..(0.5 / dt).ceil() as usize {
-                        if advance(sim, localizer, back, drive).is_err() {
-                            break;
-                        }
-                    }
+            match try_move(sim, localizer, &scan, command, drive) {
+                Some(ranges) => scan = ranges,
+                None if drive.bumps + drive.stops > limits.blocks => return Outcome::Blocked,
+                None => {
+                    scan = back_off(sim, localizer, scan, drive);
                     break;
                 }
-                Err(_) => return Outcome::Blocked,
             }
         }
     }
 }
 
-/// One frame under `command`: the world moves, the localizer follows; a refused move
-/// still takes the frame's time.
+/// One move under `command` unless the last `scan` sees something in its way (a safety
+/// stop) or the world refuses it (a bump), each counted; the new scan if it was made.
+fn try_move(
+    sim: &mut Sim,
+    localizer: &mut Localizer<'_>,
+    scan: &[f32],
+    command: Command,
+    drive: &mut Drive,
+) -> Option<Vec<f32>> {
+    if !in_the_clear(sim, scan, command) {
+        drive.stops += 1;
+        return None;
+    }
+    let moved = advance(sim, localizer, command, drive);
+    drive.bumps += usize::from(moved.is_err());
+    moved.ok()
+}
+
+/// Half a second backwards while the lidar sees the way clear; the last scan.
+fn back_off(
+    sim: &mut Sim,
+    localizer: &mut Localizer<'_>,
+    mut scan: Vec<f32>,
+    drive: &mut Drive,
+) -> Vec<f32> {
+    let robot = sim.scenario().robot;
+    let back = Command {
+        linear: -robot.max_linear / 2.0,
+        angular: 0.0,
+    };
+    for _ in 0..(0.5 / sim.frame_period()).ceil() as usize {
+        if !in_the_clear(sim, &scan, back) {
+            break;
+        }
+        match advance(sim, localizer, back, drive) {
+            Ok(ranges) => scan = ranges,
+            Err(_) => break,
+        }
+    }
+    scan
+}
+
+/// How close (m) beyond its radius the robot's disc may come, by the last scan, to what
+/// the lidar saw: a safety stop is a move that would bring it closer. Half the default
+/// planning margin, so that a robot following a plan on a map that is right never stops.
+const SAFETY_GAP: f64 = 0.05;
+
+/// Whether the move `command` keeps the robot's disc [`SAFETY_GAP`] clear of every return
+/// of `scan` (the lidar at its centre; the move taken straight, its length over one
+/// frame). Turning on the spot is always clear.
+fn in_the_clear(sim: &Sim, scan: &[f32], command: Command) -> bool {
+    let scenario = sim.scenario();
+    let lidar = &scenario.lidar;
+    let reach = scenario.robot.radius + SAFETY_GAP;
+    let step = command.linear * sim.frame_period();
+    if step == 0.0 {
+        return true;
+    }
+    let (start, increment) = (lidar.min_angle(), lidar.increment());
+    scan.iter().enumerate().all(|(k, &r)| {
+        let r = f64::from(r);
+        if r >= lidar.max_range {
+            return true;
+        }
+        let a = start + k as f64 * increment;
+        (r * a.cos() - step).hypot(r * a.sin()) >= reach
+    })
+}
+
+/// One frame under `command`: the world moves, the localizer follows; the new scan. A
+/// refused move (a bump) still takes the frame's time.
 fn advance(
     sim: &mut Sim,
     localizer: &mut Localizer<'_>,
     command: Command,
     drive: &mut Drive,
-) -> Result<(), SimError> {
+) -> Result<Vec<f32>, SimError> {
     drive.seconds += sim.frame_period();
     let observation = sim.step(command)?;
     localizer.update(observation.odometry, &observation.ranges);
     drive.poses.push(sim.true_pose());
-    Ok(())
+    Ok(observation.ranges)
 }

@@ -66,13 +66,14 @@ pub fn scorecard_table(cards: &[Scorecard]) -> String {
             if let Some(n) = &at.scores {
                 let _ = writeln!(
                     out,
-                    "{} at step {}: drove to {} places: SR {:.2}, SPL {:.2}, {} bumps",
+                    "{} at step {}: drove to {} places: SR {:.2}, SPL {:.2}, {} bumps, {} safety stops",
                     c.method.name(),
                     at.step,
                     n.drives,
                     n.success_rate,
                     n.spl,
-                    n.bumps
+                    n.bumps,
+                    n.stops
                 );
             }
         }
@@ -82,12 +83,13 @@ pub fn scorecard_table(cards: &[Scorecard]) -> String {
                 .map_or("-".to_string(), |s| format!("{s:.2}"));
             let _ = writeln!(
                 out,
-                "{}: drove to {} places: SR {:.2}, SPL {:.2} ({successes} over the arrivals), {} bumps, {:.0} s per drive",
+                "{}: drove to {} places: SR {:.2}, SPL {:.2} ({successes} over the arrivals), {} bumps, {} safety stops, {:.0} s per drive",
                 c.method.name(),
                 n.drives,
                 n.success_rate,
                 n.spl,
                 n.bumps,
+                n.stops,
                 n.seconds
             );
         }

@@ -368,6 +368,25 @@ pub fn integrate_scan(map: &mut OccupancyMap, pose: &Pose2, scan: &PreparedScan)
     }
 }
 
+/// The map of a particle whose path was `path`: each scan integrated at its pose in
+/// turn, as the filter's updates did (`updated_occupancy_grid`), for a lidar at the
+/// robot's centre. A saved path (`trajectory.tum`) with its session's scans gives back
+/// the particle's map.
+pub fn map_along<'a>(
+    path: impl IntoIterator<Item = (Pose2, &'a [f32])>,
+    params: &SlamParams,
+    lidar: &crate::sensors::LidarConfig,
+) -> OccupancyMap {
+    let table = BeamTable::new(lidar.geometry(), lidar.beams);
+    let mut map = OccupancyMap::new(params.resolution, params.occupied_threshold);
+    for (pose, ranges) in path {
+        let (usable, stride) = (params.usable_range, params.beam_stride);
+        let scan = PreparedScan::new(ranges, &table, &Pose2::default(), usable, stride);
+        integrate_scan(&mut map, &pose, &scan);
+    }
+    map
+}
+
 /// A draw from the pose Gaussian (Cholesky factor of its covariance; directions of zero
 /// variance stay at the mean).
 fn sample_pose<R: Rng + ?Sized>(g: &PoseGaussian, rng: &mut R) -> Pose2 {

@@ -22,7 +22,9 @@ pub mod run;
 pub mod scan;
 
 pub use crate::config::ParamError;
-pub use filter::{integrate_scan, FilterStats, Particle, ParticleFilter, PathNode, SlamError};
+pub use filter::{
+    integrate_scan, map_along, FilterStats, Particle, ParticleFilter, PathNode, SlamError,
+};
 pub use map::{Cell, OccupancyMap, Surface};
 pub use matcher::{fit_proposal, BeamModel, Likelihood, Match, PoseGaussian};
 pub use motion::{motion_log_prior, sample_motion_model};

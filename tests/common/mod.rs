@@ -71,3 +71,31 @@ pub fn office_scenario(keys: &str) -> Scenario {
     let tmp = tempfile::tempdir().unwrap();
     Scenario::load(&office_scenario_file(tmp.path(), "scenario.toml", keys)).unwrap()
 }
+
+/// Whether `end` lies in the teaching positions, up to step `step` and grown by 0.5 m, of
+/// a place named `name`: the PRR rule, computed here from the session's truth.
+pub fn stops_in_a_place_named(
+    truth: &spcoslam::session::GroundTruth,
+    name: &str,
+    [x, y]: [f64; 2],
+    step: usize,
+) -> bool {
+    truth.queries.iter().filter(|u| u.name == name).any(|u| {
+        let at: Vec<_> = truth
+            .events
+            .iter()
+            .filter(|e| e.place == u.place && e.step <= step)
+            .collect();
+        let lo_x = at.iter().map(|e| e.pose.x).fold(f64::INFINITY, f64::min);
+        let hi_x = at
+            .iter()
+            .map(|e| e.pose.x)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let lo_y = at.iter().map(|e| e.pose.y).fold(f64::INFINITY, f64::min);
+        let hi_y = at
+            .iter()
+            .map(|e| e.pose.y)
+            .fold(f64::NEG_INFINITY, f64::max);
+        !at.is_empty() && x >= lo_x - 0.5 && x <= hi_x + 0.5 && y >= lo_y - 0.5 && y <= hi_y + 0.5
+    })
+}

@@ -68,6 +68,14 @@ impl Scenario {
         Self::from_source(source, |rel| SourceFile::read(&world_path(rel)))
     }
 
+    /// Reads a scenario file with the world file `world` in place of the one it names: a
+    /// session directory's copies (its `scenario.toml` names the world as it was where
+    /// the session was simulated).
+    pub fn load_with_world(path: &Path, world: &Path) -> Result<Self, ConfigError> {
+        let source = SourceFile::read(path)?;
+        Self::from_source(source, |_| SourceFile::read(world))
+    }
+
     /// The default scenario (`scenarios/office.toml`), from the copy inside the binary.
     pub fn embedded_default() -> Result<Self, ConfigError> {
         Self::embedded(DEFAULT_SCENARIO)
