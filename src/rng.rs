@@ -36,6 +36,9 @@ pub enum Channel {
     Evaluation = 11,
     /// Place-recognition candidates while learning (indexed by teaching step).
     Answers = 12,
+    /// The seed of the filter that keeps running while the robot drives (indexed by the
+    /// drive's first frame).
+    Tracking = 13,
 }
 
 /// Words (32-bit) reserved per index inside a channel: 2³² words, 16 GiB of output.

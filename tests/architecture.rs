@@ -56,7 +56,9 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("render", &["engine", "grid", "io", "math", "report", "sim"]),
     (
         "nav",
-        &["eval", "grid", "io", "math", "sensors", "sim", "slam"],
+        &[
+            "eval", "grid", "io", "math", "rng", "sensors", "sim", "slam",
+        ],
     ),
     (
         "experiment",

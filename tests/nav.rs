@@ -1,7 +1,7 @@
 //! Issue 25: driving to a goal on the robot's own map, in the simulated world.
 
 use spcoslam::math::Pose2;
-use spcoslam::nav::{drive_to, free_space, Localizer, NavLimits, Outcome};
+use spcoslam::nav::{drive_to, free_space, FilterTracker, Localizer, NavLimits, Outcome, Tracker};
 use spcoslam::sim::{simulate, Scenario, Sim};
 use spcoslam::slam::{integrate_scan, BeamTable, OccupancyMap, PreparedScan, SlamParams};
 
@@ -268,4 +268,34 @@ fn a_wall_the_map_does_not_show_is_met_with_safety_stops_not_bumps() {
     assert_eq!(drive.stops, limits.blocks + 1);
     let end = sim.true_pose();
     assert!(!lobby.rect.contains([end.x, end.y]), "stopped at {end:?}");
+}
+
+/// The SLAM filter kept running from the learned map keeps the pose as well as the
+/// scan-matching localizer through the door: it arrives, never bumps, and its estimate
+/// stays with the truth.
+#[test]
+fn the_filter_kept_running_drives_through_the_door_too() {
+    let (_dir, scenario, session, map) = mapped();
+    let params = SlamParams {
+        particles: 5,
+        ..SlamParams::default()
+    };
+    let mut sim = resumed(&scenario, &session);
+    let start = sim.true_pose();
+    let odometry = session.observations.last().unwrap().odometry;
+    let mut filter =
+        FilterTracker::new(params, &scenario.lidar, (3, 1), (&map, start, odometry)).unwrap();
+    let clearance = scenario.robot.radius + scenario.robot.margin;
+    let free = free_space(&map, params.occupied_threshold, clearance);
+    let limits = NavLimits::default();
+    let drive = drive_to(&mut sim, &mut filter, &free, Some([8.0, 2.0]), &limits);
+    assert_eq!(drive.outcome, Outcome::Stopped, "{drive:?}");
+    assert_eq!((drive.bumps, drive.stops), (0, 0));
+    let end = sim.true_pose();
+    assert!((end.x - 8.0).hypot(end.y - 2.0) < 0.3, "stopped at {end:?}");
+    let estimate = filter.pose();
+    assert!(
+        (estimate.x - end.x).hypot(estimate.y - end.y) < 0.1,
+        "{estimate:?}"
+    );
 }

@@ -4,24 +4,15 @@
 mod common;
 
 use common::{bin, ok, stops_in_a_place_named};
-use spcoslam::experiment::{navigate_saved, saved_map, SavedRun};
+use spcoslam::experiment::{navigate_saved, saved_map, Navigation, SavedRun};
 use spcoslam::io::map_server;
-use spcoslam::nav::NavLimits;
 use spcoslam::session::load_session;
 use spcoslam::slam::{map_server_grid, SlamParams};
 
 #[test]
 fn a_saved_run_drives_to_the_place_an_utterance_names_on_the_map_its_path_rebuilds() {
     let tmp = tempfile::tempdir().unwrap();
-    let scenario = common::office_scenario_file(tmp.path(), "s.toml", "seed = 3\nsteps = 6\n");
-    let run = tmp.path().join("run");
-    ok(bin()
-        .args(["run", "--method", "A", "--particles", "3", "--quiet"])
-        .arg("--keep-session")
-        .arg("--scenario")
-        .arg(&scenario)
-        .arg("--out")
-        .arg(&run));
+    let run = common::kept_run(tmp.path(), "A", 6);
     let saved = SavedRun::find(&run.join("A"), None).unwrap();
     let session = load_session(&saved.session).unwrap();
 
@@ -42,7 +33,7 @@ fn a_saved_run_drives_to_the_place_an_utterance_names_on_the_map_its_path_rebuil
         .unwrap()
         .name;
     let utterance = format!("{name} ni iqte");
-    let drive = navigate_saved(&saved, &utterance, &NavLimits::default()).unwrap();
+    let drive = navigate_saved(&saved, &utterance, &Navigation::default()).unwrap();
     assert_eq!(drive.name.as_deref(), Some(name.as_str()));
     let d = &drive.drive;
     let inside = stops_in_a_place_named(truth, name, d.end, usize::MAX);

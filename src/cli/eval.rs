@@ -2,6 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
+use spcoslam::eval::labels::read_labels;
 use spcoslam::eval::relations::{parse_relations, score_relations};
 use spcoslam::eval::slam_run::score_slam_run;
 use spcoslam::experiment::model_path;
@@ -19,6 +20,54 @@ pub enum EvalCommand {
     Slam(SlamEvalArgs),
     /// Concept scores and PRR of a saved model (`model.json`) on its session.
     Model(ModelEvalArgs),
+    /// Any learner's labels of a session (`labels.json`, see the README) scored against
+    /// its truth.
+    Labels(LabelsEvalArgs),
+}
+
+/// Arguments of `spcoslam eval labels`.
+#[derive(Debug, Args)]
+pub struct LabelsEvalArgs {
+    /// The session directory the labels are of.
+    #[arg(long)]
+    pub session: PathBuf,
+    /// The labels file.
+    #[arg(long)]
+    pub labels: PathBuf,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `eval labels`.
+fn score_labels(args: &LabelsEvalArgs) -> Result<()> {
+    let session = load_session(&args.session)?;
+    let labels = read_labels(&args.labels, &session)?;
+    let s = spcoslam::eval::labels::score_labels(&session, &labels);
+    if args.json {
+        say!("{}", serde_json::to_string_pretty(&s)?)?;
+        return Ok(());
+    }
+    let c = &s.best;
+    let optional = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
+    say!(
+        "NMI(C) {:.3} NMI(i) {:.3} ARI(C) {:.3} ARI(i) {:.3} EAR(L) {:.3} EAR(K) {:.3} PRR {} PRRr {} NAM {}",
+        c.nmi_c, c.nmi_i, c.ari_c, c.ari_i, c.ear_l, c.ear_k, optional(s.prr), optional(s.prr_retired), optional(s.naming)
+    )?;
+    if let Some(w) = &s.words {
+        say!(
+            "words {}/{} (phrase segmentation), token F {:.3}, names found {}/{}",
+            w.words,
+            w.phrase_words,
+            w.token.f,
+            w.names_found,
+            w.names_taught
+        )?;
+    }
+    for [p, q] in &s.shared_concepts {
+        say!("{p} and {q} share a concept")?;
+    }
+    Ok(())
 }
 
 /// Arguments of `spcoslam eval model`.
@@ -92,6 +141,7 @@ pub fn run(cmd: &EvalCommand) -> Result<()> {
     let args = match cmd {
         EvalCommand::Relations(args) => args,
         EvalCommand::Model(args) => return score_model(args),
+        EvalCommand::Labels(args) => return score_labels(args),
         EvalCommand::Slam(args) => {
             let session = load_session(&args.session)?;
             let s = score_slam_run(&session, &args.session, &args.run)?;

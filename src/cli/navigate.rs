@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::Args;
-use spcoslam::experiment::{navigate_saved, SavedRun};
+use spcoslam::experiment::{navigate_saved, Navigation, SavedRun};
 use spcoslam::io::{check_inputs_survive, write_atomic};
 use spcoslam::nav::NavLimits;
 use std::path::PathBuf;
@@ -31,11 +31,14 @@ pub struct NavigateArgs {
 pub fn run(args: &NavigateArgs) -> Result<()> {
     let run = SavedRun::find(&args.run, args.session.as_deref())?;
     check_inputs_survive(&args.png, run.inputs())?;
-    let limits = NavLimits {
-        seconds: args.seconds,
-        ..NavLimits::default()
+    let navigation = Navigation {
+        limits: NavLimits {
+            seconds: args.seconds,
+            ..NavLimits::default()
+        },
+        ..Navigation::default()
     };
-    let saved = navigate_saved(&run, &args.utterance, &limits)?;
+    let saved = navigate_saved(&run, &args.utterance, &navigation)?;
     let d = &saved.drive;
     say!("heard words: {}", saved.answer.heard.join(" | "))?;
     let [x, y] = saved.answer.position;

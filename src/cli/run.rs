@@ -7,6 +7,7 @@ use clap::Args;
 use spcoslam::engine::{EngineParams, Method};
 use spcoslam::experiment::{learn_and_drive_into, learn_into, simulate_and_learn_into, Navigation};
 use spcoslam::io::{check_inputs_survive, StagedDir};
+use spcoslam::nav::Tracking;
 use spcoslam::session::{load_session, Session};
 use spcoslam::sim::{simulate, Scenario};
 use spcoslam::slam::SlamParams;
@@ -136,11 +137,8 @@ pub struct RunArgs {
     /// Also write the simulated session into the output directory (`session/`).
     #[arg(long)]
     pub keep_session: bool,
-    /// Teaching steps at which each method also drives to every name in use then, from
-    /// where the robot stood, on the map it had (e.g. 10,30,50; a snapshot picture is
-    /// drawn at each too). It always drives after the session.
-    #[arg(long, value_delimiter = ',')]
-    pub nav_steps: Vec<usize>,
+    #[command(flatten)]
+    pub nav: NavOptions,
     /// Stream the run to this rerun file (`.rrd`).
     #[cfg(feature = "rerun")]
     #[arg(long)]
@@ -160,6 +158,31 @@ impl RunArgs {
         return self.rerun.is_some() || self.rerun_connect;
         #[cfg(not(feature = "rerun"))]
         false
+    }
+}
+
+/// How the methods drive, shared by `run` and `sweep`.
+#[derive(Debug, Clone, Default, Args)]
+pub struct NavOptions {
+    /// Teaching steps at which each method also drives to every name in use then, from
+    /// where the robot stood, on the map it had (e.g. 10,30,50; a snapshot picture is
+    /// drawn at each too). It always drives after the session.
+    #[arg(long, value_delimiter = ',')]
+    pub nav_steps: Vec<usize>,
+    /// What keeps the robot's pose while it drives: scan-matching (against the learned
+    /// map, every frame) or filter (the SLAM filter kept running).
+    #[arg(long, default_value = "scan-matching")]
+    pub nav_tracking: Tracking,
+}
+
+impl NavOptions {
+    /// The drives these options ask for.
+    pub fn navigation(&self) -> Navigation {
+        Navigation {
+            at_steps: self.nav_steps.clone(),
+            tracking: self.nav_tracking,
+            ..Navigation::default()
+        }
     }
 }
 
@@ -266,15 +289,12 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
 /// too (the learner and map at a navigation step are what a snapshot keeps).
 fn run_plan(args: &RunArgs, seed: u64, slam: SlamParams) -> (EngineParams, Navigation) {
     let mut params = args.learn.engine_params(seed, slam);
-    for &step in &args.nav_steps {
+    let navigation = args.nav.navigation();
+    for &step in &navigation.at_steps {
         if !params.snapshots.contains(&step) {
             params.snapshots.push(step);
         }
     }
-    let navigation = Navigation {
-        at_steps: args.nav_steps.clone(),
-        ..Navigation::default()
-    };
     (params, navigation)
 }
 

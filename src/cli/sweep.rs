@@ -2,7 +2,7 @@
 //! `spcoslam merge` (the table of trials gathered from several sweep directories).
 
 use super::output::{OutputArgs, Progress};
-use super::run::{parse_methods, ModelOptions};
+use super::run::{parse_methods, ModelOptions, NavOptions};
 use super::simulate::load_scenario;
 use anyhow::Result;
 use clap::Args;
@@ -27,10 +27,9 @@ pub struct SweepArgs {
     pub methods: String,
     #[command(flatten)]
     pub model: ModelOptions,
-    /// Teaching steps at which each method also drives to every name in use then (as
-    /// `run --nav-steps`); SR and SPL at them go into the curves.
-    #[arg(long, value_delimiter = ',')]
-    pub nav_steps: Vec<usize>,
+    /// SR and SPL at `--nav-steps` go into the curves.
+    #[command(flatten)]
+    pub nav: NavOptions,
     /// Run only shard i of n (1-based): trials j with j mod n = i − 1.
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<(usize, usize)>,
@@ -114,10 +113,7 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
         shard: args.shard.unwrap_or((1, 1)),
         parallel: args.parallel,
         force: args.output.force,
-        navigation: spcoslam::experiment::Navigation {
-            at_steps: args.nav_steps.clone(),
-            ..Default::default()
-        },
+        navigation: args.nav.navigation(),
     };
     let aggregate = run_sweep(&plan, out, &Progress::new(false))?;
     say!("{}", aggregate.table)?;

@@ -3,6 +3,7 @@
 pub mod ate;
 pub mod ceiling;
 pub mod clustering;
+pub mod labels;
 pub mod learning;
 pub mod map_quality;
 pub mod naming;

@@ -20,6 +20,9 @@ pub enum ExperimentError {
     /// A model file cannot be used.
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// The SLAM filter could not be built.
+    #[error(transparent)]
+    Slam(#[from] crate::slam::SlamError),
     /// The scenario could not be simulated.
     #[error("simulating {}: {source}", scenario.display())]
     Sim {

@@ -139,8 +139,8 @@ pub(super) fn scored_with_drives(
         None => learn_and_score(session, method, params, observer)?,
     };
     let started = std::time::Instant::now();
-    let limits = &navigation.limits;
-    let (drives, scores) = navigate(scenario, session, method, &scored.learned, params, limits)?;
+    let learned = &scored.learned;
+    let (drives, scores) = navigate(scenario, session, method, learned, params, navigation)?;
     let seconds = started.elapsed().as_secs_f64();
     observer.note(&format!(
         "{method}: {} drives in {seconds:.1} s",
@@ -150,7 +150,7 @@ pub(super) fn scored_with_drives(
     record_drives(&mut scored.steps, last, scores.as_ref());
     (scored.card.drives, scored.card.navigation) = (drives, scores);
     for &step in &navigation.at_steps {
-        let at = navigate_at(scenario, session, &scored.learned, step, params, limits)?;
+        let at = navigate_at(scenario, session, &scored.learned, step, params, navigation)?;
         if let Some((drives, scores)) = at {
             if step != last {
                 record_drives(&mut scored.steps, step, scores.as_ref());

@@ -7,7 +7,7 @@ use crate::engine::{EngineParams, Learned, Method};
 use crate::eval::navigation::{DriveScore, NavScores};
 use crate::eval::place_recognition::{answers, name_rectangles};
 use crate::math::Pose2;
-use crate::nav::{drive_to, free_space, Localizer, NavLimits};
+use crate::nav::{drive_to, free_space, FilterTracker, Localizer, NavLimits, Tracker, Tracking};
 use crate::rng::{stream, Channel};
 use crate::session::Session;
 use crate::sim::{geodesic_distance, FreeSpace, Scenario, Sim};
@@ -15,13 +15,15 @@ use crate::slam::{OccupancyMap, SlamParams};
 
 /// When and how a learner drives: after the session, and at the teaching steps
 /// `at_steps` (from where the robot stood then, on the map it had then), each drive
-/// within `limits`.
+/// within `limits`, its pose kept by `tracking`.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Navigation {
     /// The limits of each drive.
     pub limits: NavLimits,
     /// Teaching steps at which to drive too.
     pub at_steps: Vec<usize>,
+    /// What keeps the pose while driving.
+    pub tracking: Tracking,
 }
 
 /// A set of drives and their scores (`None` for no drives).
@@ -42,7 +44,7 @@ pub fn navigate(
     method: Method,
     learned: &Learned,
     params: &EngineParams,
-    limits: &NavLimits,
+    navigation: &Navigation,
 ) -> Result<Drives, ExperimentError> {
     let learner = &learned.learners[learned.best];
     let concepts = params.concepts_for(method);
@@ -74,7 +76,7 @@ pub fn navigate(
         &learned.map,
         &from,
         params,
-        limits,
+        navigation,
     )
 }
 
@@ -87,7 +89,7 @@ pub fn navigate_at(
     learned: &Learned,
     step: usize,
     params: &EngineParams,
-    limits: &NavLimits,
+    navigation: &Navigation,
 ) -> Result<Option<Drives>, ExperimentError> {
     let snapshot = learned.snapshots.iter().find(|s| s.step == step);
     let record = learned.steps.iter().find(|r| r.step == step);
@@ -106,7 +108,7 @@ pub fn navigate_at(
         &snapshot.map,
         &from,
         params,
-        limits,
+        navigation,
     )?;
     Ok(Some(drives))
 }
@@ -128,9 +130,16 @@ fn drive_all(
     map: &OccupancyMap,
     from: &DriveStart,
     params: &EngineParams,
-    limits: &NavLimits,
+    navigation: &Navigation,
 ) -> Result<Drives, ExperimentError> {
-    let mut driver = Driver::new(scenario, session, map, from, &params.slam)?;
+    let on = (map, &params.slam);
+    let mut driver = Driver::new(
+        scenario,
+        session,
+        on,
+        from,
+        (navigation.tracking, params.seed),
+    )?;
     let mut drives = Vec::new();
     for (q, (truth, goal)) in session.truth.queries.iter().zip(goals).enumerate() {
         // Where a drive for this name ends well: as its answer is right (the PRR rule).
@@ -142,7 +151,7 @@ fn drive_all(
             rectangles: Some(&rectangles),
             frame: from.frame + (q + 1) * DRIVE_FRAMES,
         };
-        drives.push(driver.drive(*goal, &target, limits)?);
+        drives.push(driver.drive(*goal, &target, &navigation.limits)?);
     }
     let scores = NavScores::of(&drives);
     Ok((drives, scores))
@@ -164,18 +173,20 @@ pub(super) struct Driver<'a> {
     free: FreeSpace,
     from: &'a DriveStart,
     slam: SlamParams,
+    tracking: (Tracking, u64),
     sim: Sim,
 }
 
 impl<'a> Driver<'a> {
     /// Drives from `from` in `session` of `scenario`, on `map` (a learner's, with its
-    /// filter's parameters `slam`).
+    /// filter's parameters `slam`), the pose kept by `tracking` (with the learner's seed,
+    /// for the filter's draws).
     pub fn new(
         scenario: &'a Scenario,
         session: &'a Session,
-        map: &'a OccupancyMap,
+        (map, slam): (&'a OccupancyMap, &SlamParams),
         from: &'a DriveStart,
-        slam: &SlamParams,
+        tracking: (Tracking, u64),
     ) -> Result<Self, ExperimentError> {
         let robot = scenario.robot;
         let clearance = robot.radius + robot.margin;
@@ -187,6 +198,7 @@ impl<'a> Driver<'a> {
             map,
             from,
             slam: *slam,
+            tracking,
         })
     }
 
@@ -204,8 +216,19 @@ impl<'a> Driver<'a> {
             .resume(target.frame, start, odometry, from.step)
             .map_err(|source| sim_error(scenario, source))?;
         let lidar = &scenario.lidar;
-        let mut localizer = Localizer::new(self.map, self.slam, lidar, from.estimate, odometry);
-        let drive = drive_to(&mut self.sim, &mut localizer, &self.free, goal, limits);
+        let (map, slam, estimate) = (self.map, self.slam, from.estimate);
+        let mut tracker: Box<dyn Tracker + '_> = match self.tracking {
+            (Tracking::ScanMatching, _) => {
+                Box::new(Localizer::new(map, slam, lidar, estimate, odometry))
+            }
+            (Tracking::Filter, seed) => Box::new(FilterTracker::new(
+                slam,
+                lidar,
+                (seed, target.frame),
+                (map, estimate, odometry),
+            )?),
+        };
+        let drive = drive_to(&mut self.sim, tracker.as_mut(), &self.free, goal, limits);
         let end = self.sim.true_pose();
         let inside = |p: [f64; 2]| {
             let within =

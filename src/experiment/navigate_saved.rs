@@ -3,14 +3,13 @@
 //! in the session's world, from where the session left the robot.
 
 use super::ask::{ask, model_path, Answer};
-use super::navigate::{DriveStart, Driver, Target, DRIVE_FRAMES};
+use super::navigate::{DriveStart, Driver, Navigation, Target, DRIVE_FRAMES};
 use super::run_dir::draw_map;
 use super::ExperimentError;
 use crate::config::SourceFile;
 use crate::eval::navigation::DriveScore;
 use crate::eval::place_recognition::name_rectangles;
 use crate::io::{read_text, tum};
-use crate::nav::NavLimits;
 use crate::render::Canvas;
 use crate::report::read_model;
 use crate::session::{load_session, Session};
@@ -77,11 +76,11 @@ impl SavedRun {
 }
 
 /// Drives the robot of `run`'s session to where `utterance` (romaji) names, on the map of
-/// `run`'s method, within `limits`.
+/// `run`'s method, as `navigation` says (its limits and tracking).
 pub fn navigate_saved(
     run: &SavedRun,
     utterance: &str,
-    limits: &NavLimits,
+    navigation: &Navigation,
 ) -> Result<SavedDrive, ExperimentError> {
     let model = read_model(&run.method.join("model.json"))?;
     let slam: SlamParams = SourceFile::read(&run.slam)?.parse()?;
@@ -109,7 +108,9 @@ pub fn navigate_saved(
         // Noise streams no drive of the run used.
         frame: last + (queries + 1) * DRIVE_FRAMES,
     };
-    let mut driver = Driver::new(&scenario, &session, &map, &from, &slam)?;
+    let tracking = (navigation.tracking, session.meta.seed);
+    let mut driver = Driver::new(&scenario, &session, (&map, &slam), &from, tracking)?;
+    let limits = &navigation.limits;
     let drive = driver.drive(Some(answer.position), &target, limits)?;
     let frames = session.truth.poses.len();
     let drawn = [(drive.path.clone(), drive.success)];

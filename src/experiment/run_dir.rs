@@ -1,11 +1,13 @@
 //! A run directory: every method learned from one session, and everything written of it
 //! — per method `steps.csv`, `model.json`, `scorecard.json`, `map.png` (and snapshots),
-//! `trajectory.tum`, `map.pgm` + `map.yaml`, `particles.jsonl`; beside them `truth.json`, `scorecard.txt`,
+//! `trajectory.tum`, `map.pgm` + `map.yaml`, `particles.jsonl`, `labels.json`; beside them `truth.json`, `scorecard.txt`,
 //! `slam.toml` and `report.html`.
 
 use super::learn::{check_snapshots, learn_and_score, truth_card, Scored};
 use super::{ExperimentError, Observer};
 use crate::engine::{EngineParams, Learned, Method};
+use crate::eval::labels::{EventLabel, LabelsFile, LABELS_FORMAT_VERSION};
+use crate::eval::learning::Scorecard;
 use crate::io::{map_server, tum, write_atomic, FileError};
 use crate::render::{render_concepts, Canvas};
 use crate::report::{
@@ -150,6 +152,7 @@ fn write_method(
         snapshots.push((s.step, png(&picture, &name)?));
     }
     write_json(&dir.join("scorecard.json"), card)?;
+    write_json(&dir.join("labels.json"), &labels_of(best, card))?;
     let words = (0..best.segmenter.segmentations().len())
         .map(|t| {
             let words = best.segmenter.words(t);
@@ -162,6 +165,32 @@ fn write_method(
         words,
         labels: best.concepts.assignments.clone(),
     })
+}
+
+/// What `learner` (the max-weight particle) made of the session, with the scorecard's
+/// answers, as a labels file that `eval labels` scores.
+fn labels_of(learner: &crate::engine::Learner, card: &Scorecard) -> LabelsFile {
+    let events = learner.concepts.assignments.iter().enumerate();
+    let words = |t: usize| {
+        learner
+            .segmenter
+            .words(t)
+            .iter()
+            .map(|w| ids_to_romaji(w))
+            .collect()
+    };
+    LabelsFile {
+        format_version: LABELS_FORMAT_VERSION,
+        events: events
+            .map(|(t, &(concept, position))| EventLabel {
+                concept,
+                position,
+                words: Some(words(t)),
+            })
+            .collect(),
+        names: learner.concept_names(),
+        answers: Some(card.queries.iter().map(|q| q.answer).collect()),
+    }
 }
 
 /// The final particles, one JSON object per line: `particle` (its slot), `weight`

@@ -9,6 +9,7 @@ use super::run_dir::write_slam_params;
 use super::{ExperimentError, Observer, Quiet};
 use crate::engine::{EngineParams, Learned, Method};
 use crate::io::{is_non_empty_dir, read_text, write_atomic, FileError};
+use crate::nav::Tracking;
 use crate::render::render_curves;
 use crate::report::{sweep_curves, sweep_curves_csv, sweep_table, SweepSetup, TrialResult};
 use crate::sim::Scenario;
@@ -52,14 +53,19 @@ impl SweepPlan {
         }
     }
 
-    /// [`settings`] of its learners, and the steps they drive at too if any (not written
-    /// without, so that trials run before drives at steps existed still match).
+    /// [`settings`] of its learners, and the steps they drive at and how they track their
+    /// pose if not by default (not written then, so that trials run before these options
+    /// existed still match).
     fn settings(&self) -> Vec<(String, String)> {
         let mut out = settings(&self.params);
         let steps = &self.navigation.at_steps;
         if !steps.is_empty() {
             let list: Vec<String> = steps.iter().map(usize::to_string).collect();
             out.push(("nav_steps".into(), list.join(",")));
+        }
+        let tracking = self.navigation.tracking;
+        if tracking != Tracking::default() {
+            out.push(("nav_tracking".into(), tracking.name().into()));
         }
         out
     }

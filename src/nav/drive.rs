@@ -3,7 +3,7 @@
 //! way (a safety stop) or after a bump, back off and replan, stop at the goal or give up.
 
 use super::costmap::{nearest_free, GOAL_REACH};
-use super::localizer::Localizer;
+use super::tracker::Tracker;
 pub use crate::eval::navigation::Outcome;
 use crate::math::Pose2;
 use crate::sim::{plan_path, Command, FreeSpace, Sim, SimError, WaypointFollower};
@@ -59,10 +59,11 @@ impl Drive {
 }
 
 /// Drives the robot of `sim` to `goal` on `free` (its own map's free space) by the
-/// estimate of `localizer`, within `limits`.
+/// estimate of `localizer` (a scan-matching [`super::Localizer`] or the filter kept
+/// running), within `limits`.
 pub fn drive_to(
     sim: &mut Sim,
-    localizer: &mut Localizer<'_>,
+    localizer: &mut dyn Tracker,
     free: &FreeSpace,
     goal: Option<[f64; 2]>,
     limits: &NavLimits,
@@ -90,7 +91,7 @@ pub fn drive_to(
 /// Plans from the estimate and follows, replanning after each block; how it ended.
 fn follow_plans(
     sim: &mut Sim,
-    localizer: &mut Localizer<'_>,
+    localizer: &mut dyn Tracker,
     free: &FreeSpace,
     goal: [f64; 2],
     limits: &NavLimits,
@@ -129,7 +130,7 @@ fn follow_plans(
 /// stop) or the world refuses it (a bump), each counted; the new scan if it was made.
 fn try_move(
     sim: &mut Sim,
-    localizer: &mut Localizer<'_>,
+    localizer: &mut dyn Tracker,
     scan: &[f32],
     command: Command,
     drive: &mut Drive,
@@ -146,7 +147,7 @@ fn try_move(
 /// Half a second backwards while the lidar sees the way clear; the last scan.
 fn back_off(
     sim: &mut Sim,
-    localizer: &mut Localizer<'_>,
+    localizer: &mut dyn Tracker,
     mut scan: Vec<f32>,
     drive: &mut Drive,
 ) -> Vec<f32> {
@@ -167,18 +168,15 @@ fn back_off(
     scan
 }
 
-/// How close (m) beyond its radius the robot's disc may come, by the last scan, to what
-/// the lidar saw: a safety stop is a move that would bring it closer. Half the default
-/// planning margin, so that a robot following a plan on a map that is right never stops.
-const SAFETY_GAP: f64 = 0.05;
-
-/// Whether the move `command` keeps the robot's disc [`SAFETY_GAP`] clear of every return
-/// of `scan` (the lidar at its centre; the move taken straight, its length over one
-/// frame). Turning on the spot is always clear.
+/// Whether the move `command` keeps the robot's disc clear of every return of `scan` by
+/// three standard deviations of the range noise, or at least does not move it nearer a
+/// return already that close (the lidar at its centre; the move taken straight, its
+/// length over one frame): a safety stop is the frame before a bump, which a robot that
+/// passes by a corner closely does not make. Turning on the spot is always clear.
 fn in_the_clear(sim: &Sim, scan: &[f32], command: Command) -> bool {
     let scenario = sim.scenario();
     let lidar = &scenario.lidar;
-    let reach = scenario.robot.radius + SAFETY_GAP;
+    let reach = scenario.robot.radius + 3.0 * lidar.range_sigma;
     let step = command.linear * sim.frame_period();
     if step == 0.0 {
         return true;
@@ -190,7 +188,8 @@ fn in_the_clear(sim: &Sim, scan: &[f32], command: Command) -> bool {
             return true;
         }
         let a = start + k as f64 * increment;
-        (r * a.cos() - step).hypot(r * a.sin()) >= reach
+        let after = (r * a.cos() - step).hypot(r * a.sin());
+        after >= reach || after >= r
     })
 }
 
@@ -198,7 +197,7 @@ fn in_the_clear(sim: &Sim, scan: &[f32], command: Command) -> bool {
 /// refused move (a bump) still takes the frame's time.
 fn advance(
     sim: &mut Sim,
-    localizer: &mut Localizer<'_>,
+    localizer: &mut dyn Tracker,
     command: Command,
     drive: &mut Drive,
 ) -> Result<Vec<f32>, SimError> {

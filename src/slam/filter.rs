@@ -129,6 +129,34 @@ impl ParticleFilter {
         )
     }
 
+    /// A filter for `lidar` that goes on from `pose` on `map`, the odometry reading there
+    /// `odometry`: every particle starts with them, as a learner's filter would keep
+    /// running after its session (its best particle's pose and map).
+    pub fn resumed(
+        params: SlamParams,
+        lidar: &crate::sensors::LidarConfig,
+        seed: u64,
+        (map, pose, odometry): (&OccupancyMap, Pose2, Pose2),
+    ) -> Result<Self, SlamError> {
+        let mut filter = Self::for_lidar(params, lidar, seed)?;
+        filter.particles = (0..params.particles)
+            .map(|node| Particle {
+                pose,
+                log_weight: 0.0,
+                map: map.clone(),
+                node,
+            })
+            .collect();
+        let root = PathNode {
+            pose,
+            update: 0,
+            parent: None,
+        };
+        filter.tree = vec![root; params.particles];
+        filter.update_odometry.push(odometry);
+        Ok(filter)
+    }
+
     /// The parameters.
     pub fn params(&self) -> &SlamParams {
         &self.params

@@ -99,3 +99,19 @@ pub fn stops_in_a_place_named(
         !at.is_empty() && x >= lo_x - 0.5 && x <= hi_x + 0.5 && y >= lo_y - 0.5 && y <= hi_y + 0.5
     })
 }
+
+/// `run --method METHODS --particles 3 --keep-session` of a `steps`-step office scenario
+/// (seed 3) into `dir/run`; that run directory.
+pub fn kept_run(dir: &Path, methods: &str, steps: usize) -> PathBuf {
+    let keys = format!("seed = 3\nsteps = {steps}\n");
+    let scenario = office_scenario_file(dir, "kept.toml", &keys);
+    let run = dir.join("run");
+    ok(bin()
+        .args(["run", "--method", methods, "--particles", "3", "--quiet"])
+        .arg("--keep-session")
+        .arg("--scenario")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&run));
+    run
+}
