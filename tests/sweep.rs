@@ -124,14 +124,19 @@ fn two_shards_merge_into_the_table_of_one_sweep() {
             .unwrap()
     };
     // Merging a shard twice is refused, and so is merging into a directory of other
-    // files (here a shard's trials folder); into a sweep directory is fine.
+    // files, or into an input (here a shard's trials folder); into a sweep directory
+    // is fine.
     assert!(!merge("a", "whole", "bad").status.success());
-    let into_other = merge("a", "b", "a/trials");
-    let err = String::from_utf8_lossy(&into_other.stderr);
-    assert!(
-        !into_other.status.success() && err.contains("holds files but no sweep table"),
-        "{err}"
-    );
+    std::fs::create_dir_all(tmp.path().join("other")).unwrap();
+    std::fs::write(tmp.path().join("other/notes.txt"), "mine").unwrap();
+    for (out, says) in [
+        ("other", "holds files but no sweep table"),
+        ("a/trials", "lies inside the input"),
+    ] {
+        let refused = merge("a", "b", out);
+        let err = String::from_utf8_lossy(&refused.stderr);
+        assert!(!refused.status.success() && err.contains(says), "{err}");
+    }
     assert!(merge("a", "b", "whole").status.success());
 
     // Each trial records its setup; a shard run otherwise (here another lag) is
