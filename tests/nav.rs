@@ -3,7 +3,7 @@
 use spcoslam::math::Pose2;
 use spcoslam::nav::{drive_to, free_space, FilterTracker, Localizer, NavLimits, Outcome, Tracker};
 use spcoslam::sim::{simulate, Scenario, Sim};
-use spcoslam::slam::{integrate_scan, BeamTable, OccupancyMap, PreparedScan, SlamParams};
+use spcoslam::slam::{map_along, OccupancyMap, SlamParams};
 
 mod common;
 
@@ -61,13 +61,7 @@ fn mapped() -> (
     ]);
     let scenario = Scenario::load(&dir.path().join("scenario.toml")).unwrap();
     let session = simulate(&scenario, &|_, _, _| {}).unwrap();
-    let params = SlamParams::default();
-    let mut map = OccupancyMap::new(params.resolution, params.occupied_threshold);
-    let table = BeamTable::new(scenario.lidar.geometry(), scenario.lidar.beams);
-    for (o, pose) in session.observations.iter().zip(&session.truth.poses) {
-        let scan = PreparedScan::new(&o.ranges, &table, &Pose2::default(), params.usable_range, 1);
-        integrate_scan(&mut map, pose, &scan);
-    }
+    let map = map_of(&scenario, &session, 0..session.observations.len());
     (dir, scenario, session, map)
 }
 
@@ -172,46 +166,84 @@ fn a_goal_the_map_does_not_let_the_robot_reach_is_an_outcome_not_a_hang() {
     assert!(timed.seconds <= 1.0 + 1e-9);
 }
 
-/// The map a perfect mapper makes of the frames `frames` of `session`.
+/// The map a perfect mapper makes of the frames `frames` of `session`: every beam of each
+/// scan integrated at its true pose.
 fn map_of(
     scenario: &Scenario,
     session: &spcoslam::session::Session,
     frames: std::ops::Range<usize>,
 ) -> OccupancyMap {
-    let params = SlamParams::default();
-    let mut map = OccupancyMap::new(params.resolution, params.occupied_threshold);
-    let table = BeamTable::new(scenario.lidar.geometry(), scenario.lidar.beams);
-    for k in frames {
-        let ranges = &session.observations[k].ranges;
-        let scan = PreparedScan::new(ranges, &table, &Pose2::default(), params.usable_range, 1);
-        integrate_scan(&mut map, &session.truth.poses[k], &scan);
+    let params = SlamParams {
+        beam_stride: 1,
+        ..SlamParams::default()
+    };
+    let scans = frames.map(|k| {
+        (
+            session.truth.poses[k],
+            session.observations[k].ranges.as_slice(),
+        )
+    });
+    map_along(scans, &params, &scenario.lidar)
+}
+
+/// `new-room.toml` (the lobby's door is a wall until step 30), its session, and a drive's
+/// start where step 29 was taught, the door still shut then.
+struct NewRoom {
+    scenario: Scenario,
+    session: spcoslam::session::Session,
+    lobby: spcoslam::sim::Rect,
+    /// The lobby's centre.
+    goal: [f64; 2],
+    /// The frame of step 29, and the true pose and odometry there.
+    before: usize,
+    start: Pose2,
+    odometry: Pose2,
+}
+
+fn new_room() -> NewRoom {
+    let scenario = Scenario::embedded("scenarios/new-room.toml").unwrap();
+    let session = simulate(&scenario, &|_, _, _| {}).unwrap();
+    let lobby = scenario
+        .world
+        .places
+        .iter()
+        .find(|p| p.id == "lobby")
+        .unwrap()
+        .rect;
+    let goal = [
+        (lobby.min[0] + lobby.max[0]) / 2.0,
+        (lobby.min[1] + lobby.max[1]) / 2.0,
+    ];
+    let before = session.truth.events[28].frame;
+    let (start, odometry) = (
+        session.truth.poses[before],
+        session.observations[before].odometry,
+    );
+    NewRoom {
+        scenario,
+        session,
+        lobby,
+        goal,
+        before,
+        start,
+        odometry,
     }
-    map
 }
 
 /// In a world that changes (`new-room.toml`: the lobby's door is a wall until step 30),
 /// a goal behind the opened door is reachable only on a map that has seen it open.
 #[test]
 fn a_goal_behind_a_door_that_opened_is_reached_only_on_a_map_that_saw_it_open() {
-    let scenario = Scenario::embedded("scenarios/new-room.toml").unwrap();
-    let session = simulate(&scenario, &|_, _, _| {}).unwrap();
+    let NewRoom {
+        scenario,
+        session,
+        lobby,
+        goal,
+        before,
+        start,
+        odometry,
+    } = new_room();
     let params = SlamParams::default();
-    let lobby = scenario
-        .world
-        .places
-        .iter()
-        .find(|p| p.id == "lobby")
-        .unwrap();
-    let goal = [
-        (lobby.rect.min[0] + lobby.rect.max[0]) / 2.0,
-        (lobby.rect.min[1] + lobby.rect.max[1]) / 2.0,
-    ];
-    // From where step 29 was taught, the door still shut then.
-    let before = session.truth.events[28].frame;
-    let (start, odometry) = (
-        session.truth.poses[before],
-        session.observations[before].odometry,
-    );
     let clearance = scenario.robot.radius + scenario.robot.margin;
     let limits = NavLimits::default();
     let drive_on = |map: &OccupancyMap| {
@@ -228,7 +260,7 @@ fn a_goal_behind_a_door_that_opened_is_reached_only_on_a_map_that_saw_it_open() 
     let open = map_of(&scenario, &session, 0..session.observations.len());
     let (new, end) = drive_on(&open);
     assert_eq!((new.outcome, new.bumps), (Outcome::Stopped, 0), "{new:?}");
-    assert!(lobby.rect.contains([end.x, end.y]), "stopped at {end:?}");
+    assert!(lobby.contains([end.x, end.y]), "stopped at {end:?}");
 }
 
 /// A map that is wrong — the door open on it while in the world it is still a wall —
@@ -236,24 +268,16 @@ fn a_goal_behind_a_door_that_opened_is_reached_only_on_a_map_that_saw_it_open() 
 /// (safety stops), backs off and replans, and gives up, without ever touching it.
 #[test]
 fn a_wall_the_map_does_not_show_is_met_with_safety_stops_not_bumps() {
-    let scenario = Scenario::embedded("scenarios/new-room.toml").unwrap();
-    let session = simulate(&scenario, &|_, _, _| {}).unwrap();
+    let NewRoom {
+        scenario,
+        session,
+        lobby,
+        goal,
+        before,
+        start,
+        odometry,
+    } = new_room();
     let params = SlamParams::default();
-    let lobby = scenario
-        .world
-        .places
-        .iter()
-        .find(|p| p.id == "lobby")
-        .unwrap();
-    let goal = [
-        (lobby.rect.min[0] + lobby.rect.max[0]) / 2.0,
-        (lobby.rect.min[1] + lobby.rect.max[1]) / 2.0,
-    ];
-    let before = session.truth.events[28].frame;
-    let (start, odometry) = (
-        session.truth.poses[before],
-        session.observations[before].odometry,
-    );
     let open = map_of(&scenario, &session, 0..session.observations.len());
     let clearance = scenario.robot.radius + scenario.robot.margin;
     let free = free_space(&open, params.occupied_threshold, clearance);
@@ -267,7 +291,7 @@ fn a_wall_the_map_does_not_show_is_met_with_safety_stops_not_bumps() {
     assert_eq!(drive.bumps, 0, "{drive:?}");
     assert_eq!(drive.stops, limits.blocks + 1);
     let end = sim.true_pose();
-    assert!(!lobby.rect.contains([end.x, end.y]), "stopped at {end:?}");
+    assert!(!lobby.contains([end.x, end.y]), "stopped at {end:?}");
 }
 
 /// The SLAM filter kept running from the learned map keeps the pose as well as the

@@ -79,7 +79,7 @@ pub fn simulate_and_learn_into(
     observer: &dyn Observer,
 ) -> Result<(Session, String), ExperimentError> {
     // Before any work: a snapshot outside the session is refused, not found at the end.
-    check_snapshots(scenario.steps, params)?;
+    check_snapshots(scenario.steps, &params.snapshots)?;
     let (session, learned) = simulate_and_learn(scenario, methods, params, keep_ranges, observer)?;
     let mut learned: Vec<Option<(Method, Learned)>> = learned.into_iter().map(Some).collect();
     let mut take = |method: Method| {
@@ -105,7 +105,7 @@ pub fn learn_and_drive_into(
     out: &Path,
     observer: &dyn Observer,
 ) -> Result<String, ExperimentError> {
-    check_snapshots(session.meta.steps, params)?;
+    check_snapshots(session.meta.steps, &params.snapshots)?;
     let mut take = |method: Method| {
         scored_with_drives(
             scenario,

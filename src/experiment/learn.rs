@@ -62,10 +62,10 @@ pub fn truth_card(session: &Session, params: &EngineParams) -> Result<Scorecard,
     .map_err(ExperimentError::Truth)
 }
 
-/// Checks that every snapshot step of `params` is a teaching step of a session of
-/// `steps` teaching steps.
-pub fn check_snapshots(steps: usize, params: &EngineParams) -> Result<(), ExperimentError> {
-    match params.snapshots.iter().find(|&&s| s == 0 || s > steps) {
+/// Checks that every step of `snapshots` (to draw or to drive at) is a teaching step of
+/// a session of `steps` teaching steps.
+pub fn check_snapshots(steps: usize, snapshots: &[usize]) -> Result<(), ExperimentError> {
+    match snapshots.iter().find(|&&s| s == 0 || s > steps) {
         Some(s) => Err(ExperimentError::Invalid(format!(
             "snapshots (--snapshots, --nav-steps): step {s} is outside the session's teaching steps 1..={steps}"
         ))),

@@ -30,7 +30,7 @@ pub fn learn_into(
     out: &Path,
     observer: &dyn Observer,
 ) -> Result<String, ExperimentError> {
-    check_snapshots(session.meta.steps, params)?;
+    check_snapshots(session.meta.steps, &params.snapshots)?;
     let learn = &mut |method| learn_and_score(session, method, params, observer);
     write_run(session, methods, params, out, observer, learn)
 }

@@ -124,11 +124,7 @@ pub fn run_sweep(
     observer: &dyn Observer,
 ) -> Result<Aggregate, ExperimentError> {
     // Before any work: a step to drive at outside the session is refused.
-    let driven = EngineParams {
-        snapshots: plan.navigation.at_steps.clone(),
-        ..plan.params.clone()
-    };
-    check_snapshots(plan.scenario.steps, &driven)?;
+    check_snapshots(plan.scenario.steps, &plan.navigation.at_steps)?;
     let trials_dir = out.join("trials");
     std::fs::create_dir_all(&trials_dir).map_err(|e| FileError::io(&trials_dir, e))?;
     write_slam_params(&plan.params.slam, out)?;

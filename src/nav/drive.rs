@@ -99,6 +99,7 @@ fn follow_plans(
 ) -> Outcome {
     let robot = sim.scenario().robot;
     let dt = sim.frame_period();
+    let safety = Safety::of(sim);
     let mut scan = sim.observe().ranges;
     loop {
         let here = localizer.pose();
@@ -114,11 +115,11 @@ fn follow_plans(
             if drive.seconds + dt > limits.seconds {
                 return Outcome::TimedOut;
             }
-            match try_move(sim, localizer, &scan, command, drive) {
+            match try_move(sim, localizer, (&safety, &scan), command, drive) {
                 Some(ranges) => scan = ranges,
                 None if drive.bumps + drive.stops > limits.blocks => return Outcome::Blocked,
                 None => {
-                    scan = back_off(sim, localizer, scan, drive);
+                    scan = back_off(sim, localizer, (&safety, scan), drive);
                     break;
                 }
             }
@@ -131,11 +132,11 @@ fn follow_plans(
 fn try_move(
     sim: &mut Sim,
     localizer: &mut dyn Tracker,
-    scan: &[f32],
+    (safety, scan): (&Safety, &[f32]),
     command: Command,
     drive: &mut Drive,
 ) -> Option<Vec<f32>> {
-    if !in_the_clear(sim, scan, command) {
+    if !safety.clear(scan, command.linear * sim.frame_period()) {
         drive.stops += 1;
         return None;
     }
@@ -148,7 +149,7 @@ fn try_move(
 fn back_off(
     sim: &mut Sim,
     localizer: &mut dyn Tracker,
-    mut scan: Vec<f32>,
+    (safety, mut scan): (&Safety, Vec<f32>),
     drive: &mut Drive,
 ) -> Vec<f32> {
     let robot = sim.scenario().robot;
@@ -157,7 +158,7 @@ fn back_off(
         angular: 0.0,
     };
     for _ in 0..(0.5 / sim.frame_period()).ceil() as usize {
-        if !in_the_clear(sim, &scan, back) {
+        if !safety.clear(&scan, back.linear * sim.frame_period()) {
             break;
         }
         match advance(sim, localizer, back, drive) {
@@ -168,29 +169,52 @@ fn back_off(
     scan
 }
 
-/// Whether the move `command` keeps the robot's disc clear of every return of `scan` by
-/// three standard deviations of the range noise, or at least does not move it nearer a
-/// return already that close (the lidar at its centre; the move taken straight, its
-/// length over one frame): a safety stop is the frame before a bump, which a robot that
-/// passes by a corner closely does not make. Turning on the spot is always clear.
-fn in_the_clear(sim: &Sim, scan: &[f32], command: Command) -> bool {
-    let scenario = sim.scenario();
-    let lidar = &scenario.lidar;
-    let reach = scenario.robot.radius + 3.0 * lidar.range_sigma;
-    let step = command.linear * sim.frame_period();
-    if step == 0.0 {
-        return true;
+/// The lidar's view of what is in the way: each beam's direction in the robot frame and
+/// how near a return the robot's disc may come.
+struct Safety {
+    directions: Vec<(f64, f64)>,
+    reach: f64,
+    max_range: f64,
+}
+
+impl Safety {
+    /// For the robot and lidar of `sim`: clear by three standard deviations of the range
+    /// noise beyond the disc's radius.
+    fn of(sim: &Sim) -> Self {
+        let scenario = sim.scenario();
+        let lidar = &scenario.lidar;
+        let (start, increment) = (lidar.min_angle(), lidar.increment());
+        let directions = (0..lidar.beams)
+            .map(|k| {
+                let (sin, cos) = (start + k as f64 * increment).sin_cos();
+                (cos, sin)
+            })
+            .collect();
+        Self {
+            directions,
+            reach: scenario.robot.radius + 3.0 * lidar.range_sigma,
+            max_range: lidar.max_range,
+        }
     }
-    let (start, increment) = (lidar.min_angle(), lidar.increment());
-    scan.iter().enumerate().all(|(k, &r)| {
-        let r = f64::from(r);
-        if r >= lidar.max_range {
+
+    /// Whether a straight move of `step` (m, forward; negative backward) keeps the disc
+    /// [`Safety::reach`] clear of every return of `scan`, or at least does not move it
+    /// nearer a return already that close: a safety stop is the frame before a bump,
+    /// which a robot that passes by a corner closely does not make. Turning on the spot
+    /// is always clear.
+    fn clear(&self, scan: &[f32], step: f64) -> bool {
+        if step == 0.0 {
             return true;
         }
-        let a = start + k as f64 * increment;
-        let after = (r * a.cos() - step).hypot(r * a.sin());
-        after >= reach || after >= r
-    })
+        scan.iter().zip(&self.directions).all(|(&r, &(cos, sin))| {
+            let r = f64::from(r);
+            if r >= self.max_range {
+                return true;
+            }
+            let after = (r * cos - step).hypot(r * sin);
+            after >= self.reach || after >= r
+        })
+    }
 }
 
 /// One frame under `command`: the world moves, the localizer follows; the new scan. A
