@@ -129,7 +129,7 @@ pub struct RelationsArgs {
     #[arg(long)]
     pub relations: PathBuf,
     /// Time-stamp tolerance when matching (s).
-    #[arg(long, default_value_t = 1e-3, value_parser = super::positive)]
+    #[arg(long, default_value_t = spcoslam::eval::relations::DEFAULT_TOLERANCE, value_parser = super::positive)]
     pub tolerance: f64,
     /// Print JSON.
     #[arg(long)]

@@ -107,8 +107,13 @@ pub struct LabelScores {
 
 /// Reads the labels file `path` and checks it against `session`.
 pub fn read_labels(path: &Path, session: &Session) -> Result<LabelsFile, LabelsError> {
-    let text = read_text(path)?;
-    let labels: LabelsFile = serde_json::from_str(&text)
+    parse_labels(path, &read_text(path)?, session)
+}
+
+/// Parses `text` (the labels file `path`, which errors name) and checks it against
+/// `session`.
+pub fn parse_labels(path: &Path, text: &str, session: &Session) -> Result<LabelsFile, LabelsError> {
+    let labels: LabelsFile = serde_json::from_str(text)
         .map_err(|e| FileError::parse(path, e.line(), "labels", e.to_string()))?;
     let invalid = |field: String, message: String| LabelsError::Invalid {
         path: path.display().to_string(),

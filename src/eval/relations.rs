@@ -63,6 +63,10 @@ pub struct RelationScore {
     pub rotation_sd: f64,
 }
 
+/// Time-stamp tolerance (s) pairing a trajectory's poses with the relations' times by
+/// default: the logs stamp both to the microsecond or millisecond.
+pub const DEFAULT_TOLERANCE: f64 = 1e-3;
+
 /// Scores `trajectory` (time-stamped poses, any order) against `relations`, matching
 /// time stamps within `tolerance` seconds.
 pub fn score_relations(

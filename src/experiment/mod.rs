@@ -6,6 +6,7 @@
 //! has to tell while it runs; none prints.
 
 pub mod ask;
+pub mod drive_on_path;
 pub mod error;
 pub mod in_the_loop;
 pub mod learn;
@@ -21,6 +22,7 @@ pub mod slam;
 pub mod sweep;
 
 pub use ask::{ask, model_path, Answer, ConceptAnswer};
+pub use drive_on_path::drive_on_path;
 pub use error::ExperimentError;
 pub use in_the_loop::{learn_and_drive_into, simulate_and_learn, simulate_and_learn_into};
 pub use learn::{check_snapshots, learn_and_score, score, truth_card, Scored};
@@ -28,7 +30,7 @@ pub use model_scores::{score_model, ModelScores};
 pub use navigate::{navigate, navigate_at, Navigation};
 pub use navigate_saved::{navigate_saved, saved_map, SavedDrive, SavedRun};
 pub use observer::{Observer, Quiet};
-pub use run_dir::{learn_into, write_run, write_slam_params};
+pub use run_dir::{labels_of, learn_into, write_run, write_slam_params};
 pub use segment_session::{
     segment_csv, segment_session, SegmentRow, SegmentSessionParams, SegmentedSession,
 };

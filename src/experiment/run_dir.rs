@@ -169,7 +169,7 @@ fn write_method(
 
 /// What `learner` (the max-weight particle) made of the session, with the scorecard's
 /// answers, as a labels file that `eval labels` scores.
-fn labels_of(learner: &crate::engine::Learner, card: &Scorecard) -> LabelsFile {
+pub fn labels_of(learner: &crate::engine::Learner, card: &Scorecard) -> LabelsFile {
     let events = learner.concepts.assignments.iter().enumerate();
     let words = |t: usize| {
         learner

@@ -118,6 +118,11 @@ impl Sim {
         self.pose
     }
 
+    /// The current odometry reading (what the robot's wheels say, drift and all).
+    pub fn odometry(&self) -> Pose2 {
+        self.odometry
+    }
+
     /// What the robot senses at the current frame: its odometry and a lidar scan.
     pub fn observe(&self) -> Observation {
         let lidar = &self.scenario.lidar;

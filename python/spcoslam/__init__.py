@@ -1,0 +1,89 @@
+"""spcoslam: a simulation-in-the-loop testbed for online spatial-concept and lexical
+acquisition with SLAM (SpCoSLAM, Taniguchi et al., IROS 2017), from Python.
+
+- ``simulate(scenario=None, seed=None, on_frame=None) -> Session``: a teaching session
+  (odometry, scans, images, lattices as numpy arrays; the truth beside them);
+  ``Session.load(dir)`` / ``session.save(dir)`` read and write the directories the
+  ``spcoslam`` command writes.
+- ``Sim(scenario=None, seed=None)``: the stepping simulator, ``sim.step(v, w)`` one frame
+  at a time, ``sim.teach(place)``, ``sim.navigate(goal, poses, frames)``.
+- ``learn(session, method="A", particles=30, seed=None) -> Result``: a built-in learner,
+  scored against the truth.
+- ``score(session, labels) -> dict``: any learner's labels scored as the built-in ones
+  are (the ``labels.json`` schema of ``spcoslam eval labels``); ``ate``,
+  ``relations_error``; ``truth(session)``, the ceiling the model itself reaches.
+
+Errors raise ``SpcoslamError`` with the command-line tool's message; a move into a wall
+raises ``Collision``. Long calls let go of the interpreter and stop on Ctrl-C.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Dict, List, Optional
+
+import numpy as np
+
+from ._native import (
+    Collision,
+    Session,
+    Sim,
+    SpcoslamError,
+    __version__,
+    ate,
+    relations_error,
+    score,
+    simulate,
+    truth,
+)
+from ._native import learn as _learn
+
+__all__ = [
+    "Collision",
+    "Result",
+    "Session",
+    "Sim",
+    "SpcoslamError",
+    "__version__",
+    "ate",
+    "learn",
+    "relations_error",
+    "score",
+    "simulate",
+    "truth",
+]
+
+
+@dataclass(frozen=True)
+class Result:
+    """What a built-in learner learned from a session, scored.
+
+    - ``scorecard``: the scorecard (as ``scorecard.json``: ``best`` and ``mean`` NMI, ARI,
+      EAR; ``prr``; ``naming``; ``words``; ``ate``; ``queries`` …);
+    - ``steps``: per teaching step, the max-weight particle's scores (as ``steps.csv``);
+    - ``model``: the max-weight particle's model (as ``model.json``);
+    - ``labels``: its labels of the session (as ``labels.json``: ``score`` takes them);
+    - ``path``: ``(n, 4)`` time, x, y, θ at the filter updates;
+    - ``map``: ``occupancy`` (``(height, width)``, 0 free, 100 occupied, −1 unknown;
+      row 0 the bottom row), ``origin``, ``resolution``.
+    """
+
+    scorecard: Dict[str, Any]
+    steps: List[Dict[str, Any]]
+    model: Dict[str, Any]
+    labels: Dict[str, Any]
+    path: np.ndarray
+    map: Dict[str, Any]
+
+
+def learn(
+    session: Session,
+    method: str = "A",
+    particles: int = 30,
+    seed: Optional[int] = None,
+) -> Result:
+    """Learns ``session`` with ``method`` (``A``, ``A-paper``, ``B``, ``C``, ``D``,
+    ``A-no-images``, ``A-no-lm-update``, ``A+``) and ``particles`` particles, the
+    learner's streams seeded by ``seed`` (the session's if ``None``), and scores it as
+    ``spcoslam learn`` does."""
+    return Result(**_learn(session, method, particles, seed))
