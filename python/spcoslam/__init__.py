@@ -12,6 +12,8 @@ acquisition with SLAM (SpCoSLAM, Taniguchi et al., IROS 2017), from Python.
 - ``score(session, labels) -> dict``: any learner's labels scored as the built-in ones
   are (the ``labels.json`` schema of ``spcoslam eval labels``); ``ate``,
   ``relations_error``; ``truth(session)``, the ceiling the model itself reaches.
+- ``segment(lattices_dir, encoding=None, weights="cost")``: a real recognizer's lattices
+  (OpenFst text in UTF-8, Shift-JIS or EUC-JP) segmented online into words.
 
 Errors raise ``SpcoslamError`` with the command-line tool's message; a move into a wall
 raises ``Collision``. Long calls let go of the interpreter and stop on Ctrl-C.
@@ -33,6 +35,7 @@ from ._native import (
     ate,
     relations_error,
     score,
+    segment,
     simulate,
     truth,
 )
@@ -49,6 +52,7 @@ __all__ = [
     "learn",
     "relations_error",
     "score",
+    "segment",
     "simulate",
     "truth",
 ]

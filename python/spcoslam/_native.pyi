@@ -99,3 +99,10 @@ def ate(estimate: npt.NDArray[np.float64], truth: npt.NDArray[np.float64]) -> fl
 def relations_error(
     trajectory: npt.NDArray[np.float64], relations: Union[str, PathLike[str]]
 ) -> Dict[str, Any]: ...
+def segment(
+    lattices: Union[str, PathLike[str]],
+    encoding: Optional[str] = None,
+    weights: str = "cost",
+    chains: int = 16,
+    seed: int = 1,
+) -> Dict[str, Any]: ...

@@ -223,3 +223,45 @@ fn read_relations(path: &Path) -> PyResult<Vec<spcoslam::eval::relations::Relati
     let text = spcoslam::io::read_text(path).map_err(|e| refused(&e))?;
     parse_relations(path, &text).map_err(|e| refused(&e))
 }
+
+/// Segments a recognizer's lattices online as `spcoslam segment --lattices DIR` does:
+/// the `*.fst` files of `lattices` in name order, `encoding` (`"utf-8"`, `"shift-jis"`,
+/// `"euc-jp"`; detected if `None`), `weights` `"cost"` or `"loglik"`, the most probable
+/// of `chains` chains seeded by `seed`. Returns a dict: `files`, `encodings`, `words` (per
+/// utterance, romaji), `lexicon` (`(word, count)`, most frequent first), `log_joints`.
+#[pyfunction]
+#[pyo3(signature = (lattices, encoding = None, weights = "cost", chains = spcoslam::lexicon::SEARCH_CHAINS, seed = 1))]
+pub fn segment<'py>(
+    py: Python<'py>,
+    lattices: PathBuf,
+    encoding: Option<&str>,
+    weights: &str,
+    chains: usize,
+    seed: u64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let bad = |e: String| crate::SpcoslamError::new_err(e);
+    let format = spcoslam::speech::LatticeFormat {
+        encoding: encoding.map(str::parse).transpose().map_err(bad)?,
+        weights: weights.parse().map_err(bad)?,
+    };
+    let params = spcoslam::experiment::SegmentSessionParams {
+        options: spcoslam::lexicon::OnlineOptions::session_search(),
+        chains,
+        seed,
+        no_lm_update: false,
+    };
+    let quiet = spcoslam::experiment::Quiet;
+    let segmented = py
+        .detach(|| spcoslam::experiment::segment_lattices(&lattices, &format, &params, &quiet))
+        .map_err(|e| refused(&e))?;
+    let dict = PyDict::new(py);
+    let files: Vec<&PathBuf> = segmented.files.iter().map(|(p, _)| p).collect();
+    let encodings: Vec<String> = segmented.files.iter().map(|(_, e)| e.to_string()).collect();
+    let words: Vec<Vec<String>> = (0..files.len()).map(|t| segmented.words(t)).collect();
+    dict.set_item("files", files)?;
+    dict.set_item("encodings", encodings)?;
+    dict.set_item("words", words)?;
+    dict.set_item("lexicon", segmented.lexicon())?;
+    dict.set_item("log_joints", segmented.log_joints.clone())?;
+    Ok(dict)
+}

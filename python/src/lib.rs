@@ -37,5 +37,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(learn::score, m)?)?;
     m.add_function(wrap_pyfunction!(learn::ate, m)?)?;
     m.add_function(wrap_pyfunction!(learn::relations_error, m)?)?;
+    m.add_function(wrap_pyfunction!(learn::segment, m)?)?;
     Ok(())
 }

@@ -93,3 +93,19 @@ def test_bad_labels_are_refused_by_field(small_session):
         spcoslam.score(small_session, labels)
     with pytest.raises(spcoslam.SpcoslamError, match="unknown method|method"):
         spcoslam.learn(small_session, "Z")
+
+
+def test_segment_reads_a_recognizers_lattices_in_any_encoding_as_the_cli_does(cli, repo, tmp_path):
+    fixtures = repo / "tests" / "fixtures" / "lattices"
+    utf8 = spcoslam.segment(fixtures / "utf8-cost", chains=4)
+    sjis = spcoslam.segment(fixtures / "sjis-loglik", weights="loglik", chains=4)
+    assert utf8["encodings"] == ["utf-8"] * 6 and sjis["encodings"] == ["shift-jis"] * 6
+    assert utf8["words"] == sjis["words"] and utf8["lexicon"] == sjis["lexicon"]
+    out = tmp_path / "words.csv"
+    subprocess.run([cli, "segment", "--lattices", fixtures / "utf8-cost", "--chains", "4", "--out", out], check=True, capture_output=True)
+    rows = [line.split(",") for line in out.read_text().splitlines()[1:]]
+    assert [r[1].split() for r in rows] == utf8["words"]
+    with pytest.raises(spcoslam.SpcoslamError, match="is negative"):
+        spcoslam.segment(fixtures / "sjis-loglik")
+    with pytest.raises(spcoslam.SpcoslamError, match="encodings are"):
+        spcoslam.segment(fixtures / "utf8-cost", encoding="latin-1")

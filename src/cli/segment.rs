@@ -8,12 +8,13 @@ use spcoslam::experiment::SegmentSessionParams;
 use spcoslam::io::write_atomic;
 use spcoslam::lexicon::corpus::Corpus;
 use spcoslam::lexicon::{segment_text, OnlineOptions, Scales, SegmentOptions, SEARCH_CHAINS};
+use spcoslam::speech::{Encoding, LatticeFormat, Weights};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Arguments of `spcoslam segment`.
 #[derive(Debug, Args)]
-#[command(group = clap::ArgGroup::new("input").required(true).args(["text", "session"]))]
+#[command(group = clap::ArgGroup::new("input").required(true).args(["text", "session", "lattices"]))]
 pub struct SegmentArgs {
     /// Corpus: one utterance per line, words separated by spaces (the truth).
     #[arg(long)]
@@ -21,6 +22,19 @@ pub struct SegmentArgs {
     /// A session directory (`spcoslam simulate`): its lattices are segmented online.
     #[arg(long)]
     pub session: Option<PathBuf>,
+    /// A directory of a recognizer's lattices, one OpenFst text file (`*.fst`) per
+    /// utterance, segmented online in name order as a session's are (labels in kana or
+    /// romaji, several syllables per arc allowed; `<s>`, `</s>`, `<sp>`, `<eps>` silent).
+    #[arg(long)]
+    pub lattices: Option<PathBuf>,
+    /// --lattices: the files' encoding, `utf-8`, `shift-jis` or `euc-jp` [default:
+    /// detected: UTF-8 if valid, else the one of the other two the file reads in].
+    #[arg(long)]
+    pub encoding: Option<Encoding>,
+    /// --lattices: the weights are costs (`cost`, −ln p, as OpenFst and this tool write)
+    /// or log-likelihoods (`loglik`, ln p: negative, higher is better, as Julius prints).
+    #[arg(long, default_value = "cost")]
+    pub weights: Weights,
     /// Session mode: utterances rejuvenated at each step (fixed lag; with 50, every
     /// step of a 50-step session).
     #[arg(long, default_value_t = OnlineOptions::session_search().lag, value_parser = super::at_least_one)]
@@ -160,13 +174,22 @@ impl SegmentArgs {
 /// Runs `spcoslam segment`.
 pub fn run(args: &SegmentArgs) -> Result<()> {
     if let Some(out) = &args.out {
-        let inputs = [&args.text, &args.session].into_iter().flatten();
+        let inputs = [&args.text, &args.session, &args.lattices]
+            .into_iter()
+            .flatten();
         spcoslam::io::check_inputs_survive(out, inputs)?;
+    }
+    if let Some(dir) = &args.lattices {
+        let format = LatticeFormat {
+            encoding: args.encoding,
+            weights: args.weights,
+        };
+        return super::segment_session::run_lattices(&args.session_args(), dir, &format);
     }
     match (&args.text, &args.session) {
         (Some(text), _) => run_text(args, text),
         (None, Some(session)) => super::segment_session::run(&args.session_args(), session),
-        (None, None) => anyhow::bail!("give --text FILE or --session DIR"),
+        (None, None) => anyhow::bail!("give --text FILE, --session DIR or --lattices DIR"),
     }
 }
 

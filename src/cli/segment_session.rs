@@ -1,12 +1,16 @@
-//! `spcoslam segment --session DIR`: prints and writes what
-//! [`spcoslam::experiment::segment_session`] measures.
+//! `spcoslam segment --session DIR` and `--lattices DIR`: print and write what
+//! [`spcoslam::experiment::segment_session`] measures and what
+//! [`spcoslam::experiment::segment_lattices`] finds.
 
 use super::output::Progress;
 use anyhow::{Context, Result};
-use spcoslam::experiment::{segment_csv, segment_session, SegmentSessionParams, SegmentedSession};
+use spcoslam::experiment::{
+    segment_csv, segment_lattices, segment_session, SegmentSessionParams, SegmentedSession,
+};
 use spcoslam::io::write_atomic;
 use spcoslam::session::load_session;
 use spcoslam::speech::ids_to_romaji;
+use spcoslam::speech::LatticeFormat;
 use std::path::Path;
 
 /// What session mode runs.
@@ -45,6 +49,39 @@ pub fn run(args: &SessionArgs, dir: &Path) -> Result<()> {
     if let Some(out) = args.out {
         write_atomic(out, segment_csv(&segmented.rows).as_bytes())?;
         eprintln!("per-step scores: {}", out.display());
+    }
+    Ok(())
+}
+
+/// Runs lattice mode on the lattice files of `dir`: each step's words, then the lexicon.
+pub fn run_lattices(args: &SessionArgs, dir: &Path, format: &LatticeFormat) -> Result<()> {
+    let segmented = segment_lattices(dir, format, &args.params, &Progress::new(false))?;
+    let encodings: std::collections::BTreeSet<String> =
+        segmented.files.iter().map(|(_, e)| e.to_string()).collect();
+    let lexicon = segmented.lexicon();
+    let log_joint = segmented.log_joints.last().copied().unwrap_or(0.0);
+    eprintln!(
+        "{} utterances ({}), {} words of {} types; chain {} of {} (log joint {log_joint:.1})",
+        segmented.files.len(),
+        encodings.into_iter().collect::<Vec<_>>().join(", "),
+        lexicon.iter().map(|(_, n)| n).sum::<usize>(),
+        lexicon.len(),
+        segmented.best + 1,
+        segmented.chains.chains().len()
+    );
+    let shown: Vec<String> = lexicon.iter().map(|(w, n)| format!("{w} {n}")).collect();
+    eprintln!(
+        "lexicon (word count, most frequent first): {}",
+        shown.join(", ")
+    );
+    if let Some(out) = args.out {
+        let mut text = String::from("file,words\n");
+        for (t, (path, _)) in segmented.files.iter().enumerate() {
+            let name = path.file_name().unwrap_or_default().to_string_lossy();
+            text.push_str(&format!("{name},{}\n", segmented.words(t).join(" ")));
+        }
+        write_atomic(out, text.as_bytes())?;
+        eprintln!("segmentations: {}", out.display());
     }
     Ok(())
 }

@@ -1,5 +1,5 @@
 //! Experiments: what the commands `run`, `learn`, `sweep`, `merge`, `ask`, `eval model`,
-//! `slam` and `segment --session` do, as library functions — so that tests, the Python
+//! `slam`, `segment --session` and `segment --lattices` do, as library functions — so that tests, the Python
 //! bindings and the CLI (which parses, calls one of these, and prints) share them.
 //!
 //! Each takes plain data (a session, parameters, paths) and an [`Observer`] for what it
@@ -17,6 +17,7 @@ pub mod navigate;
 pub mod navigate_saved;
 pub mod observer;
 pub mod run_dir;
+pub mod segment_lattices;
 pub mod segment_session;
 pub mod slam;
 pub mod sweep;
@@ -31,6 +32,7 @@ pub use navigate::{navigate, navigate_at, Navigation};
 pub use navigate_saved::{navigate_saved, saved_map, SavedDrive, SavedRun};
 pub use observer::{Observer, Quiet};
 pub use run_dir::{labels_of, learn_into, write_run, write_slam_params};
+pub use segment_lattices::{lattice_files, segment_lattices, SegmentedLattices};
 pub use segment_session::{
     segment_csv, segment_session, SegmentRow, SegmentSessionParams, SegmentedSession,
 };

@@ -23,6 +23,15 @@ pub struct SegmentSessionParams {
     pub no_lm_update: bool,
 }
 
+impl SegmentSessionParams {
+    /// Checks the segmenter's options and the chain count, naming the one refused.
+    pub fn validate(&self) -> Result<(), crate::config::ParamError> {
+        self.options.validate()?;
+        let check = crate::config::ParamCheck("segment");
+        check.at_least_one("chains", self.chains, "must be at least 1")
+    }
+}
+
 /// One step's scores.
 #[derive(Debug, Clone)]
 pub struct SegmentRow {
@@ -64,9 +73,7 @@ pub fn segment_session(
     params: &SegmentSessionParams,
     observer: &dyn Observer,
 ) -> Result<SegmentedSession, ExperimentError> {
-    params.options.validate()?;
-    let check = crate::config::ParamCheck("segment");
-    check.at_least_one("chains", params.chains, "must be at least 1")?;
+    params.validate()?;
     let teachings: Vec<_> = session.teachings().collect();
     let truths = &session.truth.utterances;
     if teachings.is_empty() {

@@ -12,16 +12,18 @@ pub mod fst;
 pub mod lattice;
 pub mod phonetics;
 pub mod phrases;
+pub mod recognizer_fst;
 pub mod syllabary;
 
 pub use builder::LatticeBuilder;
 pub use channel::{confuse, hear, ChannelConfig};
 pub use config::SpeechConfig;
 pub use edit::edit_distance;
-pub use fst::{parse_fst_text, read_fst, to_fst_text, Script};
+pub use fst::{parse_fst_text, parse_fst_weighted, read_fst, to_fst_text, Script, Weights};
 pub use lattice::{Arc, Lattice, LatticeError};
 pub use phonetics::{distance, is_fragile};
 pub use phrases::{Part, Phrase, PhraseError, Spoken, DEFAULT_PHRASES, NAME, TEST_PHRASE};
+pub use recognizer_fst::{parse_lattice, read_lattice, Encoding, LatticeFormat};
 pub use syllabary::{
     ids_to_romaji, parse_kana, parse_romaji, parse_syllables, syllable_ids, to_kana, to_romaji,
     Syllable, SyllableError, COUNT, TABLE,
