@@ -7,7 +7,7 @@
 use spcoslam::math::Pose2;
 use spcoslam::sensors::LidarConfig;
 use spcoslam::session::write_session;
-use spcoslam::sim::{exact_scan, simulate, Command, Scenario, Scene, Sim};
+use spcoslam::sim::{exact_scan, fan, simulate, Command, Scenario, Scene, Sim};
 
 fn main() {
     divan::main();
@@ -15,21 +15,39 @@ fn main() {
 
 fn quiet(_: &str, _: usize, _: usize) {}
 
-/// One 360-beam scan from a pose in the office corridor (divan reports time per scan).
-#[divan::bench]
-fn scan_360_beams(bencher: divan::Bencher) {
+/// The office world's scene, and the `k`-th of the corridor poses the scans are cast from.
+fn corridor() -> (Scene, impl FnMut() -> Pose2) {
     let scenario = Scenario::embedded_default().unwrap();
     let scene = Scene::new(
         &scenario.world.obstacles,
         scenario.robot.radius,
         scenario.world.start,
     );
-    let lidar = LidarConfig::default();
     let mut k = 0u32;
-    bencher.bench_local(|| {
+    let next = move || {
         k = k.wrapping_add(1);
-        let pose = Pose2::new(3.0 + f64::from(k % 200) * 0.12, 9.5, f64::from(k) * 0.01);
-        divan::black_box(exact_scan(&scene, &pose, &lidar))
+        Pose2::new(3.0 + f64::from(k % 200) * 0.12, 9.5, f64::from(k) * 0.01)
+    };
+    (scene, next)
+}
+
+/// One 360-beam scan from a pose in the office corridor (divan reports time per scan),
+/// through the simulator's ray kernel (`sim::rays`).
+#[divan::bench]
+fn scan_360_beams(bencher: divan::Bencher) {
+    let (scene, mut next) = corridor();
+    let lidar = LidarConfig::default();
+    bencher.bench_local(|| divan::black_box(exact_scan(&scene, &next(), &lidar)));
+}
+
+/// The same scans through rapier's query pipeline, which the kernel equals bit for bit.
+#[divan::bench]
+fn scan_360_beams_through_rapier(bencher: divan::Bencher) {
+    let (scene, mut next) = corridor();
+    let lidar = LidarConfig::default();
+    bencher.bench_local(|| {
+        let rays = fan(&next(), &lidar);
+        divan::black_box(scene.cast_rays_through_rapier(&rays, lidar.max_range))
     });
 }
 

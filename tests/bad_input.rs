@@ -314,12 +314,12 @@ fn non_positive_counts_and_rates_are_rejected() {
         (
             "[lidar]\nrate_hz = 0.0\n",
             "scenario.toml:5:11: lidar.rate_hz:",
-            "must be positive",
+            "must be in (0, 100]",
         ),
         (
             "[lidar]\nbeams = 0\n",
             "scenario.toml:5:9: lidar.beams:",
-            "at least 1",
+            "must be in 1..=4096",
         ),
         (
             "[lidar]\ndropout = 1.0\n",
@@ -329,32 +329,32 @@ fn non_positive_counts_and_rates_are_rejected() {
         (
             "[lidar]\nfov_deg = 400.0\n",
             "scenario.toml:5:11: lidar.fov_deg:",
-            "at most 360",
+            "must be in (0, 360]",
         ),
         (
             "[lidar]\nrange_sigma = -0.1\n",
             "scenario.toml:5:15: lidar.range_sigma:",
-            "zero or positive",
+            "must be in [0, 1]",
         ),
         (
             "[vision]\ncounts = 0\n",
             "scenario.toml:5:10: vision.counts:",
-            "at least 1",
+            "must be in 1..=1000000",
         ),
         (
             "[vision]\nview_concentration = -1.0\n",
             "scenario.toml:5:22: vision.view_concentration:",
-            "positive",
+            "must be in (0, 1000000]",
         ),
         (
             "[robot]\nradius = -0.2\n",
             "scenario.toml:5:10: robot.radius:",
-            "positive",
+            "must be in (0, 5]",
         ),
         (
             "[odometry]\nsrr = -1.0\n",
             "scenario.toml:5:7: odometry.srr:",
-            "zero or positive",
+            "must be in [0, 10]",
         ),
     ];
     for (table, prefix, needle) in cases {
@@ -364,7 +364,7 @@ fn non_positive_counts_and_rates_are_rejected() {
         WORLD,
         "world = \"world.toml\"\nseed = 1\nsteps = 0\n",
         "scenario.toml:3:9: steps:",
-        "at least 1",
+        "must be in 1..=100000",
     );
     let bad_size = WORLD.replace("size = [1.0, 1.0]", "size = [0.0, 1.0]");
     expect_error(
@@ -622,6 +622,150 @@ fn relations_that_match_no_pose_of_the_trajectory_are_an_error() {
     assert!(err.contains("t = 1.000 … 2.000 s"), "{err}");
 }
 
+#[test]
+fn values_that_would_exhaust_memory_or_time_are_refused_before_any_work() {
+    // World bounds: far from the origin, or a raster of 1e10 cells.
+    let bounds = |max: &str| WORLD.replace("max = [10.0, 6.0]", &format!("max = {max}"));
+    expect_error(
+        &bounds("[1e308, 14.0]"),
+        SCENARIO,
+        "world.toml:4:",
+        "bounds.max: must be in [-10000, 10000]",
+    );
+    let huge = bounds("[5000.0, 5000.0]");
+    expect_error(
+        &huge,
+        SCENARIO,
+        "world.toml:",
+        "bounds: 5000 × 5000 m is 2.5e7 m²; at most 2.5e5",
+    );
+    // A place name of 10,000 characters; a start heading that is no number.
+    let long = WORLD.replace(
+        "name = \"koko\"",
+        &format!("name = \"{}\"", "ka".repeat(5000)),
+    );
+    expect_error(
+        &long,
+        SCENARIO,
+        "world.toml:",
+        "places[0].name: 5000 syllables; a name has at most 32",
+    );
+    let nan = format!("{WORLD}[start]\nposition = [2.0, 3.0]\nheading_deg = nan\n");
+    expect_error(
+        &nan,
+        SCENARIO,
+        "world.toml:",
+        "start.heading_deg: must be in [-360, 360]",
+    );
+    // Counts and rates of the scenario.
+    let cases = [
+        ("steps = 10000000000000", "steps: must be in 1..=100000"),
+        (
+            "[lidar]\nrate_hz = 1e308",
+            "lidar.rate_hz: must be in (0, 100]",
+        ),
+        (
+            "[lidar]\nbeams = 1000000000",
+            "lidar.beams: must be in 1..=4096",
+        ),
+        (
+            "[lidar]\nmax_range = 1e308",
+            "lidar.max_range: must be in (0, 1000]",
+        ),
+        (
+            "[lidar]\nrange_sigma = 1e308",
+            "lidar.range_sigma: must be in [0, 1]",
+        ),
+        (
+            "[robot]\nmax_linear = 1e-300",
+            "robot.max_linear: must be in [0.01, 10]",
+        ),
+        (
+            "[vision]\ndimensions = 100000000",
+            "vision.dimensions: must be in 1..=100000",
+        ),
+        (
+            "[speech]\nalternatives = 1000000",
+            "speech.alternatives: must be in 0..=20",
+        ),
+        (
+            "[odometry]\nsrr = 1e308",
+            "odometry.srr: must be in [0, 10]",
+        ),
+        (
+            "[odometry]\nrotation_bias = 1e308",
+            "odometry.rotation_bias: must be in [-1, 1]",
+        ),
+        (
+            "name = \"../../escape\"",
+            "name: `../../escape`: a name is 1 to 100 letters",
+        ),
+        ("name = \"\"", "name: ``: a name is 1 to 100 letters"),
+    ];
+    for (keys, needle) in cases {
+        let scenario = if keys.starts_with("steps") {
+            SCENARIO.replace("steps = 4", keys)
+        } else if keys.starts_with("name") {
+            format!("{keys}\n{SCENARIO}")
+        } else {
+            format!("{SCENARIO}{keys}\n")
+        };
+        expect_error(WORLD, &scenario, "scenario.toml:", needle);
+    }
+    // Removing a wall that is not there, adding one that stands.
+    let door = "[[walls]]\nid = \"door\"\nfrom = [0.0, 5.0]\nto = [1.0, 5.0]\npresent = false\n";
+    let remove = format!("{SCENARIO}{door}[[change]]\nstep = 2\nremove = [\"door\"]\n");
+    expect_error(
+        WORLD,
+        &remove,
+        "scenario.toml:",
+        "change[0].remove[0]: `door` is not there before step 2",
+    );
+    let twice = format!("{SCENARIO}{door}[[change]]\nstep = 2\nadd = [\"door\"]\n[[change]]\nstep = 3\nadd = [\"door\"]\n");
+    expect_error(
+        WORLD,
+        &twice,
+        "scenario.toml:",
+        "change[1].add[0]: `door` already stands before step 3",
+    );
+    // A tour too long to simulate is refused from its plan, before a frame is made.
+    let slow = format!(
+        "{}[robot]\nmax_linear = 0.01\n[lidar]\nrate_hz = 100\nbeams = 4096\n",
+        SCENARIO.replace("steps = 4", "steps = 2000")
+    );
+    let scenario = load(WORLD, &slow).unwrap();
+    let e = spcoslam::sim::simulate(&scenario, &|_, _, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("steps: the tour drives") && e.contains("more than the 2e8 ranges"),
+        "{e}"
+    );
+    // The command line: a map resolution or particle count beyond memory, too many samples.
+    let dir = workdir(&[("slam.toml", "resolution = 1e-9\n")]);
+    let cwd = dir.path();
+    refused(
+        "slam --session nowhere --resolution 0.000001 --out o",
+        cwd,
+        "slam parameter `resolution` = 0.000001: must be in [0.005, 10]",
+    );
+    refused(
+        "slam --session nowhere --particles 10000000 --out o",
+        cwd,
+        "slam parameter `particles` = 10000000: must be at most 10000",
+    );
+    refused(
+        "run --slam-params slam.toml --out o",
+        cwd,
+        "`resolution` = 0.000000001",
+    );
+    refused(
+        "speech sample -n 1000000000",
+        cwd,
+        "-n 1000000000: at most 1000000 utterances",
+    );
+}
+
 /// The small scenario simulated and written to `session/` in a fresh directory.
 fn small_session() -> (tempfile::TempDir, Scenario, spcoslam::session::Session) {
     let tmp = tempfile::tempdir().unwrap();
@@ -730,6 +874,40 @@ fn sessions_whose_files_disagree_with_session_json_are_refused_by_line() {
         ),
         "{e}"
     );
+    // Values no sensor reads: an odometry of 1e308, a negative range, time going back.
+    let line = |n: usize, edit: &'static dyn Fn(&str) -> String| {
+        move |t: String| {
+            let mut lines: Vec<String> = t.lines().map(String::from).collect();
+            lines[n - 1] = edit(&lines[n - 1]);
+            lines.join("\n") + "\n"
+        }
+    };
+    let e = edited(
+        "observations.jsonl",
+        &line(2, &|l| first_value(l, "\"odometry\":{\"x\":", "1e308")),
+    );
+    assert!(
+        e.contains("observations.jsonl:2: odometry: (1e308, "),
+        "{e}"
+    );
+    assert!(e.ends_with("a reading must be finite, within 1e6 m"), "{e}");
+    let e = edited(
+        "observations.jsonl",
+        &line(4, &|l| first_value(l, "\"ranges\":[", "-5.0")),
+    );
+    assert!(
+        e.ends_with("observations.jsonl:4: ranges[0]: -5: ranges lie in [0, lidar.max_range = 12]"),
+        "{e}"
+    );
+    let e = edited(
+        "observations.jsonl",
+        &line(5, &|l| l.replacen("\"time\":0.8", "\"time\":0.1", 1)),
+    );
+    assert!(
+        e.contains("observations.jsonl:5: time: 0.1, not after the frame before's 0.6"),
+        "{e}"
+    );
+    assert!(e.ends_with("times must be finite and increase"), "{e}");
     let e = edited("truth/poses.tum", &|t: String| {
         t.lines().take(10).collect::<Vec<_>>().join("\n")
     });
@@ -738,6 +916,16 @@ fn sessions_whose_files_disagree_with_session_json_are_refused_by_line() {
             && e.ends_with(&format!("session.json declares {frames}")),
         "{e}"
     );
+}
+
+/// `line` (a JSON line) with the value after `key`, up to the next comma, made `value`.
+fn first_value(line: &str, key: &str, value: &str) -> String {
+    let at = line.find(key).unwrap() + key.len();
+    format!(
+        "{}{value},{}",
+        &line[..at],
+        line[at..].split_once(',').unwrap().1
+    )
 }
 
 /// Every file under `dir`.

@@ -98,18 +98,20 @@ pub fn read_slam_params(path: Option<&Path>) -> Result<SlamParams> {
 /// Runs `spcoslam slam`.
 pub fn run(args: &SlamArgs) -> Result<()> {
     let started = Instant::now();
-    let input = read_input(args)?;
-    let inputs = [&args.log, &args.session, &args.params]
-        .into_iter()
-        .flatten();
-    check_inputs_survive(&args.out, inputs)?;
-    let out = StagedDir::new(&args.out, args.force)?;
+    // Parameters first: a refused one costs no reading of the log.
     let base = read_slam_params(args.params.as_deref())?;
     let params = SlamParams {
         particles: args.particles,
         resolution: args.resolution,
         ..base
     };
+    params.validate()?;
+    let input = read_input(args)?;
+    let inputs = [&args.log, &args.session, &args.params]
+        .into_iter()
+        .flatten();
+    check_inputs_survive(&args.out, inputs)?;
+    let out = StagedDir::new(&args.out, args.force)?;
     let filter = ParticleFilter::new(params, input.geometry, input.beams, input.laser, args.seed)?;
     let scans = input.inputs();
     let bar = (!args.quiet && std::io::stderr().is_terminal())

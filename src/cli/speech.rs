@@ -19,7 +19,7 @@ pub struct SampleArgs {
     /// Scenario file [default: the embedded scenarios/office.toml].
     #[arg(long)]
     pub scenario: Option<PathBuf>,
-    /// Number of utterances.
+    /// Number of utterances (at most a million: all are made before any is printed).
     #[arg(short = 'n', default_value_t = 10, value_parser = super::at_least_one)]
     pub count: usize,
     /// Syllable error rate of the channel [default: the scenario's].
@@ -33,6 +33,9 @@ pub struct SampleArgs {
     pub json: bool,
 }
 
+/// The most utterances `speech sample` makes.
+const MAX_SAMPLES: usize = 1_000_000;
+
 /// Runs a `spcoslam speech` subcommand.
 pub fn run(cmd: &SpeechCommand) -> Result<()> {
     let SpeechCommand::Sample(args) = cmd;
@@ -45,6 +48,12 @@ pub fn run(cmd: &SpeechCommand) -> Result<()> {
             bail!("--ser must be in [0, 1), got {rate}");
         }
         scenario.speech.channel.error_rate = rate;
+    }
+    if args.count > MAX_SAMPLES {
+        bail!(
+            "-n {}: at most {MAX_SAMPLES} utterances (all are made before any is printed)",
+            args.count
+        );
     }
     let samples = speech_samples(&scenario, args.count)?;
     if args.json {

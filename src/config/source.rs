@@ -78,6 +78,44 @@ impl SourceFile {
         }
     }
 
+    /// Fails unless `value` (of `field`) is finite and in `lo..=hi` (with `lo` itself
+    /// excluded if `open_low`); `why` says why the bounds are what they are.
+    pub fn check_within(
+        &self,
+        field: &str,
+        value: f64,
+        (lo, hi): (f64, f64),
+        open_low: bool,
+        why: &str,
+    ) -> Result<(), ConfigError> {
+        let above_low = if open_low { value > lo } else { value >= lo };
+        if value.is_finite() && above_low && value <= hi {
+            return Ok(());
+        }
+        let low = if open_low { "(" } else { "[" };
+        Err(self.error(
+            field,
+            format!("must be in {low}{lo}, {hi}] ({why}), got {value}"),
+        ))
+    }
+
+    /// Fails unless the count `value` (of `field`) is in `lo..=hi`; `why` says why.
+    pub fn check_count(
+        &self,
+        field: &str,
+        value: usize,
+        (lo, hi): (usize, usize),
+        why: &str,
+    ) -> Result<(), ConfigError> {
+        if (lo..=hi).contains(&value) {
+            return Ok(());
+        }
+        Err(self.error(
+            field,
+            format!("must be in {lo}..={hi} ({why}), got {value}"),
+        ))
+    }
+
     fn error_at_span(
         &self,
         offset: usize,

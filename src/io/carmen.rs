@@ -60,10 +60,44 @@ pub fn read_log(path: &Path) -> Result<Vec<Record>, FileError> {
 /// Parses the text of a log; `path` names it in errors.
 pub fn parse_log(path: &Path, text: &str) -> Result<Vec<Record>, FileError> {
     let mut out = Vec::new();
+    let mut order = Order::default();
     for (k, line) in text.lines().enumerate() {
-        out.extend(parse_line(path, k + 1, line)?);
+        if let Some(record) = parse_line(path, k + 1, line)? {
+            order.check(path, &record)?;
+            out.push(record);
+        }
     }
     Ok(out)
+}
+
+/// The last time stamp of each kind of message read, and its line: a log's lasers (and
+/// its odometry) must not go back in time.
+#[derive(Debug, Default)]
+struct Order {
+    laser: Option<(f64, usize)>,
+    odometry: Option<(f64, usize)>,
+}
+
+impl Order {
+    /// Fails if `record` is stamped before the last message of its kind; else records it.
+    fn check(&mut self, path: &Path, record: &Record) -> Result<(), FileError> {
+        let (last, time, line) = match record {
+            Record::Laser(l) => (&mut self.laser, l.timestamp, l.line),
+            Record::Odometry(o) => (&mut self.odometry, o.timestamp, o.line),
+        };
+        if let Some((before, at)) = *last {
+            if time < before {
+                return Err(FileError::parse(
+                    path,
+                    line,
+                    "ipc_timestamp",
+                    format!("{time} goes back in time from {before} at line {at}"),
+                ));
+            }
+        }
+        *last = Some((time, line));
+        Ok(())
+    }
 }
 
 /// A log read leniently: the messages of its well-formed lines, and the error of each
@@ -83,8 +117,11 @@ pub fn read_log_lenient(path: &Path) -> Result<LenientLog, FileError> {
         records: Vec::new(),
         skipped: Vec::new(),
     };
+    let mut order = Order::default();
     for (k, line) in text.lines().enumerate() {
-        match parse_line(path, k + 1, line) {
+        let checked = parse_line(path, k + 1, line)
+            .and_then(|r| r.map(|r| order.check(path, &r).map(|()| r)).transpose());
+        match checked {
             Ok(record) => log.records.extend(record),
             Err(e) => log.skipped.push(e),
         }
@@ -115,13 +152,14 @@ fn pose(f: &mut Fields, name: &str) -> Result<Pose2, FileError> {
 
 fn ranges(f: &mut Fields) -> Result<Vec<f32>, FileError> {
     let n: usize = f.next("num_readings")?;
-    // A range may be infinite (no return), but not NaN.
+    // A range is a distance: finite and not negative (no return reads the maximum).
     (0..n)
         .map(|i| {
             let field = format!("range[{i}]");
             let r: f32 = f.next(&field)?;
-            if r.is_nan() {
-                return Err(f.error(&field, "`NaN` is not a range"));
+            if !(r.is_finite() && r >= 0.0) {
+                let message = format!("`{r}` is not a range (finite, zero or more metres)");
+                return Err(f.error(&field, &message));
             }
             Ok(r)
         })
@@ -279,6 +317,36 @@ mod tests {
         };
         assert_eq!(r.geometry.unwrap().increment, 1.57);
         assert_eq!((r.odometry.x, r.laser_pose.theta), (0.4, 0.3));
+    }
+
+    #[test]
+    fn negative_or_infinite_ranges_and_time_going_back_are_refused_by_line() {
+        let scan = |ranges: &str, t: f64| format!("FLASER 2 {ranges} 0 0 0 0 0 0 {t} h {t}\n");
+        let t = Path::new("t.clf");
+        for bad in ["-5 1.0", "1.0 inf", "-inf 1.0"] {
+            let e = parse_log(t, &scan(bad, 1.0)).unwrap_err().to_string();
+            assert!(
+                e.starts_with("t.clf:1: range[") && e.contains("is not a range"),
+                "{e}"
+            );
+        }
+        let back = format!(
+            "{}{}{}",
+            scan("1 1", 2.0),
+            scan("1 1", 3.0),
+            scan("1 1", 2.5)
+        );
+        let e = parse_log(t, &back).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "t.clf:3: ipc_timestamp: 2.5 goes back in time from 3 at line 2"
+        );
+        // Read leniently, the line going back is skipped and the others kept.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.clf");
+        std::fs::write(&path, format!("{back}{}", scan("1 1", 4.0))).unwrap();
+        let log = read_log_lenient(&path).unwrap();
+        assert_eq!((log.records.len(), log.skipped.len()), (3, 1));
     }
 
     #[test]

@@ -83,19 +83,27 @@ impl LidarConfig {
 impl LidarConfig {
     /// Fails, naming the field and its value in `src`, unless every field is usable.
     pub fn validate(&self, src: &SourceFile) -> Result<(), ConfigError> {
-        if self.beams == 0 {
-            return Err(src.error("lidar.beams", "must be at least 1"));
-        }
-        src.check_positive("lidar.fov_deg", self.fov_deg)?;
-        if self.fov_deg > 360.0 {
-            return Err(src.error(
-                "lidar.fov_deg",
-                format!("must be at most 360, got {}", self.fov_deg),
-            ));
-        }
-        src.check_positive("lidar.max_range", self.max_range)?;
-        src.check_positive("lidar.rate_hz", self.rate_hz)?;
-        src.check_non_negative("lidar.range_sigma", self.range_sigma)?;
+        let why = "a real scanner's few thousand at most; a scan's cost grows with them";
+        src.check_count("lidar.beams", self.beams, (1, MAX_BEAMS), why)?;
+        src.check_within("lidar.fov_deg", self.fov_deg, (0.0, 360.0), true, "degrees")?;
+        let why = "metres; beyond any laser, and the ray casts and maps grow with it";
+        src.check_within(
+            "lidar.max_range",
+            self.max_range,
+            (0.0, MAX_RANGE),
+            true,
+            why,
+        )?;
+        let why = "scans per second, one frame each: faster, a session's frames outgrow memory";
+        src.check_within("lidar.rate_hz", self.rate_hz, (0.0, MAX_RATE_HZ), true, why)?;
+        let why = "metres of range noise";
+        src.check_within(
+            "lidar.range_sigma",
+            self.range_sigma,
+            (0.0, 1.0),
+            false,
+            why,
+        )?;
         if !(0.0..1.0).contains(&self.dropout) {
             return Err(src.error(
                 "lidar.dropout",
@@ -105,3 +113,10 @@ impl LidarConfig {
         Ok(())
     }
 }
+
+/// The most rays per scan a lidar may have.
+pub const MAX_BEAMS: usize = 4096;
+/// The longest maximum range (m).
+pub const MAX_RANGE: f64 = 1000.0;
+/// The highest scan (frame) rate (Hz).
+pub const MAX_RATE_HZ: f64 = 100.0;

@@ -57,19 +57,25 @@ impl OdometryConfig {
             ("str", self.str),
             ("stt", self.stt),
         ] {
-            src.check_non_negative(&format!("odometry.{key}"), v)?;
+            let why = "noise per unit of motion; gmapping's defaults are 0.1 and 0.2";
+            src.check_within(&format!("odometry.{key}"), v, (0.0, 10.0), false, why)?;
         }
-        for (key, v) in [
-            ("scale_bias", self.scale_bias),
-            ("rotation_bias", self.rotation_bias),
-        ] {
-            if !v.is_finite() {
-                return Err(src.error(&format!("odometry.{key}"), "must be a finite number"));
-            }
-        }
-        if self.scale_bias <= -1.0 {
-            return Err(src.error("odometry.scale_bias", "must be above -1"));
-        }
+        let why = "the fraction by which travel reads long";
+        src.check_within(
+            "odometry.scale_bias",
+            self.scale_bias,
+            (-1.0, 1.0),
+            true,
+            why,
+        )?;
+        let why = "rad of heading drift per metre";
+        src.check_within(
+            "odometry.rotation_bias",
+            self.rotation_bias,
+            (-1.0, 1.0),
+            false,
+            why,
+        )?;
         Ok(())
     }
 }

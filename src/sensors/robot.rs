@@ -31,9 +31,24 @@ impl Default for RobotConfig {
 impl RobotConfig {
     /// Fails, naming the field and its value in `src`, unless every field is usable.
     pub fn validate(&self, src: &SourceFile) -> Result<(), ConfigError> {
-        src.check_positive("robot.radius", self.radius)?;
-        src.check_non_negative("robot.margin", self.margin)?;
-        src.check_positive("robot.max_linear", self.max_linear)?;
-        src.check_positive("robot.max_angular", self.max_angular)
+        let metres = "metres: a mobile robot's body";
+        src.check_within("robot.radius", self.radius, (0.0, 5.0), true, metres)?;
+        src.check_within("robot.margin", self.margin, (0.0, 5.0), false, metres)?;
+        let why = "m/s: slower, a tour would take forever; faster, no indoor robot";
+        src.check_within(
+            "robot.max_linear",
+            self.max_linear,
+            (0.01, 10.0),
+            false,
+            why,
+        )?;
+        let why = "rad/s: slower, a turn would take forever";
+        src.check_within(
+            "robot.max_angular",
+            self.max_angular,
+            (0.01, 20.0),
+            false,
+            why,
+        )
     }
 }

@@ -33,16 +33,22 @@ impl Default for VisionConfig {
 impl VisionConfig {
     /// Fails, naming the field and its value in `src`, unless every field is usable.
     pub fn validate(&self, src: &SourceFile) -> Result<(), ConfigError> {
-        if self.dimensions == 0 {
-            return Err(src.error("vision.dimensions", "must be at least 1"));
+        let why =
+            "a CNN's classes number hundreds to thousands; the concepts' cost grows with them";
+        src.check_count("vision.dimensions", self.dimensions, (1, 100_000), why)?;
+        let counts = usize::try_from(self.counts).unwrap_or(usize::MAX);
+        let why = "draws per image; each is sampled";
+        src.check_count("vision.counts", counts, (1, 1_000_000), why)?;
+        let why = "a Dirichlet concentration";
+        for (field, value) in [
+            (
+                "vision.prototype_concentration",
+                self.prototype_concentration,
+            ),
+            ("vision.view_concentration", self.view_concentration),
+        ] {
+            src.check_within(field, value, (0.0, 1e6), true, why)?;
         }
-        if self.counts == 0 {
-            return Err(src.error("vision.counts", "must be at least 1"));
-        }
-        src.check_positive(
-            "vision.prototype_concentration",
-            self.prototype_concentration,
-        )?;
-        src.check_positive("vision.view_concentration", self.view_concentration)
+        Ok(())
     }
 }

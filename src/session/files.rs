@@ -294,6 +294,67 @@ pub fn load_session(dir: &Path) -> Result<Session, FileError> {
     })
 }
 
+/// The farthest an odometry reading may lie from the origin (m): beyond any world.
+const MAX_ODOMETRY: f64 = 1e6;
+
+/// Fails unless the record's time is finite and after the frame before's (`before`), its
+/// odometry finite and within [`MAX_ODOMETRY`], and every range in `[0, max_range]`.
+fn check_frame_values(
+    path: &Path,
+    line: usize,
+    meta: &SessionMeta,
+    r: &ObservationRecord,
+    before: Option<f64>,
+) -> Result<(), FileError> {
+    let bad = |field: &str, message: String| Err(FileError::parse(path, line, field, message));
+    if !r.time.is_finite() || before.is_some_and(|t| r.time <= t) {
+        let after = before.map_or(String::new(), |t| {
+            format!(", not after the frame before's {t}")
+        });
+        return bad(
+            "time",
+            format!("{}{after}: times must be finite and increase", r.time),
+        );
+    }
+    let o = &r.odometry;
+    let far = |v: f64| !v.is_finite() || v.abs() > MAX_ODOMETRY;
+    if far(o.x) || far(o.y) || !o.theta.is_finite() {
+        return bad(
+            "odometry",
+            format!(
+                "({}, {}, {}): a reading must be finite, within {MAX_ODOMETRY:.0e} m",
+                short(o.x),
+                short(o.y),
+                short(o.theta)
+            ),
+        );
+    }
+    let max = meta.lidar.max_range;
+    if let Some(k) = r
+        .ranges
+        .iter()
+        .position(|&v| !(0.0..=max as f32).contains(&v))
+    {
+        return bad(
+            &format!("ranges[{k}]"),
+            format!(
+                "{}: ranges lie in [0, lidar.max_range = {max}]",
+                r.ranges[k]
+            ),
+        );
+    }
+    Ok(())
+}
+
+/// `v` as an error shows it: in exponent form when large.
+fn short(v: f64) -> String {
+    if v.is_finite() && v.abs() < 1e6 {
+        v.to_string()
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// Fails unless the observation records agree with `session.json` (`meta`): one per
 /// frame, numbered in order, every scan of the lidar's beam count, the teaching steps
 /// 1, 2, … `meta.steps` in order, every image of the vision's dimensions. A session
@@ -311,6 +372,13 @@ fn check_observations(
         let (beams, ranges) = (meta.lidar.beams, r.ranges.len());
         let says = || format!("{ranges} ranges; session.json says lidar.beams = {beams}");
         require_equal(path, line, "ranges", ranges, beams, says)?;
+        check_frame_values(
+            path,
+            line,
+            meta,
+            r,
+            k.checked_sub(1).map(|p| records[p].1.time),
+        )?;
         if let Some(t) = &r.teaching {
             steps += 1;
             let step = || format!("step {} where step {steps} was due", t.step);

@@ -1,6 +1,7 @@
-//! The simulated laser: rays cast through rapier's query pipeline from the true pose,
+//! The simulated laser: rays cast from the true pose (as rapier casts them, `rays`),
 //! then Gaussian range noise and dropouts.
 
+use super::rays::Fan;
 use super::scene::Scene;
 use crate::math::Pose2;
 use crate::sensors::LidarConfig;
@@ -10,13 +11,22 @@ use rand_distr::{Distribution, Normal};
 /// Exact ranges (m) from `pose` for every ray of `lidar`: the distance to the first
 /// obstacle, or `max_range` where no obstacle lies within it.
 pub fn exact_scan(scene: &Scene, pose: &Pose2, lidar: &LidarConfig) -> Vec<f64> {
-    let (min, inc) = (lidar.min_angle(), lidar.increment());
-    let angles = (0..lidar.beams).map(|k| pose.theta + min + k as f64 * inc);
     scene
-        .cast_rays([pose.x, pose.y], angles, lidar.max_range)
+        .cast_fan(&fan(pose, lidar), lidar.max_range)
         .into_iter()
         .map(|hit| hit.unwrap_or(lidar.max_range))
         .collect()
+}
+
+/// The rays of `lidar` at `pose`: ray `k` at `θ + min_angle + k · increment`.
+pub fn fan(pose: &Pose2, lidar: &LidarConfig) -> Fan {
+    Fan {
+        origin: [pose.x, pose.y],
+        first: pose.theta + lidar.min_angle(),
+        step: lidar.increment(),
+        count: lidar.beams,
+        wraps: lidar.fov_deg >= 360.0,
+    }
 }
 
 /// A scan as the sensor reports it: `exact` with noise of σ = `range_sigma` added to

@@ -9,7 +9,8 @@
 //!    the stepping simulator [`Sim`], frame by frame, the world's layout changing where
 //!    the scenario says; at each frame [`Sim::step`] moves the robot's disc (refusing a
 //!    pose that touches a wall), draws the frame's odometry noise ([`noisy_motion`]) and
-//!    casts its lidar rays through rapier ([`lidar::exact_scan`] + [`lidar::noisy_scan`]);
+//!    casts its lidar rays as rapier would ([`lidar::exact_scan`] through [`rays`] +
+//!    [`lidar::noisy_scan`]);
 //! 4. [`Sim::teach`] — at each teaching event the image-feature histogram
 //!    ([`vision::prototype`] + [`vision::view`]) and the utterance heard (a carrier phrase
 //!    with the place's name through the speech channel, [`crate::speech::hear`]);
@@ -22,6 +23,7 @@ pub mod lidar;
 pub mod odometry;
 pub mod planner;
 pub mod raster;
+pub mod rays;
 pub mod scenario;
 pub mod scene;
 pub mod simulate;
@@ -34,10 +36,11 @@ pub mod world;
 
 pub use drive::{command_towards, integrate, Command, WaypointFollower, ARRIVAL_TOLERANCE};
 pub use geometry::{Obstacle, Rect};
-pub use lidar::{exact_scan, noisy_scan};
+pub use lidar::{exact_scan, fan, noisy_scan};
 pub use odometry::{integrate_odometry, noisy_motion};
 pub use planner::{geodesic_distance, plan_path, reachable};
 pub use raster::{occupancy, FreeSpace, GOAL_INSET, RASTER_RESOLUTION};
+pub use rays::{Fan, RayBoxes};
 pub use scenario::{Phase, Rename, Scenario, Tour, BALANCED, DEFAULT_SCENARIO};
 pub use scene::Scene;
 pub use simulate::{plan_tour, simulate, simulate_streamed, test_utterances, Leg, Progress};

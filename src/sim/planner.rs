@@ -113,7 +113,13 @@ fn neighbours(
 ) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
     NEIGHBOURS.into_iter().filter_map(move |(di, dj)| {
         let (ni, nj) = (i.checked_add_signed(di)?, j.checked_add_signed(dj)?);
-        let step = (di as f64).hypot(dj as f64) * g.resolution;
+        // A diagonal step is √2 cells (`hypot(1, 1)` is exactly `SQRT_2`), a straight one 1.
+        let cells = if di != 0 && dj != 0 {
+            std::f64::consts::SQRT_2
+        } else {
+            1.0
+        };
+        let step = cells * g.resolution;
         (ni < g.width && nj < g.height).then_some((ni, nj, step))
     })
 }
@@ -209,4 +215,15 @@ pub fn reachable(free: &FreeSpace, start: [f64; 2]) -> Vec<bool> {
         }
     }
     seen
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_diagonal_step_is_what_hypot_gives() {
+        // The steps were `hypot(di, dj)`: the constants give the same paths to the bit.
+        assert_eq!(1f64.hypot(1.0), std::f64::consts::SQRT_2);
+        assert_eq!((-1f64).hypot(1.0), std::f64::consts::SQRT_2);
+        assert_eq!(1f64.hypot(0.0), 1.0);
+    }
 }

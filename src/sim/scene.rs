@@ -1,7 +1,11 @@
 //! The rapier2d scene: walls and boxes as fixed colliders, the robot as a kinematic disc,
-//! and the geometric queries the simulator needs (lidar rays, overlap tests).
+//! and the geometric queries the simulator needs (lidar rays, overlap tests). The lidar's
+//! rays go through [`RayBoxes`], which casts them as rapier does, to the bit, without its
+//! general query pipeline; [`Scene::cast_rays_through_rapier`] is that pipeline, kept as
+//! the reference the rays are tested against.
 
 use super::geometry::Obstacle;
+use super::rays::{Fan, RayBoxes};
 use crate::math::Pose2;
 use rapier2d::prelude::*;
 
@@ -14,6 +18,8 @@ pub struct Scene {
     obstacles: Vec<Obstacle>,
     /// Per obstacle, its collider while it stands.
     colliders: Vec<Option<ColliderHandle>>,
+    /// The standing obstacles, for the lidar.
+    rays: RayBoxes,
 }
 
 impl Scene {
@@ -34,6 +40,7 @@ impl Scene {
             robot_radius,
             obstacles: obstacles.to_vec(),
             colliders: vec![None; obstacles.len()],
+            rays: RayBoxes::default(),
         };
         scene.set_layout(&vec![true; obstacles.len()]);
         scene
@@ -59,6 +66,7 @@ impl Scene {
             }
         }
         self.physics.detect_collisions(&(), &());
+        self.rays = RayBoxes::new(&self.obstacles, layout);
     }
 
     /// Moves the robot's disc to `pose` (its broad-phase entry follows at the next update).
@@ -73,25 +81,31 @@ impl Scene {
     /// Distance along the ray from `origin` at world angle `angle` to the first obstacle,
     /// if one lies within `max_range`. The robot's own disc is never hit.
     pub fn cast_ray(&self, origin: [f64; 2], angle: f64, max_range: f64) -> Option<f64> {
-        self.cast_rays(origin, std::iter::once(angle), max_range)
-            .pop()
-            .flatten()
+        let fan = Fan {
+            origin,
+            first: angle,
+            step: 1.0,
+            count: 1,
+            wraps: false,
+        };
+        self.cast_fan(&fan, max_range).pop().flatten()
     }
 
-    /// [`Scene::cast_ray`] for many angles from one origin, through one query pipeline.
-    pub fn cast_rays(
-        &self,
-        origin: [f64; 2],
-        angles: impl Iterator<Item = f64>,
-        max_range: f64,
-    ) -> Vec<Option<f64>> {
+    /// [`Scene::cast_ray`] for every ray of `fan`.
+    pub fn cast_fan(&self, fan: &Fan, max_range: f64) -> Vec<Option<f64>> {
+        self.rays.cast(fan, max_range)
+    }
+
+    /// The rays of `fan` cast through rapier's query pipeline: what [`Scene::cast_fan`]
+    /// equals bit for bit (tested on every shipped world), and the benchmark's reference.
+    pub fn cast_rays_through_rapier(&self, fan: &Fan, max_range: f64) -> Vec<Option<f64>> {
         let pipeline = self
             .physics
             .query_pipeline_with_filter(self.obstacles_only());
-        let from = Vector::new(origin[0] as Real, origin[1] as Real);
-        angles
-            .map(|angle| {
-                let (s, c) = angle.sin_cos();
+        let from = Vector::new(fan.origin[0] as Real, fan.origin[1] as Real);
+        (0..fan.count)
+            .map(|k| {
+                let (s, c) = (fan.first + k as f64 * fan.step).sin_cos();
                 let ray = Ray::new(from, Vector::new(c as Real, s as Real));
                 pipeline
                     .cast_ray(&ray, max_range as Real, true)

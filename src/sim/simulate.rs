@@ -31,6 +31,33 @@ pub struct Leg {
     pub waypoints: Vec<[f64; 2]>,
 }
 
+/// The most laser ranges a session may hold (frames × beams; 0.8 GB as float32): the
+/// tour's frames are counted from its planned length before any is simulated.
+pub const MAX_RANGES: f64 = 2e8;
+
+/// Refuses a tour whose frames (at least its way points' length at full speed, one
+/// frame per scan) times the lidar's beams exceed [`MAX_RANGES`].
+fn check_frame_budget(scenario: &Scenario, legs: &[Leg]) -> Result<(), SimError> {
+    let length: f64 = legs
+        .iter()
+        .flat_map(|l| l.waypoints.windows(2))
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum();
+    let step = scenario.robot.max_linear * scenario.lidar.frame_period();
+    let frames = length / step + legs.len() as f64;
+    let ranges = frames * scenario.lidar.beams as f64;
+    if ranges > MAX_RANGES {
+        return Err(SimError::Config(scenario.error(
+            "steps",
+            format!(
+                "the tour drives {length:.0} m: at least {frames:.2e} frames of {} beams at robot.max_linear {} m/s and lidar.rate_hz {}, more than the {MAX_RANGES:.0e} ranges a session may hold; fewer steps, a faster robot or a slower lidar",
+                scenario.lidar.beams, scenario.robot.max_linear, scenario.lidar.rate_hz
+            ),
+        )));
+    }
+    Ok(())
+}
+
 /// Stage 1: the place index taught at each step.
 fn tour(scenario: &Scenario) -> Vec<usize> {
     match &scenario.tour {
@@ -115,6 +142,7 @@ pub fn simulate_streamed<E: From<SimError>>(
     sink: &mut dyn FnMut(&Observation) -> Result<(), E>,
 ) -> Result<Session, E> {
     let legs = plan_tour(scenario)?;
+    check_frame_budget(scenario, &legs)?;
     let mut sim = Sim::new(scenario.clone())?;
     let mut frames = Frames {
         pending: sim.observe(),

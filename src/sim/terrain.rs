@@ -38,8 +38,15 @@ impl Terrain {
             .iter()
             .map(|place| {
                 let inner = place.rect.inflated(-GOAL_INSET);
-                (0..g.height)
-                    .flat_map(|j| (0..g.width).map(move |i| (i, j)))
+                // Only the cells under the rectangle, in the grid's row order.
+                let span = |lo: f64, hi: f64, origin: f64, cells: usize| {
+                    let first = ((lo - origin) / g.resolution).floor().max(0.0) as usize;
+                    let last = ((hi - origin) / g.resolution).ceil().max(0.0) as usize;
+                    first.min(cells)..last.min(cells)
+                };
+                let columns = span(inner.min[0], inner.max[0], g.origin[0], g.width);
+                span(inner.min[1], inner.max[1], g.origin[1], g.height)
+                    .flat_map(|j| columns.clone().map(move |i| (i, j)))
                     .filter(|&(i, j)| reachable[g.index(i, j)] && inner.contains(g.center_of(i, j)))
                     .map(|(i, j)| g.center_of(i, j))
                     .collect()

@@ -129,9 +129,36 @@ impl World {
         if bounds.min[0] >= bounds.max[0] || bounds.min[1] >= bounds.max[1] {
             return Err(src.error("bounds", "`min` must be below and left of `max`"));
         }
+        for (field, corner) in [("bounds.min", bounds.min), ("bounds.max", bounds.max)] {
+            for v in corner {
+                let why = "metres from the origin: a building, not a country";
+                src.check_within(field, v, (-MAX_COORDINATE, MAX_COORDINATE), false, why)?;
+            }
+        }
+        let (width, height) = (bounds.max[0] - bounds.min[0], bounds.max[1] - bounds.min[1]);
+        let area = width * height;
+        if area > MAX_AREA {
+            return Err(src.error(
+                "bounds",
+                format!(
+                    "{width:.0} × {height:.0} m is {area:.1e} m²; at most {MAX_AREA:.1e} (0.25 km²: the ground-truth raster and every map grow with the area)"
+                ),
+            ));
+        }
         let places = validate_places(src, &file.places, &bounds)?;
         let start = match &file.start {
-            Some(s) => Pose2::new(s.position[0], s.position[1], s.heading_deg.to_radians()),
+            Some(s) => {
+                check_finite(src, "start.position", &s.position)?;
+                let why = "degrees";
+                src.check_within(
+                    "start.heading_deg",
+                    s.heading_deg,
+                    (-360.0, 360.0),
+                    false,
+                    why,
+                )?;
+                Pose2::new(s.position[0], s.position[1], s.heading_deg.to_radians())
+            }
             None => {
                 let [x, y] = places[0].rect.center();
                 Pose2::new(x, y, 0.0)
@@ -259,6 +286,13 @@ impl World {
     }
 }
 
+/// The farthest a world's bounds may lie from the origin (m).
+pub const MAX_COORDINATE: f64 = 10_000.0;
+/// The largest area a world's bounds may enclose (m²): 10⁸ cells of the 5 cm raster.
+pub const MAX_AREA: f64 = 250_000.0;
+/// The most syllables a place name may have.
+pub const MAX_NAME_SYLLABLES: usize = 32;
+
 fn validate_places(
     src: &SourceFile,
     files: &[PlaceFile],
@@ -315,6 +349,13 @@ fn check_finite(src: &SourceFile, field: &str, values: &[f64]) -> Result<(), Con
 /// Fails unless `name` is a non-empty sequence of syllables in romaji.
 pub(crate) fn check_name(src: &SourceFile, field: &str, name: &str) -> Result<(), ConfigError> {
     match parse_romaji(name) {
+        Ok(s) if s.len() > MAX_NAME_SYLLABLES => Err(src.error(
+            field,
+            format!(
+                "{} syllables; a name has at most {MAX_NAME_SYLLABLES} (utterances grow with it, and lattice decoding with their square)",
+                s.len()
+            ),
+        )),
         Ok(s) if !s.is_empty() => Ok(()),
         Ok(_) => Err(src.error(field, "must not be empty")),
         Err(e) => Err(src.error(field, format!("not syllable romaji: {e}"))),

@@ -89,6 +89,16 @@ impl SlamParams {
         }
         let particles = "at least one particle is needed";
         check.at_least_one("particles", self.particles, particles)?;
+        let many = "must be at most 10000 (each particle keeps its own map; gmapping runs 30)";
+        check.require(
+            self.particles <= MAX_PARTICLES,
+            "particles",
+            self.particles as f64,
+            many,
+        )?;
+        let fine = "must be in [0.005, 10] m (finer cells outgrow memory: a 100 m world is 4·10⁸ cells a particle at 5 mm)";
+        let cell = (MIN_RESOLUTION..=10.0).contains(&self.resolution);
+        check.require(cell, "resolution", self.resolution, fine)?;
         check.at_least_one("beam_stride", self.beam_stride, "must be at least 1")?;
         let fractions = [
             ("resample_threshold", self.resample_threshold),
@@ -103,3 +113,8 @@ impl SlamParams {
         check.non_negative("angular_update", self.angular_update)
     }
 }
+
+/// The most particles a filter may run.
+pub const MAX_PARTICLES: usize = 10_000;
+/// The finest map cell (m).
+pub const MIN_RESOLUTION: f64 = 0.005;

@@ -47,6 +47,14 @@ impl std::str::FromStr for Weights {
     }
 }
 
+/// What a state number is, as errors say it.
+const STATES: &str = " (0 to 2147483647, OpenFst's state ids)";
+
+/// Whether `s` is an OpenFst state id: a 32-bit signed integer, not negative.
+fn is_state_number(s: &str) -> bool {
+    s.parse::<i32>().is_ok_and(|v| v >= 0)
+}
+
 /// Labels that carry no syllable: epsilon and the recognizer's silences.
 const SILENT: [&str; 6] = ["<eps>", "<epsilon>", "0", "<s>", "</s>", "<sp>"];
 
@@ -135,18 +143,18 @@ impl FstLines {
             match fields.len() {
                 0 => continue,
                 1 | 2 => {
-                    if fields[0].parse::<u64>().is_err() {
+                    if !is_state_number(fields[0]) {
                         return Err(bad(
                             "state",
-                            format!("`{}` is not a state number", fields[0]),
+                            format!("`{}` is not a state number{STATES}", fields[0]),
                         ));
                     }
                     finals.push((id(fields[0]), cost(fields.get(1))?, number));
                 }
                 4 | 5 => {
                     for (f, name) in [(fields[0], "src"), (fields[1], "dst")] {
-                        if f.parse::<u64>().is_err() {
-                            return Err(bad(name, format!("`{f}` is not a state number")));
+                        if !is_state_number(f) {
+                            return Err(bad(name, format!("`{f}` is not a state number{STATES}")));
                         }
                     }
                     let from = id(fields[0]);
@@ -477,6 +485,10 @@ mod tests {
             ("0 1 ka ka\n2 3 ki ki\n3\n", "no path from the start state"),
             ("0 1 ka ka abc\n1\n", "t.fst:1: cost:"),
             ("0 1 ka ka -50\n1\n", "t.fst:1: cost: `-50` is negative"),
+            (
+                "0 4294967296 ka ka\n4294967296\n",
+                "t.fst:1: dst: `4294967296` is not a state number (0 to",
+            ),
             ("0 1 ka ka inf\n1\n", "t.fst:1: cost: `inf` is not a cost"),
             (
                 "0 1 ka ka 0.5\n1 -0.25\n",

@@ -105,9 +105,8 @@ impl Scenario {
         })?;
         let world = World::from_source(&world_source)?;
         let src = &source;
-        if file.steps == 0 {
-            return Err(src.error("steps", "must be at least 1"));
-        }
+        let why = "teaching events; the longest shipped scenario has 500";
+        src.check_count("steps", file.steps, (1, MAX_STEPS), why)?;
         let tour = parse_tour(src, &world, &file.tour)?;
         file.robot.validate(src)?;
         file.lidar.validate(src)?;
@@ -122,12 +121,16 @@ impl Scenario {
         if let Tour::Places(list) = &tour {
             check_tour_reachable(src, &world, &phases, list, file.steps)?;
         }
-        let name = file.name.clone().unwrap_or_else(|| {
-            source
+        let name = match &file.name {
+            Some(name) => {
+                check_scenario_name(src, name)?;
+                name.clone()
+            }
+            None => source
                 .path()
                 .file_stem()
-                .map_or("scenario".into(), |s| s.to_string_lossy().into_owned())
-        });
+                .map_or("scenario".into(), |s| s.to_string_lossy().into_owned()),
+        };
         Ok(Scenario {
             name,
             world_source,
@@ -199,4 +202,20 @@ fn normalize(path: &Path) -> String {
     PathBuf::from_iter(&parts)
         .to_string_lossy()
         .replace('\\', "/")
+}
+
+/// The most teaching steps a scenario may have.
+pub const MAX_STEPS: usize = 100_000;
+
+/// A scenario's `name` names directories (`runs/NAME-seedN`): letters, digits, `-`, `_`
+/// and `.`, not starting with a `.`, so that it can neither be empty nor lead elsewhere.
+fn check_scenario_name(src: &SourceFile, name: &str) -> Result<(), ConfigError> {
+    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.');
+    if name.is_empty() || name.starts_with('.') || !name.chars().all(allowed) || name.len() > 100 {
+        return Err(src.error(
+            "name",
+            format!("`{name}`: a name is 1 to 100 letters, digits, `-`, `_` or `.`, not starting with `.` (it names the run's directory)"),
+        ));
+    }
+    Ok(())
 }

@@ -77,6 +77,17 @@ pub(super) fn phases(
                         format!("no wall or box has id `{id}`"),
                     )
                 })?;
+                if layout[index] == stands {
+                    let state = if stands {
+                        "already stands"
+                    } else {
+                        "is not there"
+                    };
+                    return Err(src.error(
+                        &format!("{field}.{key}[{j}]"),
+                        format!("`{id}` {state} before step {}", change.step),
+                    ));
+                }
                 layout[index] = stands;
             }
         }

@@ -139,6 +139,8 @@ pub(super) fn validate_speech(
         alternatives: s.alternatives.unwrap_or(defaults.channel.alternatives),
         recovery: s.recovery.unwrap_or(defaults.channel.recovery),
     };
+    let why = "competing arcs per heard syllable; each utterance's decoding grows with them";
+    src.check_count("speech.alternatives", channel.alternatives, (0, 20), why)?;
     if !(0.0..1.0).contains(&channel.error_rate) {
         return Err(src.error(
             "speech.error_rate",
