@@ -1,7 +1,7 @@
 //! Issue 2: a whole default session — geometry, teaching events, determinism, exports.
 
 use spcoslam::io::carmen::{read_log, Record};
-use spcoslam::session::{load_session, write_session, Session};
+use spcoslam::session::{load_session, write_session, write_session_with_carmen, Session};
 use spcoslam::sim::{simulate, Scenario};
 use std::path::Path;
 use std::sync::OnceLock;
@@ -128,8 +128,8 @@ fn same_seed_gives_byte_identical_directories_for_any_thread_count() {
     let again = one_thread.install(|| simulate(scenario, &quiet).unwrap());
     write_session(&again, &b, false).unwrap();
     let (da, db) = (read_dir_bytes(&a), read_dir_bytes(&b));
-    // 11 fixed files, one lattice per teaching step and one per place.
-    assert_eq!(da.len(), 11 + 50 + 10);
+    // 10 fixed files, one lattice per teaching step and one per place.
+    assert_eq!(da.len(), 10 + 50 + 10);
     assert!(da == db, "sessions with the same seed differ");
 
     let other = simulate(&scenario.clone().with_seed(scenario.seed + 1), &quiet).unwrap();
@@ -139,7 +139,6 @@ fn same_seed_gives_byte_identical_directories_for_any_thread_count() {
         "observations.jsonl",
         "truth/poses.tum",
         "truth/teaching.jsonl",
-        "session.clf",
     ] {
         let get = |d: &[(String, Vec<u8>)]| d.iter().find(|(n, _)| n == name).unwrap().1.clone();
         assert_ne!(get(&da), get(&dc), "{name} does not depend on the seed");
@@ -151,7 +150,7 @@ fn session_directory_loads_back_and_carmen_export_parses_to_the_same_numbers() {
     let (_, session) = default_session();
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("s");
-    write_session(session, &dir, false).unwrap();
+    write_session_with_carmen(session, &dir, false).unwrap();
     let loaded = load_session(&dir).unwrap();
     assert_eq!(loaded.meta, session.meta);
     assert!(
@@ -452,4 +451,24 @@ fn the_stepping_simulator_refuses_a_move_into_a_wall() {
     let stayed = sim.stay().unwrap();
     assert_eq!(stayed.frame, frame + 2);
     assert_eq!(sim.true_pose().theta, pose.theta + 1.0 * sim.frame_period());
+}
+
+/// Issue 29: the CARMEN copy of the observations is written only when asked.
+#[test]
+fn simulate_writes_the_carmen_log_only_with_carmen() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario = common::office_scenario_file(tmp.path(), "s.toml", "seed = 3\nsteps = 2\n");
+    for (flag, written) in [(None, false), (Some("--carmen"), true)] {
+        let out = tmp.path().join(format!("out-{written}"));
+        common::ok(
+            common::bin()
+                .args(["simulate", "--quiet", "--scenario"])
+                .arg(&scenario)
+                .arg("--out")
+                .arg(&out)
+                .args(flag),
+        );
+        assert_eq!(out.join("session.clf").exists(), written, "{flag:?}");
+        assert!(load_session(&out).is_ok());
+    }
 }

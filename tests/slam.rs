@@ -226,7 +226,10 @@ fn run(session: &Session, particles: usize) -> spcoslam::slam::RunOutput {
         ..SlamParams::default()
     };
     let filter = ParticleFilter::for_lidar(params, l, 7).unwrap();
-    run_scans(filter, &session_scans(&session.observations), &|_, _| {}).unwrap()
+    run_scans(filter, &session_scans(&session.observations), &|_, _| {
+        std::ops::ControlFlow::Continue(())
+    })
+    .unwrap()
 }
 
 #[test]

@@ -1,12 +1,12 @@
 //! `learn`, `truth`, `score`, `ate`, `relations_error`: the learners and the scoring.
 
 use crate::convert::{interrupted, poses_of, refused, to_json, to_python};
-use crate::session::{Session, FRAMES_PER_CHECK};
+use crate::session::Session;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use spcoslam::engine::{learn_watched, EngineError, EngineParams, Learned, Method, OnlineRun};
+use spcoslam::engine::{learn_watched, EngineError, EngineParams, Learned, Method};
 use spcoslam::eval::ate::ate_rmse;
 use spcoslam::eval::labels::{parse_labels, score_labels};
 use spcoslam::eval::relations::{parse_relations, score_relations, DEFAULT_TOLERANCE};
@@ -14,8 +14,10 @@ use spcoslam::experiment::{labels_of, truth_card, Scored};
 use spcoslam::io::map_server;
 use spcoslam::report::ModelFile;
 use spcoslam::slam::map_server_grid;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::sync::Mutex;
 
 /// Why learning stopped.
 enum Stopped {
@@ -59,29 +61,27 @@ pub fn learn<'py>(
     result_dict(py, &session, method, &params, &scored)
 }
 
-/// What `method` learns from `session`: an online method frame by frame, Ctrl-C
-/// checked every [`FRAMES_PER_CHECK`] frames; the batch method at once.
+/// What `method` learns from `session`, Ctrl-C checked at each progress report (every
+/// 256 frames online, every 64 scans of the batch method's SLAM).
 fn learned(
     session: &spcoslam::session::Session,
     method: Method,
     params: &EngineParams,
 ) -> Result<Learned, Stopped> {
-    if !method.online() {
-        return learn_watched(session, method, params, &|_, _| {}, &|_| {})
-            .map_err(Stopped::Engine);
-    }
-    let meta = &session.meta;
-    let mut run =
-        OnlineRun::new(&meta.lidar, &session.queries, method, params).map_err(Stopped::Engine)?;
-    for (k, observation) in session.observations.iter().enumerate() {
-        run.observe(observation, &|_| {}).map_err(Stopped::Engine)?;
-        if k % FRAMES_PER_CHECK == 0 {
-            if let Some(e) = interrupted() {
-                return Err(Stopped::Python(e));
-            }
+    let watch = Interruptible::default();
+    let progress = |_: usize, _: usize| {
+        use spcoslam::experiment::Observer;
+        if watch.stopped() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
         }
+    };
+    let result = learn_watched(session, method, params, &progress, &|_| {});
+    match watch.take() {
+        Some(e) => Err(Stopped::Python(e)),
+        None => result.map_err(Stopped::Engine),
     }
-    Ok(run.finish())
 }
 
 /// The dict [`learn`] returns.
@@ -250,10 +250,10 @@ pub fn segment<'py>(
         seed,
         no_lm_update: false,
     };
-    let quiet = spcoslam::experiment::Quiet;
+    let watch = Interruptible::default();
     let segmented = py
-        .detach(|| spcoslam::experiment::segment_lattices(&lattices, &format, &params, &quiet))
-        .map_err(|e| refused(&e))?;
+        .detach(|| spcoslam::experiment::segment_lattices(&lattices, &format, &params, &watch))
+        .map_err(|e| watch.take().unwrap_or_else(|| refused(&e)))?;
     let dict = PyDict::new(py);
     let files: Vec<&PathBuf> = segmented.files.iter().map(|(p, _)| p).collect();
     let encodings: Vec<String> = segmented.files.iter().map(|(_, e)| e.to_string()).collect();
@@ -264,4 +264,32 @@ pub fn segment<'py>(
     dict.set_item("lexicon", segmented.lexicon())?;
     dict.set_item("log_joints", segmented.log_joints.clone())?;
     Ok(dict)
+}
+
+/// An observer that stops the experiment when Python has a signal pending (Ctrl-C), and
+/// keeps the exception to raise.
+#[derive(Default)]
+struct Interruptible {
+    error: Mutex<Option<PyErr>>,
+}
+
+impl Interruptible {
+    /// The exception that stopped the experiment, if one did.
+    fn take(&self) -> Option<PyErr> {
+        self.error.lock().ok().and_then(|mut e| e.take())
+    }
+}
+
+impl spcoslam::experiment::Observer for Interruptible {
+    fn stopped(&self) -> bool {
+        match interrupted() {
+            Some(e) => {
+                if let Ok(mut slot) = self.error.lock() {
+                    *slot = Some(e);
+                }
+                true
+            }
+            None => false,
+        }
+    }
 }

@@ -6,7 +6,9 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use spcoslam::grid::Grid;
-use spcoslam::session::{self, load_session, write_session, Observation};
+use spcoslam::session::{
+    self, load_session, write_session, write_session_with_carmen, Observation,
+};
 use spcoslam::sim::{simulate_streamed, Scenario, SimError};
 use spcoslam::speech::{to_fst_text, Lattice, Script};
 use std::path::PathBuf;
@@ -32,12 +34,18 @@ impl Session {
         })
     }
 
-    /// Writes the session directory `dir`, as `spcoslam simulate` does; a non-empty `dir`
-    /// is refused unless `force`. Returns the directory written.
-    #[pyo3(signature = (dir, force = false))]
-    fn save(&self, py: Python<'_>, dir: PathBuf, force: bool) -> PyResult<PathBuf> {
+    /// Writes the session directory `dir`, as `spcoslam simulate` does (with `carmen`,
+    /// also `session.clf`, as `--carmen` does); a non-empty `dir` is refused unless
+    /// `force`. Returns the directory written.
+    #[pyo3(signature = (dir, force = false, carmen = false))]
+    fn save(&self, py: Python<'_>, dir: PathBuf, force: bool, carmen: bool) -> PyResult<PathBuf> {
         let session = Arc::clone(&self.inner);
-        py.detach(|| write_session(&session, &dir, force))
+        let write = if carmen {
+            write_session_with_carmen
+        } else {
+            write_session
+        };
+        py.detach(|| write(&session, &dir, force))
             .map_err(|e| refused(&e))
     }
 

@@ -6,6 +6,8 @@ import sys
 import threading
 import time
 
+import pytest
+
 import spcoslam
 
 
@@ -22,12 +24,13 @@ def test_other_python_threads_run_while_a_session_is_simulated(small_scenario):
     assert len(ticks) > 10, (len(ticks), time.perf_counter() - started)
 
 
-def test_ctrl_c_stops_learning_with_keyboard_interrupt(small_scenario):
+@pytest.mark.parametrize("method", ["A", "D"])
+def test_ctrl_c_stops_learning_with_keyboard_interrupt(small_scenario, method):
     script = (
         "import spcoslam, sys\n"
         f"session = spcoslam.simulate({str(small_scenario)!r})\n"
         "print('learning', flush=True)\n"
-        "spcoslam.learn(session, 'A', particles=30)\n"
+        f"spcoslam.learn(session, {method!r}, particles=30)\n"
         "print('finished', flush=True)\n"
     )
     child = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -4,7 +4,7 @@ use super::output::{progress_bar, OutputArgs};
 use anyhow::{Context, Result};
 use clap::Args;
 use spcoslam::io::{check_inputs_survive, StagedDir};
-use spcoslam::session::write_session;
+use spcoslam::session::{write_session, write_session_with_carmen};
 use spcoslam::sim::{simulate, Scenario};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -19,6 +19,10 @@ pub struct SimulateArgs {
     /// Seed of every random stream [default: the scenario's].
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Also write `session.clf`, the observations as a CARMEN log for other SLAM tools
+    /// (as large again as the rest of the session).
+    #[arg(long)]
+    pub carmen: bool,
     #[command(flatten)]
     pub output: OutputArgs,
 }
@@ -61,7 +65,12 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     if let Ok(Some(b)) = bar.lock().map(|mut g| g.take()) {
         b.finish_and_clear();
     }
-    let dir = write_session(&session, &out, args.output.force)?;
+    let write = if args.carmen {
+        write_session_with_carmen
+    } else {
+        write_session
+    };
+    let dir = write(&session, &out, args.output.force)?;
     super::output::note_if_moved(&out, &dir);
     let poses = session.truth.poses.windows(2);
     let distance: f64 = poses.map(|w| w[0].between(&w[1]).translation_norm()).sum();

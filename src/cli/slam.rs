@@ -120,6 +120,7 @@ pub fn run(args: &SlamArgs) -> Result<()> {
         if let Some(b) = &bar {
             b.set_position(done as u64);
         }
+        std::ops::ControlFlow::Continue(())
     };
     let result = run_scans(filter, &scans, &progress)?;
     if let Some(b) = bar {

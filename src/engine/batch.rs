@@ -170,7 +170,7 @@ fn gibbs(
 pub fn learn_batch(
     session: &Session,
     params: &EngineParams,
-    progress: &dyn Fn(usize, usize),
+    progress: &dyn Fn(usize, usize) -> std::ops::ControlFlow<()>,
 ) -> Result<Learned, EngineError> {
     let started = Instant::now();
     let filter = ParticleFilter::for_lidar(params.slam, &session.meta.lidar, params.seed)?;

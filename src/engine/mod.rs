@@ -231,6 +231,12 @@ pub enum EngineError {
     /// The method is not a learner ([`Method::Truth`]).
     #[error("`{0}` is not a learner")]
     NotALearner(Method),
+    /// Whoever watched the progress asked to stop.
+    #[error("stopped at frame {frame}")]
+    Stopped {
+        /// The last frame learned from.
+        frame: usize,
+    },
 }
 
 /// One filter update of an online learner, as a viewer sees it.
@@ -252,7 +258,11 @@ pub fn learn(
     params: &EngineParams,
     progress: &dyn Fn(usize, usize),
 ) -> Result<Learned, EngineError> {
-    learn_watched(session, method, params, progress, &|_| {})
+    let going_on = |done, total| {
+        progress(done, total);
+        std::ops::ControlFlow::Continue(())
+    };
+    learn_watched(session, method, params, &going_on, &|_| {})
 }
 
 /// [`learn`], showing every filter update of an online method to `watch`.
@@ -260,7 +270,7 @@ pub fn learn_watched(
     session: &Session,
     method: Method,
     params: &EngineParams,
-    progress: &dyn Fn(usize, usize),
+    progress: &dyn Fn(usize, usize) -> std::ops::ControlFlow<()>,
     watch: &dyn Fn(&UpdateView<'_>),
 ) -> Result<Learned, EngineError> {
     params.validate()?;

@@ -12,6 +12,7 @@ use crate::session::{Observation, Session};
 use crate::slam::ParticleFilter;
 use crate::speech::Lattice;
 use rayon::prelude::*;
+use std::ops::ControlFlow;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -28,20 +29,21 @@ pub fn lexicon_search_options(scales: Scales) -> OnlineOptions {
 }
 
 /// Learns online from `session` with `method` (not [`Method::D`]); `progress(done,
-/// total)` is told of the frames processed and `watch` shown every filter update.
+/// total)` is told of the frames processed (every 256 and the last; learning stops,
+/// [`EngineError::Stopped`], when it breaks) and `watch` shown every filter update.
 pub fn learn_online(
     session: &Session,
     method: Method,
     params: &EngineParams,
-    progress: &dyn Fn(usize, usize),
+    progress: &dyn Fn(usize, usize) -> ControlFlow<()>,
     watch: &dyn Fn(&UpdateView<'_>),
 ) -> Result<Learned, EngineError> {
     let mut run = OnlineRun::new(&session.meta.lidar, &session.queries, method, params)?;
     let total = session.observations.len();
     for (k, observation) in session.observations.iter().enumerate() {
         run.observe(observation, watch)?;
-        if k % 256 == 0 || k + 1 == total {
-            progress(k + 1, total);
+        if (k % 256 == 0 || k + 1 == total) && progress(k + 1, total).is_break() {
+            return Err(EngineError::Stopped { frame: k });
         }
     }
     Ok(run.finish())

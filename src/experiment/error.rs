@@ -67,6 +67,10 @@ pub enum ExperimentError {
     /// The inputs are inconsistent with each other or with the request.
     #[error("{0}")]
     Invalid(String),
+    /// The observer asked to stop ([`super::Observer::stopped`]) after this many units of
+    /// work (utterances).
+    #[error("stopped after {0} utterances")]
+    Stopped(usize),
 }
 
 impl ExperimentError {

@@ -26,7 +26,10 @@ pub fn learn_and_score(
     observer: &dyn Observer,
 ) -> Result<Scored, ExperimentError> {
     let total = session.observations.len();
-    let progress = |done: usize, _: usize| observer.progress(method, done, total);
+    let progress = |done: usize, _: usize| {
+        observer.progress(method, done, total);
+        std::ops::ControlFlow::Continue(())
+    };
     let watch = |view: &UpdateView<'_>| observer.update(method, params, view);
     let learned = learn_watched(session, method, params, &progress, &watch)
         .map_err(|source| ExperimentError::Learn { method, source })?;

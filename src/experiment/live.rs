@@ -208,6 +208,10 @@ impl Observer for Live<'_> {
         self.inner.note(line);
     }
 
+    fn stopped(&self) -> bool {
+        self.inner.stopped()
+    }
+
     fn update(&self, method: Method, params: &EngineParams, view: &UpdateView<'_>) {
         let mut next = self.next.lock().unwrap_or_else(|e| e.into_inner());
         let from = if next.0 == method { next.1 } else { 0 };

@@ -12,6 +12,11 @@ pub trait Observer: Sync {
     fn update(&self, _method: Method, _params: &EngineParams, _view: &UpdateView<'_>) {}
     /// A line worth telling the user: a method's result, a trial kept, a limitation.
     fn note(&self, _line: &str) {}
+    /// Whether whoever runs the experiment asks it to stop (a user's Ctrl-C in Python):
+    /// asked between units of work, such as utterances.
+    fn stopped(&self) -> bool {
+        false
+    }
 }
 
 /// An observer that shows nothing.

@@ -91,6 +91,9 @@ pub fn segment_lattices(
     let mut log_joints = Vec::with_capacity(lattices.len());
     let mut best = 0;
     for (t, lattice) in lattices.into_iter().enumerate() {
+        if observer.stopped() {
+            return Err(ExperimentError::Stopped(t));
+        }
         let input = if params.no_lm_update {
             Lattice::from_sequence(&lattice.best_path())
                 .map_err(|e| ExperimentError::Invalid(format!("{}: {e}", files[t].0.display())))?

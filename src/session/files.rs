@@ -19,16 +19,36 @@ pub type SessionFileError = FileError;
 /// Host name written into CARMEN lines.
 const CARMEN_HOST: &str = "spcoslam";
 
-/// Writes `session` to `dir` (see the [module docs](super) for the layout). The
-/// directory appears complete or not at all; a non-empty `dir` is refused unless `force`.
+/// Writes `session` to `dir` (see the [module docs](super) for the layout), without the
+/// CARMEN copy of the observations. The directory appears complete or not at all; a
+/// non-empty `dir` is refused unless `force`.
 pub fn write_session(session: &Session, dir: &Path, force: bool) -> Result<PathBuf, FileError> {
+    write_with(session, dir, force, false)
+}
+
+/// [`write_session`] with `session.clf`, the observations as a CARMEN log for other SLAM
+/// tools (half the directory's size).
+pub fn write_session_with_carmen(
+    session: &Session,
+    dir: &Path,
+    force: bool,
+) -> Result<PathBuf, FileError> {
+    write_with(session, dir, force, true)
+}
+
+fn write_with(
+    session: &Session,
+    dir: &Path,
+    force: bool,
+    carmen: bool,
+) -> Result<PathBuf, FileError> {
     let out = StagedDir::new(dir, force)?;
     out.write(
         "session.json",
         &pretty_json(&session.meta, dir, "session.json")?,
     )?;
     // The two big files are formatted in parallel.
-    let (observations, carmen) = rayon::join(
+    let (observations, log) = rayon::join(
         || {
             let records: Vec<ObservationRecord> = session
                 .observations
@@ -37,10 +57,12 @@ pub fn write_session(session: &Session, dir: &Path, force: bool) -> Result<PathB
                 .collect();
             jsonl(&records, dir, "observations.jsonl")
         },
-        || carmen_log(session),
+        || carmen.then(|| carmen_log(session)),
     );
     out.write("observations.jsonl", &observations?)?;
-    out.write("session.clf", carmen.as_bytes())?;
+    if let Some(log) = log {
+        out.write("session.clf", log.as_bytes())?;
+    }
     for o in &session.observations {
         if let Some(t) = &o.teaching {
             let text = to_fst_text(&t.lattice, Script::Romaji);

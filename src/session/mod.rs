@@ -12,12 +12,16 @@
 //! - `truth/utterances.jsonl`, `truth/queries.jsonl` — one [`UtteranceTruth`] per
 //!   teaching utterance and per test utterance;
 //! - `truth/map.pgm`, `truth/map.yaml` — the ground-truth occupancy raster (map_server);
-//! - `session.clf` — the observations as a CARMEN log (FLASER lines with odometry);
+//! - `session.clf` — only if asked ([`write_session_with_carmen`]): the observations as
+//!   a CARMEN log (FLASER lines with odometry);
 //! - `world.toml`, `scenario.toml` — the input files as written, for provenance.
 
 pub mod files;
 
-pub use files::{lattice_file, load_session, query_file, write_session, SessionFileError};
+pub use files::{
+    lattice_file, load_session, query_file, write_session, write_session_with_carmen,
+    SessionFileError,
+};
 
 use crate::grid::Grid;
 use crate::math::Pose2;

@@ -65,6 +65,14 @@ pub enum SlamError {
         /// Of the laser.
         want: usize,
     },
+    /// Whoever watched the progress asked to stop.
+    #[error("stopped after scan {done} of {total}")]
+    Stopped {
+        /// Scans processed.
+        done: usize,
+        /// Scans in all.
+        total: usize,
+    },
     /// A factor vector has the wrong length.
     #[error("{got} weight factors for {want} particles")]
     FactorCount {

@@ -9,6 +9,7 @@ use crate::io::map_server::{FREE, OCCUPIED, UNKNOWN};
 use crate::math::Pose2;
 use crate::session::Observation;
 use rayon::prelude::*;
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 /// One scan of the input stream.
@@ -54,11 +55,12 @@ pub struct RunOutput {
     pub stats: FilterStats,
 }
 
-/// Runs `filter` over `scans`; `progress(done, total)` is called after each scan.
+/// Runs `filter` over `scans`; `progress(done, total)` is called every 64 scans and
+/// after the last, and stops the run ([`SlamError::Stopped`]) when it breaks.
 pub fn run_scans<'a>(
     mut filter: ParticleFilter,
     scans: &[ScanInput<'a>],
-    progress: &dyn Fn(usize, usize),
+    progress: &dyn Fn(usize, usize) -> ControlFlow<()>,
 ) -> Result<RunOutput, SlamError> {
     let mut last_update = Vec::with_capacity(scans.len());
     let mut is_update = Vec::with_capacity(scans.len());
@@ -78,8 +80,12 @@ pub fn run_scans<'a>(
             online.push((s.timestamp, filter.particles()[best].pose));
         }
         last_update.push(update_stamps.len().saturating_sub(1));
-        if k % 64 == 0 || k + 1 == scans.len() {
-            progress(k + 1, scans.len());
+        let reported = k % 64 == 0 || k + 1 == scans.len();
+        if reported && progress(k + 1, scans.len()).is_break() {
+            return Err(SlamError::Stopped {
+                done: k + 1,
+                total: scans.len(),
+            });
         }
     }
     let best = filter.best_index();
