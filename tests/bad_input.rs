@@ -4,6 +4,7 @@
 mod common;
 
 use common::{bin, refused, spcoslam, workdir};
+use spcoslam::io::npy;
 use spcoslam::sim::Scenario;
 use std::path::Path;
 
@@ -794,6 +795,10 @@ fn sessions_and_models_of_another_format_version_are_refused_by_name() {
         e.contains("session.json") && e.contains("format_version") && e.contains("99"),
         "{e}"
     );
+    assert!(
+        e.contains("scans.npy") && e.contains("simulate it again"),
+        "{e}"
+    );
 
     let model = tmp.path().join("model.json");
     std::fs::write(&model, "{\"format_version\": 7}").unwrap();
@@ -823,8 +828,29 @@ fn sessions_whose_files_disagree_with_session_json_are_refused_by_line() {
             std::fs::copy(&entry, &to).unwrap();
         }
         let path = copy.join(file);
-        let text = std::fs::read_to_string(&path).unwrap();
-        std::fs::write(&path, edit(text)).unwrap();
+        if file.ends_with(".npy") {
+            // An array edited as numbers: each value through `edit` as text.
+            let wide = npy::read_npy::<f64>(&path);
+            let narrow = || {
+                npy::read_npy::<f32>(&path)
+                    .map(|(s, v)| (s, v.into_iter().map(f64::from).collect()))
+            };
+            let (shape, values): ((usize, usize), Vec<f64>) = wide.or_else(|_| narrow()).unwrap();
+            let text: Vec<String> = values.iter().map(f64::to_string).collect();
+            let edited: Vec<f64> = edit(text.join(" "))
+                .split(' ')
+                .map(|v| v.parse().unwrap())
+                .collect();
+            let bytes = if file == "scans.npy" {
+                npy::to_npy(shape.0, shape.1, edited.into_iter().map(|v| v as f32))
+            } else {
+                npy::to_npy(shape.0, shape.1, edited.into_iter())
+            };
+            std::fs::write(&path, bytes).unwrap();
+        } else {
+            let text = std::fs::read_to_string(&path).unwrap();
+            std::fs::write(&path, edit(text)).unwrap();
+        }
         spcoslam::session::load_session(&copy)
             .unwrap_err()
             .to_string()
@@ -845,8 +871,9 @@ fn sessions_whose_files_disagree_with_session_json_are_refused_by_line() {
         "session.json",
         &json(format!("\"beams\": {beams}"), "\"beams\": 7".into()),
     );
-    let tail =
-        format!("observations.jsonl:1: ranges: {beams} ranges; session.json says lidar.beams = 7");
+    let tail = format!(
+        "scans.npy:1: shape: ({frames}, {beams}); session.json says {frames} frames of lidar.beams = 7"
+    );
     assert!(e.ends_with(&tail), "{e}");
     let e = edited(
         "session.json",
@@ -882,21 +909,20 @@ fn sessions_whose_files_disagree_with_session_json_are_refused_by_line() {
             lines.join("\n") + "\n"
         }
     };
-    let e = edited(
-        "observations.jsonl",
-        &line(2, &|l| first_value(l, "\"odometry\":{\"x\":", "1e308")),
-    );
-    assert!(
-        e.contains("observations.jsonl:2: odometry: (1e308, "),
-        "{e}"
-    );
+    // The arrays: the value at `index` (row-major) made `to`.
+    let value = |index: usize, to: &'static str| {
+        move |t: String| {
+            let mut values: Vec<&str> = t.split(' ').collect();
+            values[index] = to;
+            values.join(" ")
+        }
+    };
+    let e = edited("odometry.npy", &value(3, "1e308"));
+    assert!(e.contains("odometry.npy:1: [1]: (1e308, "), "{e}");
     assert!(e.ends_with("a reading must be finite, within 1e6 m"), "{e}");
-    let e = edited(
-        "observations.jsonl",
-        &line(4, &|l| first_value(l, "\"ranges\":[", "-5.0")),
-    );
+    let e = edited("scans.npy", &value(3 * beams, "-5"));
     assert!(
-        e.ends_with("observations.jsonl:4: ranges[0]: -5: ranges lie in [0, lidar.max_range = 12]"),
+        e.ends_with("scans.npy:1: [3, 0]: -5: ranges lie in [0, lidar.max_range = 12]"),
         "{e}"
     );
     let e = edited(
@@ -916,16 +942,6 @@ fn sessions_whose_files_disagree_with_session_json_are_refused_by_line() {
             && e.ends_with(&format!("session.json declares {frames}")),
         "{e}"
     );
-}
-
-/// `line` (a JSON line) with the value after `key`, up to the next comma, made `value`.
-fn first_value(line: &str, key: &str, value: &str) -> String {
-    let at = line.find(key).unwrap() + key.len();
-    format!(
-        "{}{value},{}",
-        &line[..at],
-        line[at..].split_once(',').unwrap().1
-    )
 }
 
 /// Every file under `dir`.

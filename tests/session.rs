@@ -128,8 +128,8 @@ fn same_seed_gives_byte_identical_directories_for_any_thread_count() {
     let again = one_thread.install(|| simulate(scenario, &quiet).unwrap());
     write_session(&again, &b, false).unwrap();
     let (da, db) = (read_dir_bytes(&a), read_dir_bytes(&b));
-    // 10 fixed files, one lattice per teaching step and one per place.
-    assert_eq!(da.len(), 10 + 50 + 10);
+    // 12 fixed files, one lattice per teaching step and one per place.
+    assert_eq!(da.len(), 12 + 50 + 10);
     assert!(da == db, "sessions with the same seed differ");
 
     let other = simulate(&scenario.clone().with_seed(scenario.seed + 1), &quiet).unwrap();
@@ -341,53 +341,55 @@ fn debug_digest(value: &impl std::fmt::Debug) -> String {
 /// (`sim::Sim`), frame by frame. Its sessions are those the batch pipeline wrote before
 /// it — every written file compared byte for byte on every shipped scenario when the
 /// stepper replaced it — pinned here by digest. A change to what is simulated (or to
-/// the session types) changes them: say why in the commit that updates them.
+/// the session types) changes them: say why in the commit that updates them. (Format 2,
+/// the arrays in `.npy` files, changed only `meta.format_version`: with it set back to
+/// 1 the digests were those of format 1.)
 #[test]
 fn the_stepping_simulator_reproduces_the_sessions_of_the_shipped_scenarios() {
     let pinned = [
         (
             "apartment",
-            "efb33f16157bd63e09bdf944f2f99a127ae47dc5090226a556c52c31990d20d3",
+            "b1896fbcb448f810cd25cc934675b8da77a3c5bd3266257f3b77059d265091af",
         ),
         (
             "clean-speech",
-            "6cd1121252ccd7845a8d91afe738851555d02c2ea7e02f5c3afd67f0462323dc",
+            "9c203c13241218c4583ff74e707bc76374e6915ec6a000959cb2740fe0814879",
         ),
         (
             "clinic",
-            "62dfb82f7d42bcb65a2eb3dd16a4c92e8d13a66a5944e216edc8cbec018246d0",
+            "a77c25fef9e9960572ead1682ecba7e545841d1c4448ca55ba0f4914a0ffdcf7",
         ),
         (
             "look-alike-offices",
-            "2fff19d0d79b109719d1c304d0436fd30c435adc1d71d5e982d95b65d8a3b1ab",
+            "4673cda70d45d9c7b4573ddce98f823033d0fe34b2a229349f15f58565f9804b",
         ),
         (
             "new-room",
-            "97f17ca50717fd34f0320848bcdeb6f51862166bfb86215bb19b0148800e0f58",
+            "07627a28ba3c7f50e2c77441be7f7a8ed932586f78d92bf27ea7a6fcc0ae5183",
         ),
         (
             "noisy-odometry",
-            "4e3e5e43168cc33410dc5961b7347a3f2829fb34d9e109e4018877d7e6b58bea",
+            "4314860563877417af739f57bf3fce77306ebb0b8d751bb7a40b34027c11483d",
         ),
         (
             "office",
-            "789a26866bf1304671118f03c837ae5bf962f12732fecde4b0dfa8766d84c3da",
+            "5c53971a5af98c75a3f13178db9452ba45171e028a9ee5f28759ac8cfe07b3f1",
         ),
         (
             "rename",
-            "0277f2b33137e83a621c53d7af76c9dcfda80e08ebd49e648f333401a2442e3f",
+            "f14c652d9eed810b31df66ce42a2bba62efed1225fa9346183dbbe8b212308ca",
         ),
         (
             "school",
-            "bec7a4edc28fd16cb18613df3e7265cec9c07c102f20d7e2dcd5dc78972e7892",
+            "a4d4f29572a35cc9944449a302b6f1ec153474de9bd1153a4da7c3fe4dc61b87",
         ),
         (
             "sparse-lidar",
-            "888e4f761ffb28e1d1ee5fe4c46ac5f2b2423820857bb3a4cbacfaac2e82682c",
+            "6c09d61f0cddff35e6bb95c9c6845c1b0817b64f41d6fd8ded085d6912dbfce6",
         ),
         (
             "swap",
-            "808df1fd4d05e68d2346b6103a4dc7e425979c1f649d19f0640b4d6a1e48bfb0",
+            "225fac5f70f567ddc45ce98508167b730ddcf54f9a8a52a402df3275a262e394",
         ),
     ];
     let mut got = Vec::new();

@@ -19,11 +19,12 @@ def test_the_same_seed_gives_the_arrays_of_the_cli_session_files(cli, small_scen
     session = spcoslam.simulate(small_scenario, seed=5)
     assert session.meta == json.loads((out / "session.json").read_text())
 
-    # The observations, read here from the JSON lines without the library.
+    # The observations, read here without the library: numpy loads the arrays directly.
     lines = [json.loads(line) for line in (out / "observations.jsonl").read_text().splitlines()]
     assert len(session) == len(lines) == session.meta["frames"]
-    scans = np.array([line["ranges"] for line in lines], dtype=np.float32)
-    odometry = np.array([[o["x"], o["y"], o["theta"]] for o in (line["odometry"] for line in lines)])
+    scans = np.load(out / "scans.npy")
+    odometry = np.load(out / "odometry.npy")
+    assert scans.dtype == np.float32 and odometry.dtype == np.float64
     assert session.scans.dtype == np.float32
     assert session.scans.shape == (len(lines), session.meta["lidar"]["beams"])
     np.testing.assert_array_equal(session.scans, scans)

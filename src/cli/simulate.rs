@@ -20,7 +20,7 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Also write `session.clf`, the observations as a CARMEN log for other SLAM tools
-    /// (as large again as the rest of the session).
+    /// (46 MB for the default session, twice the rest of it).
     #[arg(long)]
     pub carmen: bool,
     #[command(flatten)]

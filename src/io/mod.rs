@@ -4,6 +4,7 @@
 pub mod atomic;
 pub mod carmen;
 pub mod map_server;
+pub mod npy;
 pub mod tum;
 
 pub use atomic::{

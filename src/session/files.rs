@@ -5,7 +5,7 @@ use super::{
     FORMAT_VERSION,
 };
 use crate::grid::Grid;
-use crate::io::{carmen, map_server, read_text, tum, FileError, StagedDir};
+use crate::io::{carmen, map_server, npy, read_text, tum, FileError, StagedDir};
 use crate::math::Pose2;
 use crate::speech::{read_fst, to_fst_text, Script};
 use serde::de::DeserializeOwned;
@@ -27,7 +27,7 @@ pub fn write_session(session: &Session, dir: &Path, force: bool) -> Result<PathB
 }
 
 /// [`write_session`] with `session.clf`, the observations as a CARMEN log for other SLAM
-/// tools (half the directory's size).
+/// tools (46 MB for the default session, twice the rest of it).
 pub fn write_session_with_carmen(
     session: &Session,
     dir: &Path,
@@ -60,6 +60,13 @@ fn write_with(
         || carmen.then(|| carmen_log(session)),
     );
     out.write("observations.jsonl", &observations?)?;
+    out.write("scans.npy", &scans_npy(session, dir)?)?;
+    let odometry = session.observations.iter().map(|o| o.odometry);
+    let rows = odometry.flat_map(|p| [p.x, p.y, p.theta]);
+    out.write(
+        "odometry.npy",
+        &npy::to_npy(session.observations.len(), 3, rows),
+    )?;
     if let Some(log) = log {
         out.write("session.clf", log.as_bytes())?;
     }
@@ -99,6 +106,27 @@ fn write_with(
     out.commit()
 }
 
+/// The session's scans as a `frames × beams` float32 array; a session that holds none (as
+/// learning in the loop keeps none unless asked) cannot be written.
+fn scans_npy(session: &Session, dir: &Path) -> Result<Vec<u8>, FileError> {
+    let beams = session.meta.lidar.beams;
+    let observations = &session.observations;
+    if let Some(o) = observations.iter().find(|o| o.ranges.len() != beams) {
+        return Err(FileError::parse(
+            &dir.join("scans.npy"),
+            1,
+            "scans",
+            format!(
+                "frame {} holds {} ranges of the lidar's {beams}: a session without its scans cannot be written",
+                o.frame,
+                o.ranges.len()
+            ),
+        ));
+    }
+    let ranges = observations.iter().flat_map(|o| o.ranges.iter().copied());
+    Ok(npy::to_npy(observations.len(), beams, ranges))
+}
+
 /// Path (inside a session directory) of the lattice heard at teaching `step` of `steps`.
 pub fn lattice_file(step: usize, steps: usize) -> String {
     format!(
@@ -124,8 +152,6 @@ fn digits(n: usize) -> usize {
 struct ObservationRecord {
     frame: usize,
     time: f64,
-    odometry: Pose2,
-    ranges: Vec<f32>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     teaching: Option<TeachingRecord>,
 }
@@ -141,8 +167,6 @@ impl From<&Observation> for ObservationRecord {
         Self {
             frame: o.frame,
             time: o.time,
-            odometry: o.odometry,
-            ranges: o.ranges.clone(),
             teaching: o.teaching.as_ref().map(|t| TeachingRecord {
                 step: t.step,
                 image: t.image.clone(),
@@ -209,7 +233,7 @@ fn check_version(path: &Path, text: &str) -> Result<(), FileError> {
             1,
             "format_version",
             format!(
-                "the session was written in format {}; this spcoslam reads format {FORMAT_VERSION} (simulate it again)",
+                "the session was written in format {}; this spcoslam reads format {FORMAT_VERSION} (since format 2 the scans and odometry are NumPy arrays, scans.npy and odometry.npy): simulate it again, the same scenario and seed give the same session",
                 other.map_or_else(|| "(none)".to_string(), |v| v.to_string())
             ),
         )),
@@ -235,9 +259,12 @@ pub fn load_session(dir: &Path) -> Result<Session, FileError> {
     let observations_path = dir.join("observations.jsonl");
     let records: Vec<(usize, ObservationRecord)> = read_jsonl_lines(&observations_path)?;
     check_observations(&observations_path, &meta, &records)?;
+    let (scans, odometry) = read_arrays(dir, &meta)?;
+    let readings = scans.chunks_exact(meta.lidar.beams.max(1)).zip(odometry);
     let observations = records
         .into_iter()
-        .map(|(_, r)| {
+        .zip(readings)
+        .map(|((_, r), (ranges, odometry))| {
             let teaching = match r.teaching {
                 None => None,
                 Some(t) => Some(Teaching {
@@ -249,8 +276,8 @@ pub fn load_session(dir: &Path) -> Result<Session, FileError> {
             Ok(Observation {
                 frame: r.frame,
                 time: r.time,
-                odometry: r.odometry,
-                ranges: r.ranges,
+                odometry,
+                ranges: ranges.to_vec(),
                 teaching,
             })
         })
@@ -319,53 +346,70 @@ pub fn load_session(dir: &Path) -> Result<Session, FileError> {
 /// The farthest an odometry reading may lie from the origin (m): beyond any world.
 const MAX_ODOMETRY: f64 = 1e6;
 
-/// Fails unless the record's time is finite and after the frame before's (`before`), its
-/// odometry finite and within [`MAX_ODOMETRY`], and every range in `[0, max_range]`.
-fn check_frame_values(
+/// Fails unless the record's time is finite and after the frame before's (`before`).
+fn check_time(
     path: &Path,
     line: usize,
-    meta: &SessionMeta,
     r: &ObservationRecord,
     before: Option<f64>,
 ) -> Result<(), FileError> {
-    let bad = |field: &str, message: String| Err(FileError::parse(path, line, field, message));
-    if !r.time.is_finite() || before.is_some_and(|t| r.time <= t) {
-        let after = before.map_or(String::new(), |t| {
-            format!(", not after the frame before's {t}")
-        });
-        return bad(
-            "time",
-            format!("{}{after}: times must be finite and increase", r.time),
-        );
+    if r.time.is_finite() && before.is_none_or(|t| r.time > t) {
+        return Ok(());
     }
-    let o = &r.odometry;
-    let far = |v: f64| !v.is_finite() || v.abs() > MAX_ODOMETRY;
-    if far(o.x) || far(o.y) || !o.theta.is_finite() {
-        return bad(
-            "odometry",
-            format!(
-                "({}, {}, {}): a reading must be finite, within {MAX_ODOMETRY:.0e} m",
-                short(o.x),
-                short(o.y),
-                short(o.theta)
-            ),
-        );
+    let after = before.map_or(String::new(), |t| {
+        format!(", not after the frame before's {t}")
+    });
+    let message = format!("{}{after}: times must be finite and increase", r.time);
+    Err(FileError::parse(path, line, "time", message))
+}
+
+/// `scans.npy` (`frames × beams` float32, every range in `[0, max_range]`) and
+/// `odometry.npy` (`frames × 3`: x, y, θ, finite, within [`MAX_ODOMETRY`]) of the session
+/// in `dir`, checked against `meta`; an error names the array, its row (the frame) and
+/// column.
+fn read_arrays(dir: &Path, meta: &SessionMeta) -> Result<(Vec<f32>, Vec<Pose2>), FileError> {
+    let (scans_path, odometry_path) = (dir.join("scans.npy"), dir.join("odometry.npy"));
+    let (shape, scans) = npy::read_npy::<f32>(&scans_path)?;
+    let says = format!(
+        "session.json says {} frames of lidar.beams = {}",
+        meta.frames, meta.lidar.beams
+    );
+    let bad =
+        |path: &Path, field: String, message: String| FileError::parse(path, 1, field, message);
+    if shape != (meta.frames, meta.lidar.beams) {
+        return Err(bad(
+            &scans_path,
+            "shape".into(),
+            format!("{shape:?}; {says}"),
+        ));
     }
     let max = meta.lidar.max_range;
-    if let Some(k) = r
-        .ranges
-        .iter()
-        .position(|&v| !(0.0..=max as f32).contains(&v))
-    {
-        return bad(
-            &format!("ranges[{k}]"),
-            format!(
-                "{}: ranges lie in [0, lidar.max_range = {max}]",
-                r.ranges[k]
-            ),
-        );
+    if let Some(k) = scans.iter().position(|&v| !(0.0..=max as f32).contains(&v)) {
+        let (frame, beam) = (k / shape.1, k % shape.1);
+        let message = format!("{}: ranges lie in [0, lidar.max_range = {max}]", scans[k]);
+        return Err(bad(&scans_path, format!("[{frame}, {beam}]"), message));
     }
-    Ok(())
+    let (shape, values) = npy::read_npy::<f64>(&odometry_path)?;
+    if shape != (meta.frames, 3) {
+        let message = format!(
+            "{shape:?}; session.json says {} frames of x, y, θ",
+            meta.frames
+        );
+        return Err(bad(&odometry_path, "shape".into(), message));
+    }
+    let far = |v: f64| !v.is_finite() || v.abs() > MAX_ODOMETRY;
+    let mut odometry = Vec::with_capacity(meta.frames);
+    for (frame, row) in values.chunks_exact(3).enumerate() {
+        if far(row[0]) || far(row[1]) || !row[2].is_finite() {
+            let [x, y, theta] = [row[0], row[1], row[2]].map(short);
+            let message = format!(
+                "({x}, {y}, {theta}): a reading must be finite, within {MAX_ODOMETRY:.0e} m"
+            );
+            return Err(bad(&odometry_path, format!("[{frame}]"), message));
+        }
+        odometry.push(Pose2::new(row[0], row[1], row[2]));
+    }
+    Ok((scans, odometry))
 }
 
 /// `v` as an error shows it: in exponent form when large.
@@ -378,7 +422,7 @@ fn short(v: f64) -> String {
 }
 
 /// Fails unless the observation records agree with `session.json` (`meta`): one per
-/// frame, numbered in order, every scan of the lidar's beam count, the teaching steps
+/// frame, numbered in order, their times increasing, the teaching steps
 /// 1, 2, … `meta.steps` in order, every image of the vision's dimensions. A session
 /// edited by hand or cut short is refused, naming the line, rather than learned from.
 fn check_observations(
@@ -391,16 +435,7 @@ fn check_observations(
         let line = *line;
         let frame = || format!("frame {} where frame {k} was due", r.frame);
         require_equal(path, line, "frame", r.frame, k, frame)?;
-        let (beams, ranges) = (meta.lidar.beams, r.ranges.len());
-        let says = || format!("{ranges} ranges; session.json says lidar.beams = {beams}");
-        require_equal(path, line, "ranges", ranges, beams, says)?;
-        check_frame_values(
-            path,
-            line,
-            meta,
-            r,
-            k.checked_sub(1).map(|p| records[p].1.time),
-        )?;
+        check_time(path, line, r, k.checked_sub(1).map(|p| records[p].1.time))?;
         if let Some(t) = &r.teaching {
             steps += 1;
             let step = || format!("step {} where step {steps} was due", t.step);

@@ -3,7 +3,9 @@
 //!
 //! On disk (see [`write`](crate::session::write_session)):
 //! - `session.json` — [`SessionMeta`];
-//! - `observations.jsonl` — one [`Observation`] per frame;
+//! - `observations.jsonl` — per frame its number, time and teaching (image features);
+//! - `scans.npy` — the laser ranges, `frames × beams` float32 (NumPy's format);
+//! - `odometry.npy` — the odometry readings, `frames × 3` float64 (x, y, θ);
 //! - `truth/poses.tum` — the true pose of every frame (TUM: `t x y z qx qy qz qw`);
 //! - `truth/teaching.jsonl` — one [`TruthEvent`] per teaching step;
 //! - `lattices/step-NNN.fst` — the syllable lattice heard at teaching step NNN, and
@@ -31,7 +33,7 @@ use crate::speech::{Lattice, Spoken};
 use serde::{Deserialize, Serialize};
 
 /// Version of the session directory layout.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// Everything a session directory holds.
 #[derive(Debug, Clone, PartialEq)]
