@@ -1,7 +1,9 @@
 //! Issue 25: driving to a goal on the robot's own map, in the simulated world.
 
 use spcoslam::math::Pose2;
-use spcoslam::nav::{drive_to, free_space, FilterTracker, Localizer, NavLimits, Outcome, Tracker};
+use spcoslam::nav::{
+    drive_to, free_space, Drive, FilterTracker, Localizer, NavLimits, Outcome, Tracker,
+};
 use spcoslam::sim::{simulate, Scenario, Sim};
 use spcoslam::slam::{map_along, OccupancyMap, SlamParams};
 
@@ -200,6 +202,24 @@ struct NewRoom {
     odometry: Pose2,
 }
 
+impl NewRoom {
+    /// Drives from the start to the lobby's centre on `map`, in the world of teaching
+    /// step `step`, by scan matching on that map: the drive and where it truly ended.
+    fn drive_on(&self, map: &OccupancyMap, step: usize) -> (Drive, Pose2) {
+        let (scenario, params) = (&self.scenario, SlamParams::default());
+        let mut sim = Sim::new(scenario.clone()).unwrap();
+        sim.resume(self.before, self.start, self.odometry, step)
+            .unwrap();
+        let lidar = &scenario.lidar;
+        let mut localizer = Localizer::new(map, params, lidar, self.start, self.odometry);
+        let clearance = scenario.robot.radius + scenario.robot.margin;
+        let free = free_space(map, params.occupied_threshold, clearance);
+        let limits = NavLimits::default();
+        let drive = drive_to(&mut sim, &mut localizer, &free, Some(self.goal), &limits);
+        (drive, sim.true_pose())
+    }
+}
+
 fn new_room() -> NewRoom {
     let scenario = Scenario::embedded("scenarios/new-room.toml").unwrap();
     let session = simulate(&scenario, &|_, _, _| {}).unwrap();
@@ -234,31 +254,19 @@ fn new_room() -> NewRoom {
 /// a goal behind the opened door is reachable only on a map that has seen it open.
 #[test]
 fn a_goal_behind_a_door_that_opened_is_reached_only_on_a_map_that_saw_it_open() {
+    let room = new_room();
     let NewRoom {
         scenario,
         session,
         lobby,
-        goal,
         before,
-        start,
-        odometry,
-    } = new_room();
-    let params = SlamParams::default();
-    let clearance = scenario.robot.radius + scenario.robot.margin;
-    let limits = NavLimits::default();
-    let drive_on = |map: &OccupancyMap| {
-        let mut sim = Sim::new(scenario.clone()).unwrap();
-        sim.resume(before, start, odometry, scenario.steps).unwrap();
-        let mut localizer = Localizer::new(map, params, &scenario.lidar, start, odometry);
-        let free = free_space(map, params.occupied_threshold, clearance);
-        let drive = drive_to(&mut sim, &mut localizer, &free, Some(goal), &limits);
-        (drive, sim.true_pose())
-    };
-    let shut = map_of(&scenario, &session, 0..before + 1);
-    let (old, _) = drive_on(&shut);
+        ..
+    } = &room;
+    let shut = map_of(scenario, session, 0..before + 1);
+    let (old, _) = room.drive_on(&shut, scenario.steps);
     assert_eq!(old.outcome, Outcome::Unreachable, "{old:?}");
-    let open = map_of(&scenario, &session, 0..session.observations.len());
-    let (new, end) = drive_on(&open);
+    let open = map_of(scenario, session, 0..session.observations.len());
+    let (new, end) = room.drive_on(&open, scenario.steps);
     assert_eq!((new.outcome, new.bumps), (Outcome::Stopped, 0), "{new:?}");
     assert!(lobby.contains([end.x, end.y]), "stopped at {end:?}");
 }
@@ -268,29 +276,19 @@ fn a_goal_behind_a_door_that_opened_is_reached_only_on_a_map_that_saw_it_open() 
 /// (safety stops), backs off and replans, and gives up, without ever touching it.
 #[test]
 fn a_wall_the_map_does_not_show_is_met_with_safety_stops_not_bumps() {
+    let room = new_room();
     let NewRoom {
         scenario,
         session,
         lobby,
-        goal,
-        before,
-        start,
-        odometry,
-    } = new_room();
-    let params = SlamParams::default();
-    let open = map_of(&scenario, &session, 0..session.observations.len());
-    let clearance = scenario.robot.radius + scenario.robot.margin;
-    let free = free_space(&open, params.occupied_threshold, clearance);
-    let mut sim = Sim::new(scenario.clone()).unwrap();
+        ..
+    } = &room;
+    let open = map_of(scenario, session, 0..session.observations.len());
     // The world of step 29: the door is shut.
-    sim.resume(before, start, odometry, 29).unwrap();
-    let mut localizer = Localizer::new(&open, params, &scenario.lidar, start, odometry);
-    let limits = NavLimits::default();
-    let drive = drive_to(&mut sim, &mut localizer, &free, Some(goal), &limits);
+    let (drive, end) = room.drive_on(&open, 29);
     assert_eq!(drive.outcome, Outcome::Blocked, "{drive:?}");
     assert_eq!(drive.bumps, 0, "{drive:?}");
-    assert_eq!(drive.stops, limits.blocks + 1);
-    let end = sim.true_pose();
+    assert_eq!(drive.stops, NavLimits::default().blocks + 1);
     assert!(!lobby.contains([end.x, end.y]), "stopped at {end:?}");
 }
 

@@ -26,8 +26,8 @@ fn compare(scene: &Scene, poses: &[Pose2], lidar: &LidarConfig, what: &str) -> u
     rays
 }
 
-/// `n` poses whose robot disc (radius `radius`) is clear of the standing obstacles,
-/// inside `[lo, hi]`.
+/// `n` poses inside `[lo, hi]` whose robot disc (the scene's) is clear of the standing
+/// obstacles.
 fn free_poses(scene: &Scene, lo: [f64; 2], hi: [f64; 2], n: usize, seed: u64) -> Vec<Pose2> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut poses = Vec::new();

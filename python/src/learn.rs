@@ -108,14 +108,8 @@ fn result_dict<'py>(
     let path = Array2::from_shape_vec((learned.path.len(), 4), path).expect("four values per pose");
     dict.set_item("path", path.into_pyarray(py))?;
     let grid = map_server_grid(&learned.map, params.slam.occupied_threshold);
-    let g = grid.geometry;
     let occupancy: Vec<i8> = grid.cells.iter().map(|&v| occupancy_value(v)).collect();
-    let cells =
-        Array2::from_shape_vec((g.height, g.width), occupancy).expect("width × height cells");
-    let map = PyDict::new(py);
-    map.set_item("occupancy", cells.into_pyarray(py))?;
-    map.set_item("origin", (g.origin[0], g.origin[1]))?;
-    map.set_item("resolution", g.resolution)?;
+    let map = crate::session::grid_dict(py, "occupancy", grid.geometry, occupancy)?;
     dict.set_item("map", map)?;
     Ok(dict)
 }

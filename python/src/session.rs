@@ -5,7 +5,7 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use spcoslam::grid::Grid;
+use spcoslam::grid::GridGeometry;
 use spcoslam::session::{
     self, load_session, write_session, write_session_with_carmen, Observation,
 };
@@ -138,7 +138,8 @@ impl Session {
         dict.set_item("events", to_python(py, &truth.events)?)?;
         dict.set_item("utterances", to_python(py, &truth.utterances)?)?;
         dict.set_item("queries", to_python(py, &truth.queries)?)?;
-        dict.set_item("map", map_dict(py, &truth.map)?)?;
+        let map = grid_dict(py, "occupied", truth.map.geometry, truth.map.cells.clone())?;
+        dict.set_item("map", map)?;
         Ok(dict)
     }
 
@@ -192,14 +193,18 @@ pub fn lattice_dict<'py>(py: Python<'py>, lattice: &Lattice) -> PyResult<Bound<'
     Ok(dict)
 }
 
-/// An occupancy grid as a dict: `occupied` `(height, width)` (row 0 the bottom row),
-/// `origin`, `resolution`.
-fn map_dict<'py>(py: Python<'py>, map: &Grid<bool>) -> PyResult<Bound<'py, PyDict>> {
-    let g = map.geometry;
+/// A grid as a dict: its `cells` under `key`, `(height, width)` (row 0 the bottom row),
+/// and its `origin` and `resolution`.
+pub fn grid_dict<'py, T: numpy::Element>(
+    py: Python<'py>,
+    key: &str,
+    geometry: GridGeometry,
+    cells: Vec<T>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let g = geometry;
     let dict = PyDict::new(py);
-    let occupied = Array2::from_shape_vec((g.height, g.width), map.cells.clone())
-        .expect("width × height cells");
-    dict.set_item("occupied", occupied.into_pyarray(py))?;
+    let cells = Array2::from_shape_vec((g.height, g.width), cells).expect("width × height cells");
+    dict.set_item(key, cells.into_pyarray(py))?;
     dict.set_item("origin", (g.origin[0], g.origin[1]))?;
     dict.set_item("resolution", g.resolution)?;
     Ok(dict)

@@ -260,7 +260,7 @@ pub fn load_session(dir: &Path) -> Result<Session, FileError> {
     let records: Vec<(usize, ObservationRecord)> = read_jsonl_lines(&observations_path)?;
     check_observations(&observations_path, &meta, &records)?;
     let (scans, odometry) = read_arrays(dir, &meta)?;
-    let readings = scans.chunks_exact(meta.lidar.beams.max(1)).zip(odometry);
+    let readings = scans.chunks_exact(meta.lidar.beams).zip(odometry);
     let observations = records
         .into_iter()
         .zip(readings)
@@ -376,7 +376,7 @@ fn read_arrays(dir: &Path, meta: &SessionMeta) -> Result<(Vec<f32>, Vec<Pose2>),
     );
     let bad =
         |path: &Path, field: String, message: String| FileError::parse(path, 1, field, message);
-    if shape != (meta.frames, meta.lidar.beams) {
+    if meta.lidar.beams == 0 || shape != (meta.frames, meta.lidar.beams) {
         return Err(bad(
             &scans_path,
             "shape".into(),
