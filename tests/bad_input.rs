@@ -981,6 +981,8 @@ fn small_model() -> spcoslam::report::ModelFile {
         positions: vec![used, PositionStats::default()],
         assignments: vec![(0, 0), (0, 0)],
         estimates: Default::default(),
+        language_model: None,
+        recognition: None,
     };
     let state = model.concept_state();
     model.estimates = spcoslam::report::estimates(&state, &model.params, 1, &|_| "toire".into());
@@ -1126,7 +1128,10 @@ fn filter_parameter_files_are_checked_by_name_and_used_by_the_learner() {
     let cwd = dir.path();
     let expected = [
         ("key.toml", "key.toml:1:1: srr: unknown field"),
-        ("value.toml", "value.toml: slam parameter `hit_sigma` = -1"),
+        (
+            "value.toml",
+            "value.toml:1:13: hit_sigma: slam parameter `hit_sigma` = -1",
+        ),
     ];
     for command in ["run", "sweep --trials 1"] {
         for (file, message) in expected {

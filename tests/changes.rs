@@ -3,6 +3,7 @@
 mod common;
 
 use spcoslam::rng::{stream, Channel};
+use spcoslam::session::Session;
 use spcoslam::sim::{exact_scan, noisy_scan, plan_path, simulate, Scenario, Scene};
 
 fn quiet(_: &str, _: usize, _: usize) {}
@@ -81,15 +82,27 @@ fn the_lidar_sees_the_layout_of_each_frame() {
 }
 
 #[test]
-fn a_plus_learns_the_new_names_of_renamed_places_reproducibly() {
-    use spcoslam::engine::{learn, EngineParams, Method};
+fn a_plus_learns_the_new_names_of_renamed_places() {
     use spcoslam::eval::place_recognition::recognition_rates_of;
-    let scenario = Scenario::embedded("scenarios/rename.toml").unwrap();
-    let session = simulate(&scenario, &quiet).unwrap();
-    let mut params = EngineParams::with_seed(scenario.seed);
-    params.slam.particles = 8;
-    let run = || learn(&session, Method::APlus, &params, &|_, _| {}).unwrap();
-    let (a, b) = (run(), run());
+    let (session, learned) = learn_rename(None);
+    let last = session.meta.steps;
+    let record = &learned.steps[last - 1];
+    // The queries of the names given at step 30 (the renamed places' new names).
+    let renamed = |q: usize| session.truth.queries[q].held.is_some_and(|h| h[0] == 30);
+    assert_eq!(
+        (0..session.queries.len()).filter(|&q| renamed(q)).count(),
+        2
+    );
+    let rates = recognition_rates_of(&session, last, &record.answers, &renamed);
+    let prr = rates.current.unwrap();
+    // Loose: at least one of the two renamed places is found by its new name.
+    assert!(prr >= 0.5, "PRR of the renamed places' new names {prr}");
+}
+
+#[test]
+fn a_plus_learns_the_same_twice_past_a_rename() {
+    // Six steps past the rename at step 30: A+ has forgotten and relearned by then.
+    let ((_, a), (session, b)) = (learn_rename(Some(36)), learn_rename(Some(36)));
     let last = session.meta.steps;
     let (ra, rb) = (&a.steps[last - 1], &b.steps[last - 1]);
     assert_eq!(ra.window, rb.window);
@@ -98,16 +111,21 @@ fn a_plus_learns_the_new_names_of_renamed_places_reproducibly() {
         spcoslam::engine::labels_at(&b.steps, last - 1, rb.best)
     );
     assert_eq!(ra.answers, rb.answers);
-    // The queries of the names given at step 30 (the renamed places' new names).
-    let renamed = |q: usize| session.truth.queries[q].held.is_some_and(|h| h[0] == 30);
-    assert_eq!(
-        (0..session.queries.len()).filter(|&q| renamed(q)).count(),
-        2
-    );
-    let rates = recognition_rates_of(&session, last, &ra.answers, &renamed);
-    let prr = rates.current.unwrap();
-    // Loose: at least one of the two renamed places is found by its new name.
-    assert!(prr >= 0.5, "PRR of the renamed places' new names {prr}");
+}
+
+/// `scenarios/rename.toml` (its first `steps` steps, if given) simulated and learned by
+/// A+ with 8 particles.
+fn learn_rename(steps: Option<usize>) -> (Session, spcoslam::engine::Learned) {
+    use spcoslam::engine::{learn, EngineParams, Method};
+    let mut scenario = Scenario::embedded("scenarios/rename.toml").unwrap();
+    if let Some(steps) = steps {
+        scenario.steps = steps;
+    }
+    let session = simulate(&scenario, &quiet).unwrap();
+    let mut params = EngineParams::with_seed(scenario.seed);
+    params.slam.particles = 8;
+    let learned = learn(&session, Method::APlus, &params, &|_, _| {}).unwrap();
+    (session, learned)
 }
 
 #[test]

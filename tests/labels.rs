@@ -1,5 +1,6 @@
 //! Issue 26: any learner's labels scored as the built-in learners are — (A)'s own
-//! labels, exported by `run`, reproduce its scorecard.
+//! labels, exported by `run`, reproduce its scorecard. Issue 24: so does its saved
+//! model (`eval model`), whose language model is the particle's own.
 
 mod common;
 
@@ -8,7 +9,7 @@ use spcoslam::eval::labels::{read_labels, score_labels, LabelScores};
 use spcoslam::session::load_session;
 
 #[test]
-fn a_methods_exported_labels_reproduce_its_scorecard_and_bad_labels_are_named() {
+fn a_methods_exported_labels_and_model_reproduce_its_scorecard_and_bad_labels_are_named() {
     let tmp = tempfile::tempdir().unwrap();
     let run = common::kept_run(tmp.path(), "A,D", 8);
     let session = load_session(&run.join("session")).unwrap();
@@ -27,6 +28,13 @@ fn a_methods_exported_labels_reproduce_its_scorecard_and_bad_labels_are_named() 
             par_heard: card["par_heard"].as_f64().unwrap(),
         };
         assert_eq!(scores, want, "{method}");
+        // The saved model answers every test utterance as the scorecard did.
+        let path = run.join(method).join("model.json");
+        let model = spcoslam::report::read_model(&path).unwrap();
+        let rescored = spcoslam::experiment::score_model(&session, &model, &path, None).unwrap();
+        assert_eq!(Some(rescored.prr), card["prr"].as_f64(), "{method}");
+        let queries = serde_json::to_value(&rescored.queries).unwrap();
+        assert_eq!(queries, card["queries"], "{method}");
     }
     let out = ok(bin()
         .args(["eval", "labels", "--session"])

@@ -9,13 +9,12 @@ use pyo3::types::PyDict;
 use spcoslam::engine::{learn_watched, EngineError, EngineParams, Learned, Method};
 use spcoslam::eval::ate::ate_rmse;
 use spcoslam::eval::labels::{parse_labels, score_labels};
-use spcoslam::eval::relations::{parse_relations, score_relations, DEFAULT_TOLERANCE};
-use spcoslam::experiment::{labels_of, truth_card, Scored};
+use spcoslam::eval::relations::{parse_relations, score_matched, DEFAULT_TOLERANCE};
+use spcoslam::experiment::{labels_of, model_file, truth_card, Scored};
 use spcoslam::io::map_server;
-use spcoslam::report::ModelFile;
 use spcoslam::slam::map_server_grid;
 use std::ops::ControlFlow;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::Mutex;
 
@@ -97,7 +96,7 @@ fn result_dict<'py>(
     let dict = PyDict::new(py);
     dict.set_item("scorecard", to_python(py, &scored.card)?)?;
     dict.set_item("steps", to_python(py, &scored.steps)?)?;
-    let model = ModelFile::new(best, method, &params.concepts_for(method));
+    let model = model_file(learned, method, params);
     dict.set_item("model", to_python(py, &model)?)?;
     dict.set_item("labels", to_python(py, &labels_of(best, &scored.card))?)?;
     let path: Vec<f64> = learned
@@ -200,22 +199,11 @@ pub fn relations_error<'py>(
         .into_iter()
         .map(|r| (r[0], spcoslam::math::Pose2::new(r[1], r[2], r[3])))
         .collect();
-    let relations_file = relations;
-    let relations = read_relations(&relations_file)?;
-    let scores = score_relations(&poses, &relations, DEFAULT_TOLERANCE);
-    if scores.relations == 0 {
-        return Err(crate::SpcoslamError::new_err(format!(
-            "none of the {} relations of {} has both times among the trajectory's poses within {DEFAULT_TOLERANCE} s: a trajectory of another log?",
-            scores.unmatched,
-            relations_file.display()
-        )));
-    }
+    let text = spcoslam::io::read_text(&relations).map_err(|e| refused(&e))?;
+    let list = parse_relations(&relations, &text).map_err(|e| refused(&e))?;
+    let scores = score_matched(&poses, "trajectory", &list, &relations, DEFAULT_TOLERANCE)
+        .map_err(|e| refused(&e))?;
     to_python(py, &scores)
-}
-
-fn read_relations(path: &Path) -> PyResult<Vec<spcoslam::eval::relations::Relation>> {
-    let text = spcoslam::io::read_text(path).map_err(|e| refused(&e))?;
-    parse_relations(path, &text).map_err(|e| refused(&e))
 }
 
 /// Segments a recognizer's lattices online as `spcoslam segment --lattices DIR` does:

@@ -30,39 +30,6 @@ pub fn run(args: &AskArgs) -> Result<()> {
     let model = read_model(&path)?;
     let answer = ask(&model, &args.utterance, args.seed, args.nbest)
         .with_context(|| format!("{}", path.display()))?;
-    say!("heard words: {}", answer.heard.join(" | "))?;
-    if args.nbest > 1 {
-        for (rank, (words, log_score)) in answer.nbest.iter().enumerate() {
-            let spelled: Vec<String> = words
-                .iter()
-                .map(|(w, known)| format!("{w}{}", if *known { "" } else { "?" }))
-                .collect();
-            say!(
-                "  {:>2}. {}  (ln score {log_score:.2})",
-                rank + 1,
-                spelled.join(" | "),
-            )?;
-        }
-    }
-    let [x, y] = answer.position;
-    say!("position: ({x:.2}, {y:.2})")?;
-    say!(
-        "heard through a syllable edit channel at error rate {:.2}",
-        answer.error_rate
-    )?;
-    if let Some(c) = answer.concept {
-        let top: Vec<String> = c
-            .top_words
-            .iter()
-            .map(|(w, n)| format!("{w} ({n})"))
-            .collect();
-        say!(
-            "concept {} ({} events, posterior {:.2}): {}",
-            c.index,
-            c.events,
-            c.posterior,
-            top.join(", ")
-        )?;
-    }
+    say!("{answer}")?;
     Ok(())
 }

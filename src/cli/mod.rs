@@ -64,6 +64,13 @@ enum Command {
     Speech(speech::SpeechCommand),
 }
 
+/// `T` with every option at its default: what clap parses from an empty command line,
+/// so that the defaults are written once, in the `#[arg]` attributes.
+fn defaults<T: clap::Args + clap::FromArgMatches>() -> T {
+    let command = T::augment_args(clap::Command::new("spcoslam"));
+    T::from_arg_matches(&command.get_matches_from(["spcoslam"])).unwrap_or_else(|e| e.exit())
+}
+
 /// Parses a count that must be at least 1 (clap `value_parser`).
 fn at_least_one(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {
@@ -98,7 +105,7 @@ pub fn main() -> ExitCode {
         std::process::exit(130);
     });
     let result = match cli.command {
-        None => run::run(&run::RunArgs::default()),
+        None => run::run(&defaults::<run::RunArgs>()),
         Some(Command::Run(args)) => run::run(&args),
         Some(Command::Learn(args)) => run::run_learn(&args),
         Some(Command::Ask(args)) => ask::run(&args),

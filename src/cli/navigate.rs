@@ -39,32 +39,7 @@ pub fn run(args: &NavigateArgs) -> Result<()> {
         ..Navigation::default()
     };
     let saved = navigate_saved(&run, &args.utterance, &navigation)?;
-    let d = &saved.drive;
-    say!("heard words: {}", saved.answer.heard.join(" | "))?;
-    let [x, y] = saved.answer.position;
-    say!("recognized position: ({x:.2}, {y:.2})")?;
-    match d.goal {
-        Some([gx, gy]) => say!("goal on the map: ({gx:.2}, {gy:.2})")?,
-        None => say!("goal on the map: none")?,
-    }
-    let [ex, ey] = d.end;
-    say!(
-        "drove {:.2} m in {:.1} s, {} bumps, {} safety stops: {:?}, stopped at ({ex:.2}, {ey:.2})",
-        d.length,
-        d.seconds,
-        d.bumps,
-        d.stops,
-        d.outcome
-    )?;
-    match &saved.name {
-        Some(name) => say!(
-            "arrived at a place named {name}: {} (SPL {:.2}; shortest path {})",
-            if d.success { "yes" } else { "no" },
-            d.spl(),
-            d.shortest.map_or("none".into(), |l| format!("{l:.2} m"))
-        )?,
-        None => say!("arrived: not scored (the utterance says no name of the session)")?,
-    }
+    say!("{saved}")?;
     write_atomic(&args.png, &saved.picture.to_png()?)?;
     eprintln!("-> {}", args.png.display());
     Ok(())

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 /// Where output goes and how the run talks.
-#[derive(Debug, Clone, Default, Args)]
+#[derive(Debug, Clone, Args)]
 pub struct OutputArgs {
     /// Output directory [default: a fresh directory under runs/].
     #[arg(long)]

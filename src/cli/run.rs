@@ -5,7 +5,9 @@ use super::simulate::load_scenario;
 use anyhow::{Context, Result};
 use clap::Args;
 use spcoslam::engine::{EngineParams, Method};
-use spcoslam::experiment::{learn_and_drive_into, learn_into, simulate_and_learn_into, Navigation};
+use spcoslam::experiment::{
+    learn_and_drive_into, learn_into, session_summary, simulate_and_learn_into, Navigation,
+};
 use spcoslam::io::{check_inputs_survive, StagedDir};
 use spcoslam::nav::Tracking;
 use spcoslam::session::{load_session, Session};
@@ -50,7 +52,10 @@ impl ModelOptions {
     pub fn slam(&self) -> Result<SlamParams> {
         let params = SlamParams {
             particles: self.particles,
-            ..super::slam::read_slam_params(self.slam_params.as_deref())?
+            ..self
+                .slam_params
+                .as_deref()
+                .map_or(Ok(SlamParams::default()), SlamParams::read)?
         };
         params.validate()?;
         Ok(params)
@@ -66,19 +71,6 @@ impl ModelOptions {
         params.memory = self.memory;
         params.lexicon_chains = self.lexicon_chains;
         params
-    }
-}
-
-impl Default for ModelOptions {
-    fn default() -> Self {
-        Self {
-            particles: SlamParams::default().particles,
-            acoustic_scale: spcoslam::lexicon::Scales::default().acoustic,
-            lag: spcoslam::engine::DEFAULT_REJUVENATION_LAG,
-            memory: spcoslam::engine::DEFAULT_MEMORY,
-            lexicon_chains: spcoslam::lexicon::SEARCH_CHAINS,
-            slam_params: None,
-        }
     }
 }
 
@@ -116,20 +108,8 @@ impl LearnOptions {
     }
 }
 
-impl Default for LearnOptions {
-    fn default() -> Self {
-        Self {
-            method: "A".into(),
-            seed: None,
-            model: ModelOptions::default(),
-            snapshots: Vec::new(),
-            output: OutputArgs::default(),
-        }
-    }
-}
-
 /// Arguments of `spcoslam run`.
-#[derive(Debug, Clone, Default, Args)]
+#[derive(Debug, Clone, Args)]
 pub struct RunArgs {
     /// Scenario file [default: the embedded scenarios/office.toml].
     #[arg(long)]
@@ -162,7 +142,7 @@ impl RunArgs {
 }
 
 /// How the methods drive, shared by `run` and `sweep`.
-#[derive(Debug, Clone, Default, Args)]
+#[derive(Debug, Clone, Args)]
 pub struct NavOptions {
     /// Teaching steps at which each method also drives to every name in use then, from
     /// where the robot stood, on the map it had (e.g. 10,30,50; a snapshot picture is
@@ -247,10 +227,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
             &progress,
         )?
     };
-    eprintln!(
-        "simulated {} (seed {}): {} teaching steps, {} frames",
-        scenario.name, scenario.seed, session.meta.steps, session.meta.frames
-    );
+    eprintln!("simulated {}", session_summary(&session));
     if args.keep_session {
         spcoslam::session::write_session(&session, &staged.path().join("session"), false)?;
     }

@@ -217,23 +217,11 @@ fn run_text(args: &SegmentArgs, text: &Path) -> Result<()> {
     let every = args.every;
     let report = |chain: usize, r: &spcoslam::lexicon::SweepReport| {
         if r.iteration % every == 0 || r.iteration == 1 || r.iteration == options.iterations {
-            let s = &r.scores;
-            eprintln!(
-                "chain {chain} sweep {:>4} ({:.2} s, beta {:.2}): token P/R/F {:.3}/{:.3}/{:.3}  boundary F {:.3}  lexicon F {:.3}  (λ {:.2}, word d/θ {:.2}/{:.1} {:.2}/{:.1})",
-                r.iteration, r.seconds, r.beta, s.token.precision, s.token.recall, s.token.f, s.boundary.f, s.lexicon.f,
-                r.lambda, r.word_hyperparameters[0].0, r.word_hyperparameters[0].1, r.word_hyperparameters[1].0, r.word_hyperparameters[1].1
-            );
+            eprintln!("chain {chain} {r}");
         }
     };
     let result = segment_text(&corpus, &options, &report);
-    for (j, c) in result.chains.iter().enumerate() {
-        let s = &c.scores;
-        eprintln!(
-            "chain {j}: log joint {:.1}  token P/R/F {:.3}/{:.3}/{:.3}  boundary F {:.3}  lexicon F {:.3}{}",
-            c.log_joint, s.token.precision, s.token.recall, s.token.f, s.boundary.f, s.lexicon.f,
-            if j == result.best { "  <- reported (most probable)" } else { "" }
-        );
-    }
+    eprintln!("{}", result.summary());
     let lengths = &result.best().lengths;
     if let Some(out) = &args.out {
         let text = corpus.segmented_text(lengths);

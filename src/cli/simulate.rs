@@ -3,6 +3,7 @@
 use super::output::{progress_bar, OutputArgs};
 use anyhow::{Context, Result};
 use clap::Args;
+use spcoslam::experiment::session_summary;
 use spcoslam::io::{check_inputs_survive, StagedDir};
 use spcoslam::session::{write_session, write_session_with_carmen};
 use spcoslam::sim::{simulate, Scenario};
@@ -11,7 +12,7 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 /// Arguments of `spcoslam simulate`.
-#[derive(Debug, Default, Args)]
+#[derive(Debug, Args)]
 pub struct SimulateArgs {
     /// Scenario file [default: the embedded scenarios/office.toml].
     #[arg(long)]
@@ -72,22 +73,11 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     };
     let dir = write(&session, &out, args.output.force)?;
     super::output::note_if_moved(&out, &dir);
-    let poses = session.truth.poses.windows(2);
-    let distance: f64 = poses.map(|w| w[0].between(&w[1]).translation_norm()).sum();
     eprintln!(
-        "simulated {} (seed {}): {} teaching steps, {} frames ({:.0} s, {:.0} m driven) in {:.2} s -> {}",
-        scenario.name,
-        scenario.seed,
-        session.meta.steps,
-        session.meta.frames,
-        session.meta.frames as f64 * session.meta.frame_period,
-        distance,
+        "simulated {}\nin {:.2} s -> {}",
+        session_summary(&session),
         started.elapsed().as_secs_f64(),
         dir.display()
-    );
-    let (heard, queries) = spcoslam::eval::place_recognition::names_heard_in_queries(&session);
-    eprintln!(
-        "test utterances: {queries}, {heard} of whose lattices spell the place's name (the PRR an exact-word recognizer can reach by the names alone)"
     );
     Ok(())
 }

@@ -1,16 +1,14 @@
 //! `spcoslam slam`: the SLAM filter on a CARMEN log or a simulated session.
 
 use super::output::progress_bar;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
-use spcoslam::experiment::{sorted_ms, write_slam_outputs, FlaserLaser, ScanLog};
-use spcoslam::io::carmen::{read_log, read_log_lenient};
+use spcoslam::experiment::{slam_summary, write_slam_outputs, FlaserLaser, ScanLog};
 use spcoslam::io::{check_inputs_survive, StagedDir};
-use spcoslam::math::quantile;
 use spcoslam::session::load_session;
 use spcoslam::slam::{run_scans, ParticleFilter, SlamParams};
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// Arguments of `spcoslam slam`.
@@ -62,44 +60,33 @@ fn read_input(args: &SlamArgs) -> Result<ScanLog> {
         max_range: args.max_range,
     };
     match (&args.log, &args.session) {
-        (Some(path), _) if args.lenient => {
-            let log = read_log_lenient(path)?;
-            for e in log.skipped.iter().take(3) {
+        (Some(path), _) => {
+            let (log, skipped) = ScanLog::read_log(path, flaser, args.lenient)?;
+            for e in skipped.iter().take(3) {
                 eprintln!("skipped {e}");
             }
-            if !log.skipped.is_empty() {
+            if !skipped.is_empty() {
                 eprintln!(
                     "skipped {} malformed lines of {}",
-                    log.skipped.len(),
+                    skipped.len(),
                     path.display()
                 );
             }
-            Ok(ScanLog::from_log(log.records, path, flaser)?)
+            Ok(log)
         }
-        (Some(path), _) => Ok(ScanLog::from_log(read_log(path)?, path, flaser)?),
         (None, Some(dir)) => Ok(ScanLog::from_session(load_session(dir)?)),
         (None, None) => bail!("give --log FILE or --session DIR"),
     }
-}
-
-/// The filter parameters in `path` (a TOML file of any fields of `SlamParams`; the others
-/// keep their defaults), checked, or the defaults.
-pub fn read_slam_params(path: Option<&Path>) -> Result<SlamParams> {
-    let Some(path) = path else {
-        return Ok(SlamParams::default());
-    };
-    let params: SlamParams = spcoslam::config::SourceFile::read(path)?.parse()?;
-    params
-        .validate()
-        .with_context(|| format!("{}", path.display()))?;
-    Ok(params)
 }
 
 /// Runs `spcoslam slam`.
 pub fn run(args: &SlamArgs) -> Result<()> {
     let started = Instant::now();
     // Parameters first: a refused one costs no reading of the log.
-    let base = read_slam_params(args.params.as_deref())?;
+    let base = args
+        .params
+        .as_deref()
+        .map_or(Ok(SlamParams::default()), SlamParams::read)?;
     let params = SlamParams {
         particles: args.particles,
         resolution: args.resolution,
@@ -129,17 +116,9 @@ pub fn run(args: &SlamArgs) -> Result<()> {
     write_slam_outputs(&result, &params, &out)?;
     let dir = out.commit()?;
     super::output::note_if_moved(&args.out, &dir);
-    let times = sorted_ms(&result.update_seconds);
-    let pick = |q: f64| quantile(&times, q).unwrap_or(0.0);
     eprintln!(
-        "slam: {} scans, {} updates ({} fallbacks, {} resamplings), {} particles; update median {:.1} ms, p95 {:.1} ms; {:.1} s in all -> {}",
-        scans.len(),
-        result.stats.updates,
-        result.stats.fallbacks,
-        result.stats.resamplings,
-        params.particles,
-        pick(0.5),
-        pick(0.95),
+        "slam: {}; {:.1} s in all -> {}",
+        slam_summary(&result, scans.len(), params.particles),
         started.elapsed().as_secs_f64(),
         dir.display()
     );

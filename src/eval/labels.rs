@@ -105,6 +105,33 @@ pub struct LabelScores {
     pub par_heard: f64,
 }
 
+/// The scores as `eval labels` prints them: the clustering scores, PRR, PRRr and NAM
+/// (`-` where the file gives nothing to score), the words' scores, the shared concepts.
+impl std::fmt::Display for LabelScores {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let optional = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
+        write!(
+            f,
+            "{} PRR {} PRRr {} NAM {}",
+            self.best,
+            optional(self.prr),
+            optional(self.prr_retired),
+            optional(self.naming)
+        )?;
+        if let Some(w) = &self.words {
+            write!(
+                f,
+                "\nwords {}/{} (phrase segmentation), token F {:.3}, names found {}/{}",
+                w.words, w.phrase_words, w.token.f, w.names_found, w.names_taught
+            )?;
+        }
+        for [p, q] in &self.shared_concepts {
+            write!(f, "\n{p} and {q} share a concept")?;
+        }
+        Ok(())
+    }
+}
+
 /// Reads the labels file `path` and checks it against `session`.
 pub fn read_labels(path: &Path, session: &Session) -> Result<LabelsFile, LabelsError> {
     parse_labels(path, &read_text(path)?, session)

@@ -40,6 +40,17 @@ pub struct ConceptScores {
     pub ear_k: f64,
 }
 
+/// `NMI(C) 1.000 NMI(i) 1.000 …`: every score by its name, three decimals.
+impl std::fmt::Display for ConceptScores {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (k, (name, value)) in Self::NAMES.iter().zip(self.values()).enumerate() {
+            let gap = if k == 0 { "" } else { " " };
+            write!(f, "{gap}{name} {value:.3}")?;
+        }
+        Ok(())
+    }
+}
+
 impl ConceptScores {
     /// Column names of [`ConceptScores::values`].
     pub const NAMES: [&'static str; 6] =

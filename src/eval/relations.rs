@@ -4,9 +4,10 @@
 //! `ε = δ*⁻¹ ⊕ δ`; reported are mean ± sd (the population sd: over the relations, divided
 //! by their number) of `|trans(ε)|` (m) and `|rot(ε)|` (deg).
 
-use crate::io::{Fields, FileError};
+use crate::io::{read_text, tum, Fields, FileError};
 use crate::math::{mean_sd, Pose2, Spread};
 use serde::Serialize;
+use std::fmt;
 use std::path::Path;
 
 /// One relation: the motion from the pose at `t1` to the pose at `t2`.
@@ -108,6 +109,83 @@ pub fn score_relations(
         rotation_mean: rm,
         rotation_sd: rs,
     }
+}
+
+impl fmt::Display for RelationScore {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} relations ({} unmatched): translation {:.4} ± {:.4} m, rotation {:.3} ± {:.3} deg (mean ± population sd)",
+            self.relations,
+            self.unmatched,
+            self.translation_mean,
+            self.translation_sd,
+            self.rotation_mean,
+            self.rotation_sd
+        )
+    }
+}
+
+/// Why a trajectory cannot be scored against relations.
+#[derive(Debug, thiserror::Error)]
+pub enum RelationsError {
+    /// A file cannot be read or parsed.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// No relation's two times are among the trajectory's.
+    #[error("{trajectory}: none of the {relations_count} relations of {relations} has both times among its poses within {tolerance} s ({span}): a trajectory of another log?")]
+    NoneMatched {
+        /// The trajectory (a file, or what the caller calls it).
+        trajectory: String,
+        /// The relations file.
+        relations: String,
+        /// Its relations.
+        relations_count: usize,
+        /// The tolerance.
+        tolerance: f64,
+        /// The trajectory's time span.
+        span: String,
+    },
+}
+
+/// [`score_relations`], refusing a trajectory (named `name` in the error) that matches
+/// none of the relations read from `relations_path`.
+pub fn score_matched(
+    trajectory: &[(f64, Pose2)],
+    name: &str,
+    relations: &[Relation],
+    relations_path: &Path,
+    tolerance: f64,
+) -> Result<RelationScore, RelationsError> {
+    let s = score_relations(trajectory, relations, tolerance);
+    if s.relations > 0 {
+        return Ok(s);
+    }
+    let times = trajectory.iter().map(|(t, _)| *t);
+    let span = match (times.clone().reduce(f64::min), times.reduce(f64::max)) {
+        (Some(a), Some(b)) => format!("its poses span t = {a:.3} … {b:.3} s"),
+        _ => "it has no poses".into(),
+    };
+    Err(RelationsError::NoneMatched {
+        trajectory: name.to_string(),
+        relations: relations_path.display().to_string(),
+        relations_count: relations.len(),
+        tolerance,
+        span,
+    })
+}
+
+/// Scores the TUM trajectory file `trajectory` against the relations file `relations`
+/// ([`score_matched`]).
+pub fn score_relation_files(
+    trajectory: &Path,
+    relations: &Path,
+    tolerance: f64,
+) -> Result<RelationScore, RelationsError> {
+    let poses = tum::parse_trajectory(trajectory, &read_text(trajectory)?)?;
+    let relation_list = parse_relations(relations, &read_text(relations)?)?;
+    let name = trajectory.display().to_string();
+    score_matched(&poses, &name, &relation_list, relations, tolerance)
 }
 
 #[cfg(test)]

@@ -55,6 +55,23 @@ pub struct SlamScores {
     pub map: MapQuality,
 }
 
+/// The scores as `eval slam` prints them, each ATE named by its file.
+impl std::fmt::Display for SlamScores {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let m = &self.map;
+        writeln!(
+            f,
+            "ATE RMSE: final best path (scans.tum, every frame) {:.4} m, at the updates (trajectory.tum) {:.4} m, online estimate (online.tum) {:.4} m, odometry {:.4} m",
+            self.ate_final_m, self.ate_updates_m, self.ate_online_m, self.ate_odometry_m
+        )?;
+        write!(
+            f,
+            "map: surface match {:.3} (P·R/(P+R−P·R); precision {:.3}, recall {:.3}, one-cell tolerance), occupied IoU {:.3} (cell-exact), free-space coverage {:.3}",
+            m.surface_match, m.precision, m.recall, m.occupied_iou, m.coverage
+        )
+    }
+}
+
 /// Scores the SLAM run in `run` on `session` (read from `session_dir`, which errors
 /// name). Every pose must be at a frame time of the session, and `scans.tum` must hold
 /// every frame: a run of another session is refused.

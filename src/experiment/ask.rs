@@ -3,8 +3,8 @@
 use super::ExperimentError;
 use crate::concepts::{concept_posterior, hypotheses, recognize_place, WordChannel};
 use crate::concepts::{query_error_rate, RECOGNITION_NBEST};
-use crate::lexicon::{nbest_lattice, Scales, UNKNOWN};
-use crate::report::ModelFile;
+use crate::lexicon::{nbest_lattice, UNKNOWN};
+use crate::report::{ModelFile, Recognition};
 use crate::rng::{stream, Channel};
 use crate::speech::{ids_to_romaji, parse_romaji, Lattice};
 use std::path::{Path, PathBuf};
@@ -26,6 +26,50 @@ pub struct Answer {
     pub error_rate: f64,
     /// The most probable concept given the words.
     pub concept: Option<ConceptAnswer>,
+}
+
+/// The answer as `ask` prints it: the words heard (and the n-best sequences, unknown
+/// words marked `?`, when more than one was asked for), the position, the channel's error
+/// rate and the concept.
+impl std::fmt::Display for Answer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "heard words: {}", self.heard.join(" | "))?;
+        if self.nbest.len() > 1 {
+            for (rank, (words, log_score)) in self.nbest.iter().enumerate() {
+                let spelled: Vec<String> = words
+                    .iter()
+                    .map(|(w, known)| format!("{w}{}", if *known { "" } else { "?" }))
+                    .collect();
+                let sequence = spelled.join(" | ");
+                write!(
+                    f,
+                    "\n  {:>2}. {sequence}  (ln score {log_score:.2})",
+                    rank + 1
+                )?;
+            }
+        }
+        let [x, y] = self.position;
+        write!(f, "\nposition: ({x:.2}, {y:.2})")?;
+        let rate = self.error_rate;
+        write!(
+            f,
+            "\nheard through a syllable edit channel at error rate {rate:.2}"
+        )?;
+        if let Some(c) = &self.concept {
+            let top: Vec<String> = c
+                .top_words
+                .iter()
+                .map(|(w, n)| format!("{w} ({n})"))
+                .collect();
+            let (index, events, posterior) = (c.index, c.events, c.posterior);
+            write!(
+                f,
+                "\nconcept {index} ({events} events, posterior {posterior:.2}): {}",
+                top.join(", ")
+            )?;
+        }
+        Ok(())
+    }
 }
 
 /// The concept an utterance most probably names.
@@ -62,11 +106,17 @@ pub fn ask(
     }
     let syllables = parse_romaji(&spoken).map_err(|e| invalid(e.to_string()))?;
     let lattice = Lattice::from_sequence(&syllables).map_err(|e| invalid(e.to_string()))?;
-    let lm = model.language_model();
+    let lm = model
+        .language_model()
+        .map_err(|e| ExperimentError::Invalid(e.to_string()))?;
+    let recognition = Recognition {
+        seed,
+        ..model.recognition_or(seed)
+    };
     let list = nbest_lattice(
         &lm,
         &lattice,
-        Scales::default(),
+        recognition.scales(),
         RECOGNITION_NBEST.max(nbest),
     );
     let used = hypotheses(&lm, &list[..list.len().min(RECOGNITION_NBEST)]);
@@ -75,11 +125,11 @@ pub fn ask(
         .words
         .iter()
         .filter(|&&w| w != UNKNOWN)
-        .filter_map(|&id| ModelFile::lexicon_index(id))
+        .filter_map(|&id| model.lexicon_index(id))
         .map(|i| model.lexicon[i].0.clone())
         .collect();
     let state = model.concept_state();
-    let mut rng = stream(seed, Channel::Evaluation, 0);
+    let mut rng = stream(seed, Channel::Evaluation, recognition.stream);
     let channel = WordChannel::for_query(&lm, &lattice);
     let position =
         recognize_place(&state, &used, &channel, &model.params, &mut rng).ok_or_else(|| {

@@ -31,6 +31,40 @@ pub struct SavedDrive {
     pub picture: Canvas,
 }
 
+/// The drive as `navigate` prints it: what was heard and recognized, the goal, the
+/// drive and, when the utterance says a name of the session, whether it arrived.
+impl std::fmt::Display for SavedDrive {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let d = &self.drive;
+        let [x, y] = self.answer.position;
+        writeln!(f, "heard words: {}", self.answer.heard.join(" | "))?;
+        writeln!(f, "recognized position: ({x:.2}, {y:.2})")?;
+        match d.goal {
+            Some([gx, gy]) => writeln!(f, "goal on the map: ({gx:.2}, {gy:.2})")?,
+            None => writeln!(f, "goal on the map: none")?,
+        }
+        let [ex, ey] = d.end;
+        writeln!(
+            f,
+            "drove {:.2} m in {:.1} s, {} bumps, {} safety stops: {:?}, stopped at ({ex:.2}, {ey:.2})",
+            d.length, d.seconds, d.bumps, d.stops, d.outcome
+        )?;
+        match &self.name {
+            Some(name) => write!(
+                f,
+                "arrived at a place named {name}: {} (SPL {:.2}; shortest path {})",
+                if d.success { "yes" } else { "no" },
+                d.spl(),
+                d.shortest.map_or("none".into(), |l| format!("{l:.2} m"))
+            ),
+            None => write!(
+                f,
+                "arrived: not scored (the utterance says no name of the session)"
+            ),
+        }
+    }
+}
+
 /// Where a saved run's parts are: a method's directory (`model.json`, `trajectory.tum`),
 /// the session it learned from and the filter parameters (`slam.toml`) it ran with.
 #[derive(Debug, Clone)]

@@ -11,7 +11,7 @@ use crate::eval::learning::Scorecard;
 use crate::io::{map_server, tum, write_atomic, FileError};
 use crate::render::{render_concepts, Canvas};
 use crate::report::{
-    html_report, scorecard_table, steps_csv, write_model, MethodReport, ModelFile,
+    html_report, scorecard_table, steps_csv, write_model, MethodReport, ModelFile, Recognition,
 };
 use crate::session::Session;
 use crate::slam::{map_server_grid, OccupancyMap, SlamParams};
@@ -85,6 +85,21 @@ pub fn write_run(
     Ok(table)
 }
 
+/// The `model.json` of `method`'s max-weight particle, with the scorecard's
+/// recognition settings (`params`' seed and scales, the particle's evaluation stream).
+pub fn model_file(learned: &Learned, method: Method, params: &EngineParams) -> ModelFile {
+    let best = &learned.learners[learned.best];
+    ModelFile {
+        recognition: Some(Recognition {
+            seed: params.seed,
+            stream: learned.best as u64,
+            lm_scale: params.lexicon.scales.lm,
+            acoustic_scale: params.lexicon.scales.acoustic,
+        }),
+        ..ModelFile::new(best, method, &params.concepts_for(method))
+    }
+}
+
 /// What the report shows of one method but its scorecard ([`MethodReport`]).
 struct Page {
     map_png: Vec<u8>,
@@ -108,10 +123,10 @@ fn write_method(
         steps,
     } = scored;
     write_atomic(&dir.join("steps.csv"), steps_csv(steps).as_bytes())?;
-    let best = &learned.learners[learned.best];
     let concepts = params.concepts_for(method);
-    let model = ModelFile::new(best, method, &concepts);
+    let model = model_file(learned, method, params);
     write_model(&dir.join("model.json"), &model)?;
+    let best = &learned.learners[learned.best];
     let frames = session.truth.poses.len();
     let drives: Vec<(Vec<[f64; 2]>, bool)> = card
         .drives

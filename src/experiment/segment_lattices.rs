@@ -48,6 +48,35 @@ impl SegmentedLattices {
         lexicon.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
         lexicon
     }
+
+    /// What `segment --lattices` prints: the files, words and chains, then the lexicon.
+    pub fn summary(&self) -> String {
+        let encodings: std::collections::BTreeSet<String> =
+            self.files.iter().map(|(_, e)| e.to_string()).collect();
+        let lexicon = self.lexicon();
+        let shown: Vec<String> = lexicon.iter().map(|(w, n)| format!("{w} {n}")).collect();
+        format!(
+            "{} utterances ({}), {} words of {} types; chain {} of {} (log joint {:.1})\nlexicon (word count, most frequent first): {}",
+            self.files.len(),
+            encodings.into_iter().collect::<Vec<_>>().join(", "),
+            lexicon.iter().map(|(_, n)| n).sum::<usize>(),
+            lexicon.len(),
+            self.best + 1,
+            self.chains.chains().len(),
+            self.log_joints.last().copied().unwrap_or(0.0),
+            shown.join(", ")
+        )
+    }
+
+    /// The segmentations as CSV: per file its name and words.
+    pub fn csv(&self) -> String {
+        let mut text = String::from("file,words\n");
+        for (t, (path, _)) in self.files.iter().enumerate() {
+            let name = path.file_name().unwrap_or_default().to_string_lossy();
+            text += &format!("{name},{}\n", self.words(t).join(" "));
+        }
+        text
+    }
 }
 
 /// The lattice files (`*.fst`) of `dir`, in name order.

@@ -6,7 +6,7 @@ use super::{ExperimentError, Observer};
 use crate::eval::segmentation::{phoneme_accuracy, word_scores, WordScores};
 use crate::lexicon::{best_lattice, Chains, OnlineOptions, OnlineSegmenter};
 use crate::session::Session;
-use crate::speech::{syllable_ids, Lattice};
+use crate::speech::{ids_to_romaji, syllable_ids, Lattice};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -63,6 +63,69 @@ impl SegmentedSession {
     /// The segmenter reported at the last step.
     pub fn segmenter(&self) -> &OnlineSegmenter {
         &self.chains.chains()[self.best]
+    }
+
+    /// What `segment --session` prints: the last step's scores, the means over the steps,
+    /// the longest words found, and the last `show` utterances of `session` as said and
+    /// as segmented.
+    pub fn summary(&self, session: &Session, show: usize) -> String {
+        let rows = &self.rows;
+        let Some(last_row) = rows.last() else {
+            return "no teaching steps".into();
+        };
+        let last = &last_row.scores;
+        let n = rows.len() as f64;
+        let mean = |f: fn(&SegmentRow) -> f64| rows.iter().map(f).sum::<f64>() / n;
+        let seconds: f64 = rows.iter().map(|r| r.seconds).sum();
+        let mut text = format!(
+            "step {}: {} words (phrase segmentation {}, morphemes {}: {:+.0}% of phrase), token F {:.3}, names {}/{}, name PAR {:.3}\n",
+            last.step,
+            last.words,
+            last.phrase_words,
+            last.morphemes,
+            100.0 * (last.words as f64 / last.phrase_words as f64 - 1.0),
+            last.token.f,
+            last.names_found,
+            last.names_taught,
+            last.name_par
+        );
+        text += &format!(
+            "chain {} of {} (log joint {:.1}); mean PAR over steps: 1-best {:.3}, recognized with LM_(t-1) {:.3}; {} steps in {seconds:.2} s ({:.1} ms per step)\n",
+            last_row.chain + 1,
+            self.chains.chains().len(),
+            last_row.log_joint,
+            mean(|r| r.par_heard),
+            mean(|r| r.par_recognized),
+            rows.len(),
+            1e3 * seconds / n
+        );
+        let segmenter = self.segmenter();
+        let mut longest: Vec<String> = segmenter
+            .model()
+            .known_words()
+            .map(|(_, w)| ids_to_romaji(w))
+            .collect();
+        longest.sort_by_key(|w| std::cmp::Reverse(w.len()));
+        longest.truncate(15);
+        text += &format!(
+            "longest discovered words: {}\nlast utterances (truth → words):",
+            longest.join(" ")
+        );
+        let truths = &session.truth.utterances;
+        for (t, truth) in truths
+            .iter()
+            .enumerate()
+            .skip(truths.len().saturating_sub(show))
+        {
+            let words: Vec<String> = segmenter
+                .words(t)
+                .iter()
+                .map(|w| ids_to_romaji(w))
+                .collect();
+            let said = truth.spoken.phrase_words.join("|");
+            text += &format!("\n  {:>3} {said} → {}", t + 1, words.join("|"));
+        }
+        text
     }
 }
 

@@ -3,7 +3,7 @@
 //! `map.png`, `summary.json`).
 
 use super::ExperimentError;
-use crate::io::carmen::Record;
+use crate::io::carmen::{read_log, read_log_lenient, Record};
 use crate::io::{map_server, tum, FileError, StagedDir};
 use crate::math::{quantile, Pose2};
 use crate::render::Canvas;
@@ -35,6 +35,22 @@ pub struct FlaserLaser {
 }
 
 impl ScanLog {
+    /// The laser scans of the CARMEN log at `path` ([`ScanLog::from_log`]): read
+    /// strictly, or, `lenient`, skipping the malformed lines, which are returned.
+    pub fn read_log(
+        path: &Path,
+        flaser: FlaserLaser,
+        lenient: bool,
+    ) -> Result<(Self, Vec<FileError>), ExperimentError> {
+        let (records, skipped) = if lenient {
+            let log = read_log_lenient(path)?;
+            (log.records, log.skipped)
+        } else {
+            (read_log(path)?, Vec::new())
+        };
+        Ok((Self::from_log(records, path, flaser)?, skipped))
+    }
+
     /// The laser scans of a log's `records` (read from `path`, which errors name); a
     /// FLASER log's geometry from `flaser`.
     pub fn from_log(
@@ -122,10 +138,26 @@ impl ScanLog {
 }
 
 /// Update times (s) in milliseconds, ascending.
-pub fn sorted_ms(seconds: &[f64]) -> Vec<f64> {
+fn sorted_ms(seconds: &[f64]) -> Vec<f64> {
     let mut ms: Vec<f64> = seconds.iter().map(|t| t * 1e3).collect();
     ms.sort_by(f64::total_cmp);
     ms
+}
+
+/// What `slam` prints of a run over `scans` scans with `particles` particles: its
+/// updates, fallbacks and resamplings, and the median and 95th percentile update times.
+pub fn slam_summary(r: &RunOutput, scans: usize, particles: usize) -> String {
+    let times = sorted_ms(&r.update_seconds);
+    let pick = |q: f64| quantile(&times, q).unwrap_or(0.0);
+    let s = &r.stats;
+    format!(
+        "{scans} scans, {} updates ({} fallbacks, {} resamplings), {particles} particles; update median {:.1} ms, p95 {:.1} ms",
+        s.updates,
+        s.fallbacks,
+        s.resamplings,
+        pick(0.5),
+        pick(0.95)
+    )
 }
 
 /// Writes a filter run's outputs into the staged directory `out`.

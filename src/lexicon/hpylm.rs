@@ -5,6 +5,7 @@
 //! TRA2/06, appendix C).
 
 use super::restaurant::Restaurant;
+use super::saved::{SavedHpylm, SavedModelError, SavedRestaurant};
 use crate::det::DetHashMap;
 use rand::{Rng, RngExt};
 use rand_distr::{Beta, Distribution, Gamma};
@@ -144,6 +145,126 @@ impl Hpylm {
             }
         }
         Some(true)
+    }
+
+    /// The model as plain data, restaurants in context order.
+    pub fn saved(&self) -> SavedHpylm {
+        let mut restaurants: Vec<SavedRestaurant> = self
+            .restaurants
+            .iter()
+            .map(|(ctx, r)| SavedRestaurant {
+                context: ctx.clone(),
+                dishes: r.seating(),
+            })
+            .collect();
+        restaurants.sort_unstable_by(|a, b| a.context.cmp(&b.context));
+        SavedHpylm {
+            order: self.order,
+            discount: self.discount.clone(),
+            strength: self.strength.clone(),
+            restaurants,
+        }
+    }
+
+    /// The model `saved` describes, over dishes and context symbols below `symbols`,
+    /// of an order in `orders`; checked as a learner leaves one: hyperparameters in
+    /// range (`0 ≤ d < 1`, `θ > −d`), contexts shorter than the order, in order and each
+    /// once, and no restaurant with more tables of a dish than its parent context has
+    /// customers of it (each table sends one customer to the parent).
+    pub fn restored(
+        saved: &SavedHpylm,
+        symbols: u32,
+        orders: std::ops::RangeInclusive<usize>,
+    ) -> Result<Self, SavedModelError> {
+        let order = saved.order;
+        if !orders.contains(&order) {
+            let message = format!("{order}: must be {} to {}", orders.start(), orders.end());
+            return Err(SavedModelError::new("order", message));
+        }
+        for (name, values) in [("discount", &saved.discount), ("strength", &saved.strength)] {
+            if values.len() != order {
+                let message = format!("{} values for a model of order {order}", values.len());
+                return Err(SavedModelError::new(name, message));
+            }
+        }
+        for (m, (&d, &theta)) in saved.discount.iter().zip(&saved.strength).enumerate() {
+            if !(0.0..1.0).contains(&d) {
+                let message = format!("{d}: must be in [0, 1)");
+                return Err(SavedModelError::new(format!("discount[{m}]"), message));
+            }
+            if !(theta.is_finite() && theta > -d) {
+                let message = format!("{theta}: must be finite and above −discount ({})", -d);
+                return Err(SavedModelError::new(format!("strength[{m}]"), message));
+            }
+        }
+        let mut restaurants: DetHashMap<Vec<u32>, Restaurant> = DetHashMap::default();
+        for (i, r) in saved.restaurants.iter().enumerate() {
+            let field = |part: String| format!("restaurants[{i}]{part}");
+            let invalid =
+                |part: String, message: String| SavedModelError::new(field(part), message);
+            let ctx = &r.context;
+            if ctx.len() >= order || ctx.iter().any(|&c| c >= symbols) {
+                let message = format!(
+                    "{ctx:?}: contexts have fewer than {order} symbols, each below {symbols}"
+                );
+                return Err(invalid(".context".into(), message));
+            }
+            if i > 0 && saved.restaurants[i - 1].context >= *ctx {
+                let message = format!(
+                    "{ctx:?} is not after {:?}",
+                    saved.restaurants[i - 1].context
+                );
+                return Err(invalid(".context".into(), message));
+            }
+            if let Some((j, (w, _))) = r
+                .dishes
+                .iter()
+                .enumerate()
+                .find(|(_, (w, _))| *w >= symbols)
+            {
+                return Err(invalid(
+                    format!(".dishes[{j}]"),
+                    format!("dish {w}: dishes are below {symbols}"),
+                ));
+            }
+            let seated = Restaurant::seated(&r.dishes)
+                .map_err(|(j, message)| invalid(format!(".dishes[{j}]"), message))?;
+            restaurants.insert(ctx.clone(), seated);
+        }
+        // Customers each parent context receives of each dish: its children's tables.
+        let mut sent: DetHashMap<(&[u32], u32), u32> = DetHashMap::default();
+        for r in saved.restaurants.iter().filter(|r| !r.context.is_empty()) {
+            for (w, tables) in &r.dishes {
+                let n = sent.entry((&r.context[1..], *w)).or_default();
+                *n = n.saturating_add(tables.len() as u32);
+            }
+        }
+        for (i, r) in saved.restaurants.iter().enumerate() {
+            let Some(parent_ctx) = r.context.get(1..) else {
+                continue;
+            };
+            let parent = restaurants.get(parent_ctx);
+            for (j, (w, tables)) in r.dishes.iter().enumerate() {
+                let held = parent.map_or(0, |p| p.dish(*w).0);
+                let all = sent[&(parent_ctx, *w)];
+                if all > held {
+                    let message = format!(
+                        "dish {w}: {} tables here, {all} in all contexts of parent {parent_ctx:?}, whose restaurant has {held} customers of it",
+                        tables.len()
+                    );
+                    return Err(SavedModelError::new(
+                        format!("restaurants[{i}].dishes[{j}]"),
+                        message,
+                    ));
+                }
+            }
+        }
+        Ok(Self {
+            order,
+            discount: saved.discount.clone(),
+            strength: saved.strength.clone(),
+            restaurants,
+        })
     }
 
     /// Whether no observation is held.

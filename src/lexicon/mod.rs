@@ -10,6 +10,7 @@ pub mod hpylm;
 pub mod npylm;
 pub mod online;
 pub mod restaurant;
+pub mod saved;
 pub mod score;
 pub mod segment;
 pub mod spans;
@@ -22,6 +23,7 @@ pub use hpylm::Hpylm;
 pub use npylm::{Npylm, BOS, EOS, EOS_BASE, UNKNOWN};
 pub use online::{OnlineOptions, OnlineSegmenter};
 pub use restaurant::Restaurant;
+pub use saved::{SavedHpylm, SavedModelError, SavedNpylm, SavedRestaurant};
 pub use segment::{
     add_utterance, add_utterance_scored, remove_utterance, sample_segmentation, words,
 };

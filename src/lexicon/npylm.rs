@@ -7,6 +7,8 @@
 //! probability [`EOS_BASE`]; other words share the rest.
 
 use super::hpylm::Hpylm;
+use super::restaurant::Restaurant;
+use super::saved::{SavedModelError, SavedNpylm};
 use crate::det::DetHashMap;
 use rand::Rng;
 use rand_distr::{Distribution, Gamma};
@@ -24,6 +26,10 @@ pub const EOS_BASE: f64 = 0.5;
 /// from the base (which train the character model) have changed by this fraction of
 /// their number since the last computation.
 const STALE_FRACTION: f64 = 0.01;
+
+/// Most character symbols a saved model may have (the syllable models have 115; the
+/// length distribution's refresh costs their square).
+const MAX_SAVED_CHARS: u32 = 1024;
 
 /// The model.
 #[derive(Debug, Clone)]
@@ -318,7 +324,10 @@ impl Npylm {
         let mut contexts: Vec<(usize, usize)> = Vec::new();
         let mut row2: Vec<Vec<f64>> = Vec::new();
         if cm.order() >= 3 {
-            for (ctx, r) in cm.restaurants_at(2) {
+            // In context order, not the hash map's: the sums below follow this order.
+            let mut trigram: Vec<(&[u32], &Restaurant)> = cm.restaurants_at(2).collect();
+            trigram.sort_unstable_by_key(|&(ctx, _)| ctx);
+            for (ctx, r) in trigram {
                 let a = if ctx[0] == bow { c } else { ctx[0] as usize };
                 let b = ctx[1] as usize;
                 if a > c || b >= c {
@@ -382,6 +391,105 @@ impl Npylm {
         self.length_mass = mass;
     }
 
+    /// The model as plain data ([`SavedNpylm`]).
+    pub fn saved(&self) -> SavedNpylm {
+        SavedNpylm {
+            chars: self.chars,
+            max_len: self.max_len,
+            spellings: self.spellings[2..].to_vec(),
+            lambda: self.lambda,
+            length_mass: self.length_mass.clone(),
+            base_draws: self.base_draws,
+            stale_draws: self.stale_draws,
+            char_model: self.char_model.saved(),
+            word_model: self.word_model.saved(),
+        }
+    }
+
+    /// The model `saved` describes, checked: spellings of known symbols, each once and
+    /// at most `max_len` long; λ and `P_char(k)` finite; both HPYLMs as
+    /// [`Hpylm::restored`] checks them (the character model over the symbols, the
+    /// end-of-word symbol and the begin-of-word context; the word model over the
+    /// spellings' ids); the base draws those of the word model's empty context.
+    pub fn restored(saved: &SavedNpylm) -> Result<Self, SavedModelError> {
+        let invalid = |field: &str, message: String| SavedModelError::new(field, message);
+        let (chars, max_len) = (saved.chars, saved.max_len);
+        if !(1..=MAX_SAVED_CHARS).contains(&chars) {
+            return Err(invalid(
+                "chars",
+                format!("{chars}: must be 1 to {MAX_SAVED_CHARS}"),
+            ));
+        }
+        if max_len == 0 {
+            return Err(invalid("max_len", "0: must be at least 1".into()));
+        }
+        // (Not `new`: its P_char(k) costs chars² to compute, and is read from the file.)
+        let mut m = Self {
+            chars,
+            max_len,
+            char_model: Hpylm::new(2),
+            word_model: Hpylm::new(2),
+            ids: DetHashMap::default(),
+            spellings: vec![Vec::new(), Vec::new()],
+            lambda: saved.lambda,
+            length_mass: saved.length_mass.clone(),
+            base_draws: saved.base_draws,
+            stale_draws: saved.stale_draws,
+            prefixes: DetHashMap::default(),
+        };
+        for (i, spelling) in saved.spellings.iter().enumerate() {
+            let field = format!("spellings[{i}]");
+            if spelling.is_empty()
+                || spelling.len() > max_len
+                || spelling.iter().any(|&c| c >= chars)
+            {
+                let message = format!(
+                    "{spelling:?}: a spelling has 1 to {max_len} symbols, each below {chars}"
+                );
+                return Err(invalid(&field, message));
+            }
+            if m.id(spelling).is_some() {
+                return Err(invalid(&field, format!("{spelling:?} is spelled twice")));
+            }
+            m.intern(spelling);
+        }
+        if !(saved.lambda.is_finite() && saved.lambda > 0.0) {
+            return Err(invalid(
+                "lambda",
+                format!("{}: must be positive", saved.lambda),
+            ));
+        }
+        let mass = &saved.length_mass;
+        if mass.len() != max_len + 1 || mass.iter().any(|p| !(p.is_finite() && *p >= 0.0)) {
+            let message = format!(
+                "{} values: must be max_len + 1 = {} probabilities",
+                mass.len(),
+                max_len + 1
+            );
+            return Err(invalid("length_mass", message));
+        }
+        m.char_model = Hpylm::restored(&saved.char_model, chars + 2, 2..=3)
+            .map_err(|e| e.within("char_model"))?;
+        let words = m.spellings.len() as u32;
+        m.word_model =
+            Hpylm::restored(&saved.word_model, words, 2..=3).map_err(|e| e.within("word_model"))?;
+        let mut draws = (0u64, 0u64);
+        for (id, spelling) in m.spellings.iter().enumerate().skip(2) {
+            let tables = u64::from(m.unigram_tables(id as u32));
+            draws.0 += tables;
+            draws.1 += tables * (spelling.len() as u64 - 1);
+        }
+        if draws != saved.base_draws {
+            let message = format!("{:?}, but the word model's empty context has {draws:?} (tables of words, and of their lengths minus one)", saved.base_draws);
+            return Err(invalid("base_draws", message));
+        }
+        let known: Vec<Vec<u32>> = m.known_words().map(|(_, s)| s.to_vec()).collect();
+        for spelling in &known {
+            m.change_prefixes(spelling, true);
+        }
+        Ok(m)
+    }
+
     /// The current λ.
     pub fn lambda(&self) -> f64 {
         self.lambda
@@ -395,6 +503,7 @@ fn ln_factorial(n: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lexicon::add_utterance;
     use crate::rng::{stream, Channel};
 
     #[test]
@@ -458,5 +567,111 @@ mod tests {
         assert!(!lengths_follow_the_poisson(&m));
         m.refresh_stale_length_mass();
         assert!(lengths_follow_the_poisson(&m));
+    }
+
+    /// A small trained model: three words in a few utterances, hyperparameters drawn.
+    fn trained() -> Npylm {
+        let mut m = Npylm::new(5, 6, 3);
+        let mut rng = stream(9, Channel::Lexicon, 0);
+        let words: Vec<u32> = [&[0u32, 1, 2][..], &[3, 3], &[4, 0, 1, 1]]
+            .iter()
+            .map(|s| m.intern(s))
+            .collect();
+        for u in [[0, 1], [2, 1], [0, 2], [0, 0]] {
+            let ids: Vec<u32> = u.iter().map(|&k| words[k]).collect();
+            add_utterance(&mut m, &ids, &mut rng);
+        }
+        m.resample_hyperparameters(&mut rng);
+        m.intern(&[2, 2, 2]);
+        m
+    }
+
+    #[test]
+    fn a_restored_model_predicts_and_learns_on_exactly_as_the_original() {
+        let mut m = trained();
+        let saved = m.saved();
+        let json = serde_json::to_string(&saved).unwrap();
+        let back: SavedNpylm = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, saved);
+        let mut r = Npylm::restored(&back).unwrap();
+        assert_eq!(r.saved(), saved);
+        for spelling in [&[0u32, 1, 2][..], &[3, 3], &[2, 2, 2], &[1]] {
+            assert_eq!(r.known(spelling), m.known(spelling));
+            assert_eq!(r.id(spelling), m.id(spelling));
+            assert_eq!(r.base(spelling).to_bits(), m.base(spelling).to_bits());
+            for prefix in 0..=spelling.len() {
+                let p = &spelling[..prefix];
+                assert_eq!(r.is_known_prefix(p), m.is_known_prefix(p));
+            }
+        }
+        for w in 1..6u32 {
+            for h in [BOS, 2, 3, 4] {
+                let (a, b) = (m.prob(&[h], w, 0.1), r.prob(&[h], w, 0.1));
+                assert_eq!(a.to_bits(), b.to_bits(), "P({w} | {h})");
+            }
+        }
+        // Learning goes on with the same draws.
+        let (mut g1, mut g2) = (
+            stream(3, Channel::Lexicon, 1),
+            stream(3, Channel::Lexicon, 1),
+        );
+        let id = m.id(&[3, 3]).unwrap();
+        for (model, rng) in [(&mut m, &mut g1), (&mut r, &mut g2)] {
+            add_utterance(model, &[id, id], rng);
+            model.resample_hyperparameters(rng);
+        }
+        assert_eq!(r.saved(), m.saved());
+    }
+
+    fn refused(edit: impl Fn(&mut SavedNpylm)) -> String {
+        let mut saved = trained().saved();
+        edit(&mut saved);
+        Npylm::restored(&saved).expect_err("refused").to_string()
+    }
+
+    #[test]
+    fn a_model_no_learner_could_have_left_is_refused_naming_the_field() {
+        let e = refused(|s| s.word_model.restaurants[0].dishes[0].1.push(0));
+        assert!(
+            e.starts_with("word_model.restaurants[0].dishes[0]: "),
+            "{e}"
+        );
+        let e = refused(|s| s.word_model.restaurants[0].dishes[0].0 = 99);
+        assert!(
+            e.contains("word_model.restaurants[0].dishes[0]") && e.contains("99"),
+            "{e}"
+        );
+        let e = refused(|s| s.char_model.discount[1] = 1.5);
+        assert!(e.starts_with("char_model.discount[1]: "), "{e}");
+        let e = refused(|s| s.word_model.strength.pop().map(drop).unwrap_or(()));
+        assert!(e.starts_with("word_model.strength: "), "{e}");
+        let e = refused(|s| s.lambda = f64::NAN);
+        assert!(e.starts_with("lambda: "), "{e}");
+        let e = refused(|s| s.spellings[1] = s.spellings[0].clone());
+        assert!(e.starts_with("spellings[1]: "), "{e}");
+        let e = refused(|s| s.spellings[0] = vec![7]);
+        assert!(e.starts_with("spellings[0]: "), "{e}");
+        let e = refused(|s| s.length_mass.pop().map(drop).unwrap_or(()));
+        assert!(e.starts_with("length_mass: "), "{e}");
+        let e = refused(|s| s.base_draws.0 += 1);
+        assert!(e.starts_with("base_draws: "), "{e}");
+        // A child's tables are customers of its parent: more tables than that is refused.
+        let e = refused(|s| {
+            let r = s
+                .word_model
+                .restaurants
+                .iter_mut()
+                .find(|r| !r.context.is_empty());
+            r.unwrap().dishes[0].1.push(1);
+        });
+        assert!(
+            e.contains("word_model.restaurants[") && e.contains("parent"),
+            "{e}"
+        );
+        let e = refused(|s| {
+            let r = s.word_model.restaurants[1].clone();
+            s.word_model.restaurants.push(r);
+        });
+        assert!(e.contains("context"), "{e}");
     }
 }

@@ -118,6 +118,55 @@ impl Restaurant {
         Some(emptied)
     }
 
+    /// The seating as plain data: per dish, in dish order, its tables' sizes.
+    pub fn seating(&self) -> Vec<(u32, Vec<u32>)> {
+        let mut dishes: Vec<(u32, Vec<u32>)> = self
+            .tables
+            .iter()
+            .map(|(&w, d)| (w, d.tables.clone()))
+            .collect();
+        dishes.sort_unstable_by_key(|&(w, _)| w);
+        dishes
+    }
+
+    /// The restaurant seated as `seating` ([`Restaurant::seating`]) says; `Err((i, why))`
+    /// for its entry `i` if no restaurant is seated so: a dish out of order or twice, a
+    /// dish without tables, an empty table, or more customers than a `u32` counts.
+    pub fn seated(seating: &[(u32, Vec<u32>)]) -> Result<Self, (usize, String)> {
+        let mut r = Self::default();
+        for (i, (w, tables)) in seating.iter().enumerate() {
+            if i > 0 && seating[i - 1].0 >= *w {
+                return Err((
+                    i,
+                    format!("dish {w} is not after dish {}", seating[i - 1].0),
+                ));
+            }
+            if tables.is_empty() || tables.contains(&0) {
+                return Err((
+                    i,
+                    format!(
+                        "dish {w}: every dish has tables and every table customers, got {tables:?}"
+                    ),
+                ));
+            }
+            let too_many = || (i, "more customers than a restaurant counts".to_string());
+            let customers = tables
+                .iter()
+                .try_fold(0u32, |n, &k| n.checked_add(k))
+                .ok_or_else(too_many)?;
+            r.customers = r.customers.checked_add(customers).ok_or_else(too_many)?;
+            r.table_count += tables.len() as u32;
+            r.tables.insert(
+                *w,
+                Dish {
+                    customers,
+                    tables: tables.clone(),
+                },
+            );
+        }
+        Ok(r)
+    }
+
     /// Every table's size, for hyperparameter sampling: dish by dish in dish order (not
     /// the hash map's, which a new standard library may change), so that draws made
     /// per table are reproducible.

@@ -248,6 +248,37 @@ impl TextSegmentation {
     pub fn best(&self) -> &ChainResult {
         &self.chains[self.best]
     }
+
+    /// Per chain, a line of its log joint and scores; the reported one marked.
+    pub fn summary(&self) -> String {
+        let lines: Vec<String> = self
+            .chains
+            .iter()
+            .enumerate()
+            .map(|(j, c)| {
+                let s = &c.scores;
+                let mark = if j == self.best { "  <- reported (most probable)" } else { "" };
+                format!(
+                    "chain {j}: log joint {:.1}  token P/R/F {:.3}/{:.3}/{:.3}  boundary F {:.3}  lexicon F {:.3}{mark}",
+                    c.log_joint, s.token.precision, s.token.recall, s.token.f, s.boundary.f, s.lexicon.f
+                )
+            })
+            .collect();
+        lines.join("\n")
+    }
+}
+
+/// `sweep 10 (0.52 s, beta 1.00): token P/R/F …`: the sweep's scores and hyperparameters.
+impl std::fmt::Display for SweepReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = &self.scores;
+        let [(d1, t1), (d2, t2)] = self.word_hyperparameters;
+        write!(
+            f,
+            "sweep {:>4} ({:.2} s, beta {:.2}): token P/R/F {:.3}/{:.3}/{:.3}  boundary F {:.3}  lexicon F {:.3}  (λ {:.2}, word d/θ {d1:.2}/{t1:.1} {d2:.2}/{t2:.1})",
+            self.iteration, self.seconds, self.beta, s.token.precision, s.token.recall, s.token.f, s.boundary.f, s.lexicon.f, self.lambda
+        )
+    }
 }
 
 /// Segments `corpus` with `options.chains` independent chains in parallel (each as

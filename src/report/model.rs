@@ -1,15 +1,17 @@
 //! The learned model of the max-weight particle as a JSON file (`model.json`): its
 //! lexicon with word frequencies, its concepts (word and image counts, position
-//! distributions used) and its position distributions' statistics — enough to
-//! recognise places with `spcoslam ask`. The language model is saved as its lexicon and
-//! unigram counts; `ask` recognises with a unigram model rebuilt from them.
+//! distributions used), its position distributions' statistics and its whole language
+//! model — enough to recognise places with `spcoslam ask`, and for `spcoslam eval model`
+//! to answer the test utterances exactly as the scorecard did. A file without a
+//! language model (one written by hand, or by another learner) is recognised with a
+//! unigram model over its lexicon's counts.
 
 use super::estimates::{estimates, Estimates};
 use crate::concepts::{Concept, ConceptParams, ConceptState, PositionStats};
 use crate::det::DetHashMap;
 use crate::engine::{Learner, Method};
 use crate::io::{read_text, write_atomic, FileError};
-use crate::lexicon::{add_utterance, Npylm, OnlineOptions};
+use crate::lexicon::{add_utterance, Npylm, OnlineOptions, SavedModelError, SavedNpylm, Scales};
 use crate::rng::{stream, Channel};
 use crate::speech::{ids_to_romaji, parse_romaji, syllable_ids};
 use serde::{Deserialize, Serialize};
@@ -53,6 +55,46 @@ pub struct ModelFile {
     /// Θ derived from the counts above (for reading; not read back).
     #[serde(default)]
     pub estimates: Estimates,
+    /// The particle's language model; without it, a unigram model over the lexicon.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub language_model: Option<SavedLanguageModel>,
+    /// How the learner's scorecard recognized the test utterances.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recognition: Option<Recognition>,
+}
+
+/// A particle's whole language model, and where the lexicon's words are in it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SavedLanguageModel {
+    /// The model.
+    pub model: SavedNpylm,
+    /// The model's word id of each [`ModelFile::lexicon`] entry, ascending.
+    pub lexicon_ids: Vec<u32>,
+}
+
+/// The settings of the scorecard's recognition of the test utterances: its candidates
+/// were drawn from evaluation stream `stream` of `seed` (the particle's index), its
+/// lattices weighted by `scales`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Recognition {
+    /// The learner's seed.
+    pub seed: u64,
+    /// The evaluation stream's index.
+    pub stream: u64,
+    /// Exponent of the language model's probabilities.
+    pub lm_scale: f64,
+    /// Exponent of the lattices' acoustic probabilities.
+    pub acoustic_scale: f64,
+}
+
+impl Recognition {
+    /// The scales.
+    pub fn scales(&self) -> Scales {
+        Scales {
+            lm: self.lm_scale,
+            acoustic: self.acoustic_scale,
+        }
+    }
 }
 
 /// A model file that cannot be used.
@@ -128,6 +170,11 @@ impl ModelFile {
                 .map(|&w| (ids_to_romaji(model.spelling(w)), frequency[&w]))
                 .collect(),
             concepts,
+            language_model: Some(SavedLanguageModel {
+                model: model.saved(),
+                lexicon_ids: ids.clone(),
+            }),
+            recognition: None,
             positions: learner.concepts.positions.clone(),
             assignments: learner.concepts.assignments.clone(),
             estimates: estimates(
@@ -146,11 +193,7 @@ impl ModelFile {
                 .iter()
                 .map(|c| Concept {
                     n: c.n,
-                    words: c
-                        .words
-                        .iter()
-                        .map(|&(w, n)| (Self::word_id(w), n))
-                        .collect(),
+                    words: c.words.iter().map(|&(w, n)| (self.word_id(w), n)).collect(),
                     image: c.image.clone(),
                     positions: c.positions.iter().copied().collect(),
                     members: Vec::new(),
@@ -161,9 +204,18 @@ impl ModelFile {
         )
     }
 
-    /// A language model over the lexicon with its unigram frequencies; lexicon entry `i`
-    /// is word [`ModelFile::word_id`]`(i)`.
-    pub fn language_model(&self) -> Npylm {
+    /// The language model: the particle's own, or (a file without one) a model over the
+    /// lexicon with its unigram frequencies, lexicon entry `i` word `i + 2`.
+    pub fn language_model(&self) -> Result<Npylm, SavedModelError> {
+        match &self.language_model {
+            Some(saved) => {
+                Npylm::restored(&saved.model).map_err(|e| e.within("language_model.model"))
+            }
+            None => Ok(self.unigram_model()),
+        }
+    }
+
+    fn unigram_model(&self) -> Npylm {
         let o = OnlineOptions::syllables();
         let mut model = Npylm::new(o.chars, o.max_len, o.char_order);
         let mut rng = stream(0, Channel::Lexicon, 0);
@@ -185,15 +237,79 @@ impl ModelFile {
         model
     }
 
-    /// The language model's id of lexicon entry `i` (interned in lexicon order, after
-    /// the utterance start and end).
-    pub fn word_id(i: usize) -> u32 {
-        i as u32 + 2
+    /// The language model's id of lexicon entry `i`.
+    pub fn word_id(&self, i: usize) -> u32 {
+        match &self.language_model {
+            Some(saved) => saved.lexicon_ids[i],
+            None => i as u32 + 2,
+        }
     }
 
     /// The lexicon entry of the language model's word `id`.
-    pub fn lexicon_index(id: u32) -> Option<usize> {
-        (id as usize).checked_sub(2)
+    pub fn lexicon_index(&self, id: u32) -> Option<usize> {
+        match &self.language_model {
+            Some(saved) => saved.lexicon_ids.binary_search(&id).ok(),
+            None => (id as usize).checked_sub(2),
+        }
+    }
+
+    /// The scorecard's recognition settings; for a file without them, `seed`'s stream 0
+    /// and unit scales.
+    pub fn recognition_or(&self, seed: u64) -> Recognition {
+        self.recognition.unwrap_or(Recognition {
+            seed,
+            stream: 0,
+            lm_scale: 1.0,
+            acoustic_scale: 1.0,
+        })
+    }
+
+    /// Whether the lexicon's entries are the saved language model's words `lexicon_ids`,
+    /// spelled alike: `Err((field, message))` otherwise.
+    fn check_language_model(&self) -> Result<(), (String, String)> {
+        let Some(saved) = &self.language_model else {
+            return Ok(());
+        };
+        let model = Npylm::restored(&saved.model)
+            .map_err(|e| (format!("language_model.model.{}", e.field), e.message))?;
+        let ids = &saved.lexicon_ids;
+        let field = "language_model.lexicon_ids".to_string();
+        if ids.len() != self.lexicon.len() {
+            let message = format!(
+                "{} ids for {} lexicon entries",
+                ids.len(),
+                self.lexicon.len()
+            );
+            return Err((field, message));
+        }
+        let words = saved.model.spellings.len() as u32 + 2;
+        for (i, (&id, (word, _))) in ids.iter().zip(&self.lexicon).enumerate() {
+            if i > 0 && ids[i - 1] >= id {
+                return Err((
+                    format!("{field}[{i}]"),
+                    format!("{id} is not above {}", ids[i - 1]),
+                ));
+            }
+            if !(2..words).contains(&id) || ids_to_romaji(model.spelling(id)) != *word {
+                let message =
+                    format!("{id} is not the language model's word `{word}` (lexicon[{i}])");
+                return Err((format!("{field}[{i}]"), message));
+            }
+        }
+        if let Some(r) = &self.recognition {
+            for (name, v) in [
+                ("lm_scale", r.lm_scale),
+                ("acoustic_scale", r.acoustic_scale),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err((
+                        format!("recognition.{name}"),
+                        format!("{v}: must be positive"),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     fn validate(&self, path: &Path) -> Result<(), ModelError> {
@@ -235,6 +351,7 @@ impl ModelFile {
             ));
         }
         self.check_counts()
+            .and_then(|()| self.check_language_model())
             .map_err(|(field, message)| invalid(field, message))
     }
 

@@ -1,8 +1,9 @@
 //! Parameters of the SLAM filter, with gmapping's defaults where it has one.
 
-use crate::config::{ParamCheck, ParamError};
+use crate::config::{ConfigError, ParamCheck, ParamError, SourceFile};
 use crate::math::MotionNoise;
 use serde::{Deserialize, Serialize};
+use std::path::Path;
 
 /// Everything the filter can be tuned with.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -70,6 +71,18 @@ impl Default for SlamParams {
 }
 
 impl SlamParams {
+    /// The parameters in the TOML file `path`: any of the fields (the others keep their
+    /// defaults), checked ([`SlamParams::validate`]), a refusal pointing at the field's
+    /// line and column.
+    pub fn read(path: &Path) -> Result<Self, ConfigError> {
+        let file = SourceFile::read(path)?;
+        let params: Self = file.parse()?;
+        params
+            .validate()
+            .map_err(|e| file.error(e.name, e.to_string()))?;
+        Ok(params)
+    }
+
     /// Checks every parameter.
     pub fn validate(&self) -> Result<(), ParamError> {
         let check = ParamCheck("slam");
