@@ -2,16 +2,14 @@
 
 use super::output::{note_if_moved, OutputArgs, Progress};
 use super::simulate::load_scenario;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use spcoslam::engine::{EngineParams, Method};
 use spcoslam::experiment::{
-    learn_and_drive_into, learn_into, session_summary, simulate_and_learn_into, Navigation,
+    learn_session, run_scenario, session_summary, LiveStream, Navigation, RunRequest,
 };
-use spcoslam::io::{check_inputs_survive, StagedDir};
 use spcoslam::nav::Tracking;
-use spcoslam::session::{load_session, Session};
-use spcoslam::sim::{simulate, Scenario};
+use spcoslam::session::load_session;
 use spcoslam::slam::SlamParams;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -96,6 +94,23 @@ pub struct LearnOptions {
 }
 
 impl LearnOptions {
+    /// What to learn and where it goes: `methods` with `params` into `out`, which may not
+    /// be, hold or lie inside the `--slam-params` file either.
+    pub fn request<'a>(
+        &'a self,
+        methods: &'a [Method],
+        params: &'a EngineParams,
+        out: &'a Path,
+    ) -> RunRequest<'a> {
+        RunRequest {
+            methods,
+            params,
+            out,
+            force: self.output.force,
+            inputs: self.model.slam_params.as_slice(),
+        }
+    }
+
     /// The engine's parameters: [`ModelOptions::engine_params`] with `--seed` (or
     /// `session_seed`) and `--snapshots`.
     pub fn engine_params(&self, session_seed: u64, slam: SlamParams) -> EngineParams {
@@ -132,12 +147,15 @@ pub struct RunArgs {
 }
 
 impl RunArgs {
-    /// Whether the run goes to the rerun viewer.
-    fn streams(&self) -> bool {
+    /// Where the run streams to.
+    fn live(&self) -> LiveStream {
         #[cfg(feature = "rerun")]
-        return self.rerun.is_some() || self.rerun_connect;
+        return LiveStream {
+            file: self.rerun.clone(),
+            connect: self.rerun_connect,
+        };
         #[cfg(not(feature = "rerun"))]
-        false
+        LiveStream::default()
     }
 }
 
@@ -195,50 +213,25 @@ pub fn run(args: &RunArgs) -> Result<()> {
     // `run --seed N` is the sweep trial of seed N: session and learner.
     let seed = args.learn.seed.unwrap_or(scenario.seed);
     let scenario = scenario.with_seed(seed);
-    // The output directory first: one that cannot be written fails before any work.
-    let base = format!("runs/{}-seed{}-run", scenario.name, scenario.seed);
-    let out = args.learn.output.dir_or_fresh(&base);
-    let inputs = [scenario.source.path(), scenario.world_source.path()];
-    let staged = stage(&out, &args.learn, &inputs)?;
-    let (params, navigation) = run_plan(args, scenario.seed, slam);
+    let out = (args.learn.output).dir_or_fresh(&format!("runs/{}-seed{seed}-run", scenario.name));
+    let params = args.learn.engine_params(seed, slam);
+    let request = args.learn.request(&methods, &params, &out);
     let progress = Progress::new(args.learn.output.shows_progress());
-    let into = staged.path();
-    let (session, table) = if args.streams() {
-        simulate_then_learn(
-            args,
-            &scenario,
-            &methods,
-            &params,
-            &navigation,
-            into,
-            &progress,
-        )?
-    } else {
-        // Each frame to every online method as the robot drives; the scans are kept
-        // only if the session is written.
-        let keep = args.keep_session;
-        simulate_and_learn_into(
-            &scenario,
-            &methods,
-            &params,
-            keep,
-            &navigation,
-            into,
-            &progress,
-        )?
-    };
+    let navigation = args.nav.navigation();
+    let live = args.live();
+    let (done, session) = run_scenario(
+        &scenario,
+        &request,
+        &navigation,
+        args.keep_session,
+        &live,
+        &progress,
+    )?;
     eprintln!("simulated {}", session_summary(&session));
-    if args.keep_session {
-        spcoslam::session::write_session(&session, &staged.path().join("session"), false)?;
-    }
-    let dir = staged.commit()?;
-    note_if_moved(&out, &dir);
-    say!("{table}")?;
-    eprintln!(
-        "whole run {:.1} s -> {}",
-        started.elapsed().as_secs_f64(),
-        dir.display()
-    );
+    note_if_moved(&out, &done.dir);
+    say!("{}", done.table)?;
+    let seconds = started.elapsed().as_secs_f64();
+    eprintln!("whole run {seconds:.1} s -> {}", done.dir.display());
     Ok(())
 }
 
@@ -247,72 +240,15 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
     let methods = parse_methods(&args.learn.method)?;
     let slam = args.learn.model.slam()?;
     let session = load_session(&args.session)?;
-    let out = args.learn.output.dir_or_fresh(&format!(
-        "runs/{}-seed{}-learn",
-        session.meta.scenario, session.meta.seed
-    ));
-    let staged = stage(&out, &args.learn, &[args.session.as_path()])?;
-    let params = args.learn.engine_params(session.meta.seed, slam);
+    let meta = &session.meta;
+    let out = (args.learn.output)
+        .dir_or_fresh(&format!("runs/{}-seed{}-learn", meta.scenario, meta.seed));
+    let params = args.learn.engine_params(meta.seed, slam);
+    let request = args.learn.request(&methods, &params, &out);
     let progress = Progress::new(args.learn.output.shows_progress());
-    let table = learn_into(&session, &methods, &params, staged.path(), &progress)?;
-    let dir = staged.commit()?;
-    note_if_moved(&out, &dir);
-    say!("{table}")?;
-    eprintln!("-> {}", dir.display());
+    let done = learn_session(&session, &args.session, &request, &progress)?;
+    note_if_moved(&out, &done.dir);
+    say!("{}", done.table)?;
+    eprintln!("-> {}", done.dir.display());
     Ok(())
-}
-
-/// The engine's parameters of `run` and its drives: `--nav-steps` are kept as snapshots
-/// too (the learner and map at a navigation step are what a snapshot keeps).
-fn run_plan(args: &RunArgs, seed: u64, slam: SlamParams) -> (EngineParams, Navigation) {
-    let mut params = args.learn.engine_params(seed, slam);
-    let navigation = args.nav.navigation();
-    for &step in &navigation.at_steps {
-        if !params.snapshots.contains(&step) {
-            params.snapshots.push(step);
-        }
-    }
-    (params, navigation)
-}
-
-/// `run --rerun`: the session simulated first (the stream shows its ground truth with
-/// every update), then learned from.
-fn simulate_then_learn(
-    args: &RunArgs,
-    scenario: &Scenario,
-    methods: &[Method],
-    params: &EngineParams,
-    navigation: &Navigation,
-    out: &Path,
-    progress: &Progress,
-) -> Result<(Session, String)> {
-    let session = simulate(scenario, &|_, _, _| {})
-        .with_context(|| format!("simulating {}", scenario.source.path().display()))?;
-    let learn = |observer: &dyn spcoslam::experiment::Observer| {
-        learn_and_drive_into(
-            scenario, &session, methods, params, navigation, out, observer,
-        )
-    };
-    #[cfg(feature = "rerun")]
-    let table = spcoslam::experiment::live::streamed(
-        args.rerun.as_deref(),
-        args.rerun_connect,
-        &session,
-        progress,
-        learn,
-    )?;
-    #[cfg(not(feature = "rerun"))]
-    let table = {
-        let _ = args;
-        learn(progress)?
-    };
-    Ok((session, table))
-}
-
-/// The output directory `out` staged, once it is known not to be, nor to hold, one of
-/// `inputs` or the `--slam-params` file.
-fn stage(out: &Path, learn: &LearnOptions, inputs: &[&Path]) -> Result<StagedDir> {
-    let slam_params = learn.model.slam_params.as_deref();
-    check_inputs_survive(out, inputs.iter().copied().chain(slam_params))?;
-    Ok(StagedDir::new(out, learn.output.force)?)
 }

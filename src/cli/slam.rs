@@ -3,12 +3,12 @@
 use super::output::progress_bar;
 use anyhow::{bail, Result};
 use clap::Args;
-use spcoslam::experiment::{slam_summary, write_slam_outputs, FlaserLaser, ScanLog};
-use spcoslam::io::{check_inputs_survive, StagedDir};
+use indicatif::ProgressBar;
+use spcoslam::experiment::{slam_into, FlaserLaser, ScanLog};
 use spcoslam::session::load_session;
-use spcoslam::slam::{run_scans, ParticleFilter, SlamParams};
+use spcoslam::slam::SlamParams;
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Arguments of `spcoslam slam`.
@@ -93,33 +93,26 @@ pub fn run(args: &SlamArgs) -> Result<()> {
         ..base
     };
     params.validate()?;
-    let input = read_input(args)?;
-    let inputs = [&args.log, &args.session, &args.params]
+    let log = read_input(args)?;
+    let inputs: Vec<&Path> = [&args.log, &args.session, &args.params]
         .into_iter()
-        .flatten();
-    check_inputs_survive(&args.out, inputs)?;
-    let out = StagedDir::new(&args.out, args.force)?;
-    let filter = ParticleFilter::new(params, input.geometry, input.beams, input.laser, args.seed)?;
-    let scans = input.inputs();
-    let bar = (!args.quiet && std::io::stderr().is_terminal())
-        .then(|| progress_bar(scans.len(), "slam [{bar:40}] {pos}/{len} scans {elapsed}"));
-    let progress = |done: usize, _: usize| {
-        if let Some(b) = &bar {
-            b.set_position(done as u64);
-        }
-        std::ops::ControlFlow::Continue(())
-    };
-    let result = run_scans(filter, &scans, &progress)?;
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
-    write_slam_outputs(&result, &params, &out)?;
-    let dir = out.commit()?;
+        .flatten()
+        .map(PathBuf::as_path)
+        .collect();
+    let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
+        progress_bar(
+            log.scans.len(),
+            "slam [{bar:40}] {pos}/{len} scans {elapsed}",
+        )
+    });
+    let progress = |done: usize, _: usize| bar.iter().for_each(|b| b.set_position(done as u64));
+    let out = (args.out.as_path(), args.force);
+    let (dir, summary) = slam_into(&log, (&params, args.seed), out, &inputs, &progress)?;
+    bar.iter().for_each(ProgressBar::finish_and_clear);
     super::output::note_if_moved(&args.out, &dir);
+    let seconds = started.elapsed().as_secs_f64();
     eprintln!(
-        "slam: {}; {:.1} s in all -> {}",
-        slam_summary(&result, scans.len(), params.particles),
-        started.elapsed().as_secs_f64(),
+        "slam: {summary}; {seconds:.1} s in all -> {}",
         dir.display()
     );
     Ok(())

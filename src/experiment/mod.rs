@@ -16,6 +16,7 @@ pub mod model_scores;
 pub mod navigate;
 pub mod navigate_saved;
 pub mod observer;
+pub mod run;
 pub mod run_dir;
 pub mod segment_lattices;
 pub mod segment_session;
@@ -32,11 +33,12 @@ pub use model_scores::{score_model, ModelScores};
 pub use navigate::{navigate, navigate_at, Navigation};
 pub use navigate_saved::{navigate_saved, saved_map, SavedDrive, SavedRun};
 pub use observer::{Observer, Quiet};
+pub use run::{learn_session, run_scenario, LiveStream, RunDone, RunRequest};
 pub use run_dir::{labels_of, learn_into, model_file, write_run, write_slam_params};
 pub use segment_lattices::{lattice_files, segment_lattices, SegmentedLattices};
 pub use segment_session::{
     segment_csv, segment_session, SegmentRow, SegmentSessionParams, SegmentedSession,
 };
 pub use session_summary::session_summary;
-pub use slam::{slam_summary, write_slam_outputs, FlaserLaser, ScanLog};
+pub use slam::{slam_into, FlaserLaser, ScanLog};
 pub use sweep::{merge, read_trials, run_sweep, settings, Aggregate, SweepPlan};

@@ -4,13 +4,14 @@
 
 use super::ExperimentError;
 use crate::io::carmen::{read_log, read_log_lenient, Record};
-use crate::io::{map_server, tum, FileError, StagedDir};
+use crate::io::{check_inputs_survive, map_server, tum, FileError, StagedDir};
 use crate::math::{quantile, Pose2};
 use crate::render::Canvas;
 use crate::sensors::LaserGeometry;
 use crate::session::Session;
-use crate::slam::{map_server_grid, RunOutput, ScanInput, SlamParams};
-use std::path::Path;
+use crate::slam::{map_server_grid, run_scans, ParticleFilter, RunOutput, ScanInput, SlamParams};
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
 
 /// The scans a filter runs over, with the laser they came from.
 #[derive(Debug, Clone)]
@@ -146,7 +147,7 @@ fn sorted_ms(seconds: &[f64]) -> Vec<f64> {
 
 /// What `slam` prints of a run over `scans` scans with `particles` particles: its
 /// updates, fallbacks and resamplings, and the median and 95th percentile update times.
-pub fn slam_summary(r: &RunOutput, scans: usize, particles: usize) -> String {
+fn slam_summary(r: &RunOutput, scans: usize, particles: usize) -> String {
     let times = sorted_ms(&r.update_seconds);
     let pick = |q: f64| quantile(&times, q).unwrap_or(0.0);
     let s = &r.stats;
@@ -160,8 +161,33 @@ pub fn slam_summary(r: &RunOutput, scans: usize, particles: usize) -> String {
     )
 }
 
+/// `slam`: the filter with `params` and `seed` over `log`, its outputs written into
+/// `out` (refused if it is, holds or lies inside one of `inputs`; `force` replaces a
+/// non-empty one), `progress` told of each scan. Returns the directory written and
+/// [`slam_summary`].
+pub fn slam_into(
+    log: &ScanLog,
+    (params, seed): (&SlamParams, u64),
+    (out, force): (&Path, bool),
+    inputs: &[&Path],
+    progress: &dyn Fn(usize, usize),
+) -> Result<(PathBuf, String), ExperimentError> {
+    check_inputs_survive(out, inputs)?;
+    let staged = StagedDir::new(out, force)?;
+    let filter = ParticleFilter::new(*params, log.geometry, log.beams, log.laser, seed)?;
+    let scans = log.inputs();
+    let told = |done: usize, total: usize| {
+        progress(done, total);
+        ControlFlow::Continue(())
+    };
+    let result = run_scans(filter, &scans, &told)?;
+    write_slam_outputs(&result, params, &staged)?;
+    let dir = staged.commit()?;
+    Ok((dir, slam_summary(&result, scans.len(), params.particles)))
+}
+
 /// Writes a filter run's outputs into the staged directory `out`.
-pub fn write_slam_outputs(
+fn write_slam_outputs(
     r: &RunOutput,
     params: &SlamParams,
     out: &StagedDir,
