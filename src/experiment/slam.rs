@@ -164,7 +164,7 @@ fn slam_summary(r: &RunOutput, scans: usize, particles: usize) -> String {
 /// `slam`: the filter with `params` and `seed` over `log`, its outputs written into
 /// `out` (refused if it is, holds or lies inside one of `inputs`; `force` replaces a
 /// non-empty one), `progress` told of each scan. Returns the directory written and
-/// [`slam_summary`].
+/// its summary: updates, fallbacks, resamplings, median and 95th-percentile update times.
 pub fn slam_into(
     log: &ScanLog,
     (params, seed): (&SlamParams, u64),
