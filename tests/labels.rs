@@ -35,6 +35,14 @@ fn a_methods_exported_labels_and_model_reproduce_its_scorecard_and_bad_labels_ar
         assert_eq!(Some(rescored.prr), card["prr"].as_f64(), "{method}");
         let queries = serde_json::to_value(&rescored.queries).unwrap();
         assert_eq!(queries, card["queries"], "{method}");
+        // Issue 27: syllables no learned word is near are "don't know"; a learned word is
+        // explained.
+        let nonsense = spcoslam::experiment::ask(&model, "qqqq nunununu", 1, 1).unwrap();
+        assert!(nonsense.is_unexplained(), "{method}: {nonsense}");
+        assert!(nonsense.to_string().starts_with("don't know"), "{nonsense}");
+        let word = &model.lexicon.iter().max_by_key(|(_, n)| *n).unwrap().0;
+        let known = spcoslam::experiment::ask(&model, word, 1, 1).unwrap();
+        assert_eq!(known.unexplained, 0.0, "{method}: {word}: {known}");
     }
     let out = ok(bin()
         .args(["eval", "labels", "--session"])

@@ -10,6 +10,7 @@ pub mod params;
 pub mod recognize;
 pub mod state;
 pub mod student_t;
+pub mod unexplained;
 
 pub use crp::{ln_prior, Choice, ConceptCounts};
 pub use niw::{NiwPosterior, NiwPrior, PositionStats};
@@ -19,3 +20,4 @@ pub use recognize::{
 };
 pub use state::{ln_words, Concept, ConceptParams, ConceptState, Event, Image, StepWeights};
 pub use student_t::{StudentT2, StudentTError};
+pub use unexplained::unexplained;

@@ -84,6 +84,17 @@ impl<'m> WordChannel<'m> {
         self.lexicon.len()
     }
 
+    /// `ln Σ_w p(w) P(u | w)` of the heard spelling `heard` over the known words, with
+    /// `ln p(w)` from `ln_weight`.
+    pub fn ln_heard_from(&self, heard: &[u32], ln_weight: impl Fn(u32) -> f64) -> f64 {
+        let terms: Vec<f64> = self
+            .lexicon
+            .iter()
+            .map(|&(id, spelling)| ln_weight(id) + self.channel.ln_prob(heard, spelling))
+            .collect();
+        ln_sum_exp(&terms)
+    }
+
     fn hear(&self, heard: &[u32]) -> HeardWord {
         let mut total = f64::NEG_INFINITY;
         let by_word = self

@@ -2,7 +2,7 @@
 
 use super::ExperimentError;
 use crate::concepts::{concept_posterior, hypotheses, recognize_place, WordChannel};
-use crate::concepts::{query_error_rate, RECOGNITION_NBEST};
+use crate::concepts::{query_error_rate, unexplained, RECOGNITION_NBEST};
 use crate::lexicon::{nbest_lattice, UNKNOWN};
 use crate::report::{ModelFile, Recognition};
 use crate::rng::{stream, Channel};
@@ -24,6 +24,9 @@ pub struct Answer {
     pub position: [f64; 2],
     /// The error rate of the syllable edit channel the words were heard through.
     pub error_rate: f64,
+    /// The probability that no learned word explains the utterance
+    /// ([`crate::concepts::unexplained()`]).
+    pub unexplained: f64,
     /// The most probable concept given the words.
     pub concept: Option<ConceptAnswer>,
 }
@@ -33,6 +36,10 @@ pub struct Answer {
 /// rate and the concept.
 impl std::fmt::Display for Answer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.is_unexplained() {
+            let p = self.unexplained;
+            writeln!(f, "don't know: no learned word explains the utterance (probability {p:.2}); the answer below is the model's guess without one")?;
+        }
         write!(f, "heard words: {}", self.heard.join(" | "))?;
         if self.nbest.len() > 1 {
             for (rank, (words, log_score)) in self.nbest.iter().enumerate() {
@@ -69,6 +76,13 @@ impl std::fmt::Display for Answer {
             )?;
         }
         Ok(())
+    }
+}
+
+impl Answer {
+    /// Whether no learned word more probably than not explains the utterance.
+    pub fn is_unexplained(&self) -> bool {
+        self.unexplained > 0.5
     }
 }
 
@@ -170,6 +184,7 @@ pub fn ask(
         nbest,
         position,
         error_rate: query_error_rate(&lattice),
+        unexplained: unexplained(&lm, &used, &channel),
         concept,
     })
 }

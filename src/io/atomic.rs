@@ -123,8 +123,33 @@ fn resolved(path: &Path) -> PathBuf {
     }
 }
 
+/// Removes the staging directories of `name` in `parent` (`.NAME.partial-PID`) that a
+/// process no longer running left behind (killed before it could remove them). Where
+/// the running processes cannot be listed (no `/proc`), nothing is removed.
+fn remove_stale_staging(parent: &Path, name: &str) {
+    let proc = Path::new("/proc");
+    let Ok(entries) = fs::read_dir(parent) else {
+        return;
+    };
+    if !proc.join("self").exists() {
+        return;
+    }
+    let prefix = format!(".{name}.partial-");
+    for entry in entries.flatten() {
+        let file_name = entry.file_name();
+        let Some(pid) = file_name.to_str().and_then(|n| n.strip_prefix(&prefix)) else {
+            continue;
+        };
+        let is_pid = !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit());
+        if is_pid && !proc.join(pid).exists() && entry.path().is_dir() {
+            let _ = fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
 /// An output directory under construction: files go into a hidden sibling directory,
-/// which [`StagedDir::commit`] renames onto the target.
+/// which [`StagedDir::commit`] renames onto the target. Staging directories that killed
+/// runs left beside the target are removed when a new one starts.
 pub struct StagedDir {
     target: PathBuf,
     staging: PathBuf,
@@ -146,6 +171,7 @@ impl StagedDir {
         let name = target
             .file_name()
             .map_or("out".into(), |n| n.to_string_lossy().into_owned());
+        remove_stale_staging(parent, &name);
         let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
         if staging.exists() {
             fs::remove_dir_all(&staging).map_err(|e| FileError::io(&staging, e))?;
@@ -240,6 +266,23 @@ pub fn is_non_empty_dir(path: &Path) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn staging_left_by_a_process_no_longer_running_is_removed_by_the_next_run() {
+        assert!(Path::new("/proc/self").exists(), "this test reads /proc");
+        let tmp = tempfile::tempdir().unwrap();
+        let stale = tmp.path().join(".run.partial-4294967295");
+        let running = tmp.path().join(".run.partial-1");
+        let other = tmp.path().join(".other.partial-4294967295");
+        for dir in [&stale, &running, &other] {
+            fs::create_dir_all(dir).unwrap();
+            fs::write(dir.join("half.csv"), b"1,2").unwrap();
+        }
+        let staged = StagedDir::new(&tmp.path().join("run"), false).unwrap();
+        assert!(!stale.exists(), "the killed run's staging stays");
+        assert!(running.exists() && other.exists());
+        assert!(staged.path().exists());
+    }
 
     #[test]
     fn a_target_filled_while_staging_is_kept_and_the_output_goes_beside_it() {

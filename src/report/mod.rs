@@ -10,8 +10,8 @@ pub mod tables;
 pub use estimates::{estimates, ConceptEstimate, Estimates, PositionEstimate};
 pub use html::{base64, html_report, MethodReport};
 pub use model::{
-    read_model, write_model, ConceptEntry, ModelError, ModelFile, Recognition, SavedLanguageModel,
-    MODEL_FORMAT_VERSION,
+    parse_model, read_model, write_model, ConceptEntry, ModelError, ModelFile, Recognition,
+    SavedLanguageModel, MODEL_FORMAT_VERSION,
 };
 pub use sweep::{
     sweep_curves, sweep_curves_csv, sweep_table, Curve, CurvePoint, SweepSetup, TrialResult,

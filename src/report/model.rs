@@ -429,12 +429,16 @@ pub fn write_model(path: &Path, model: &ModelFile) -> Result<(), FileError> {
 
 /// Reads and checks a model file.
 pub fn read_model(path: &Path) -> Result<ModelFile, ModelError> {
-    let text = read_text(path)?;
+    parse_model(path, &read_text(path)?)
+}
+
+/// Parses and checks the text of a model file (read from `path`, which errors name).
+pub fn parse_model(path: &Path, text: &str) -> Result<ModelFile, ModelError> {
     #[derive(Deserialize)]
     struct Version {
         format_version: u32,
     }
-    let v: Version = serde_json::from_str(&text)
+    let v: Version = serde_json::from_str(text)
         .map_err(|e| FileError::parse(path, e.line(), "model", e.to_string()))?;
     if v.format_version != MODEL_FORMAT_VERSION {
         return Err(ModelError::Version {
@@ -442,7 +446,7 @@ pub fn read_model(path: &Path) -> Result<ModelFile, ModelError> {
             found: v.format_version,
         });
     }
-    let model: ModelFile = serde_json::from_str(&text)
+    let model: ModelFile = serde_json::from_str(text)
         .map_err(|e| FileError::parse(path, e.line(), "model", e.to_string()))?;
     model.validate(path)?;
     Ok(model)

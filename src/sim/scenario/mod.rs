@@ -76,6 +76,12 @@ impl Scenario {
         Self::from_source(source, |_| SourceFile::read(world))
     }
 
+    /// A scenario from its file's text and its world file's (as a program that writes
+    /// them holds them), checked as [`Scenario::load`] checks files.
+    pub fn from_sources(scenario: SourceFile, world: SourceFile) -> Result<Self, ConfigError> {
+        Self::from_source(scenario, |_| Ok(world))
+    }
+
     /// The default scenario (`scenarios/office.toml`), from the copy inside the binary.
     pub fn embedded_default() -> Result<Self, ConfigError> {
         Self::embedded(DEFAULT_SCENARIO)
