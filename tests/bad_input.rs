@@ -493,6 +493,22 @@ fn the_command_line_reports_errors_without_panicking() {
     // Counts that must be at least 1 are refused by name before anything runs
     // (`--max-len 0` used to panic in the segmenter).
     std::fs::write(cwd.join("corpus.txt"), "a b\nc\n").unwrap();
+    // The remaining writers pointed at their inputs: refused, the inputs as they were.
+    for (args, says) in [
+        (
+            "segment --text corpus.txt --out corpus.txt",
+            "corpus.txt: is an input",
+        ),
+        (
+            "sweep --scenario scenario.toml --trials 1 --out .",
+            "holds the input",
+        ),
+        ("merge full --out full", "full: is an input"),
+    ] {
+        refused(args, cwd, says);
+    }
+    assert_eq!(std::fs::read(cwd.join("corpus.txt")).unwrap(), b"a b\nc\n");
+    assert!(cwd.join("full/session.json").exists());
     for args in [
         "segment --text corpus.txt --max-len 0",
         "sweep --scenario scenario.toml --trials 0",
