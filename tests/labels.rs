@@ -40,6 +40,14 @@ fn a_methods_exported_labels_and_model_reproduce_its_scorecard_and_bad_labels_ar
         let nonsense = spcoslam::experiment::ask(&model, "qqqq nunununu", 1, 1).unwrap();
         assert!(nonsense.is_unexplained(), "{method}: {nonsense}");
         assert!(nonsense.to_string().starts_with("don't know"), "{nonsense}");
+        // An utterance far longer than speech is refused before its 10-best search,
+        // which grew to 24 GB on 2000 syllables.
+        let long = spcoslam::experiment::ask(&model, &"ka".repeat(2000), 1, 1).unwrap_err();
+        assert!(
+            long.to_string()
+                .contains("2000 syllables: an utterance has at most 256"),
+            "{long}"
+        );
         let word = &model.lexicon.iter().max_by_key(|(_, n)| *n).unwrap().0;
         let known = spcoslam::experiment::ask(&model, word, 1, 1).unwrap();
         assert_eq!(known.unexplained, 0.0, "{method}: {word}: {known}");

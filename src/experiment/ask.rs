@@ -12,6 +12,9 @@ use std::path::{Path, PathBuf};
 /// Words a concept shows in an [`Answer`].
 const TOP_WORDS: usize = 5;
 
+/// Most syllables of an utterance `ask` takes.
+pub const MAX_UTTERANCE_SYLLABLES: usize = 256;
+
 /// The answer to an utterance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Answer {
@@ -108,8 +111,17 @@ pub fn ask(
     seed: u64,
     nbest: usize,
 ) -> Result<Answer, ExperimentError> {
+    // (A long utterance is shown by its start.)
+    let shown: String = match utterance.char_indices().nth(40) {
+        Some((cut, _)) => format!(
+            "{}… ({} characters)",
+            &utterance[..cut],
+            utterance.chars().count()
+        ),
+        None => utterance.to_string(),
+    };
     let invalid = |message: String| ExperimentError::Utterance {
-        utterance: utterance.to_string(),
+        utterance: shown.clone(),
         message,
     };
     let spoken: String = utterance.split_whitespace().collect();
@@ -119,6 +131,12 @@ pub fn ask(
         ));
     }
     let syllables = parse_romaji(&spoken).map_err(|e| invalid(e.to_string()))?;
+    if syllables.len() > MAX_UTTERANCE_SYLLABLES {
+        return Err(invalid(format!(
+            "{} syllables: an utterance has at most {MAX_UTTERANCE_SYLLABLES} (a spoken request of a few seconds has 10 to 30; the 10-best search grows faster than the utterance)",
+            syllables.len()
+        )));
+    }
     let lattice = Lattice::from_sequence(&syllables).map_err(|e| invalid(e.to_string()))?;
     let lm = model
         .language_model()
