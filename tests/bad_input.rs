@@ -950,6 +950,18 @@ fn sessions_whose_files_disagree_with_session_json_are_refused_by_line() {
         "{e}"
     );
     assert!(e.ends_with("times must be finite and increase"), "{e}");
+    // A test utterance far longer than speech (its 10-best search would not end).
+    let query = spcoslam::session::query_file(0, session.queries.len());
+    let e = edited(&query, &|_| {
+        let arcs: String = (0..300)
+            .map(|k| format!("{k} {} ka ka 0.1\n", k + 1))
+            .collect();
+        arcs + "300\n"
+    });
+    assert!(
+        e.contains("300 syllable positions: a test utterance has at most 256"),
+        "{e}"
+    );
     let e = edited("truth/poses.tum", &|t: String| {
         t.lines().take(10).collect::<Vec<_>>().join("\n")
     });

@@ -6,14 +6,11 @@ use crate::concepts::{query_error_rate, unexplained, RECOGNITION_NBEST};
 use crate::lexicon::{nbest_lattice, UNKNOWN};
 use crate::report::{ModelFile, Recognition};
 use crate::rng::{stream, Channel};
-use crate::speech::{ids_to_romaji, parse_romaji, Lattice};
+use crate::speech::{ids_to_romaji, parse_romaji, Lattice, MAX_UTTERANCE_SYLLABLES};
 use std::path::{Path, PathBuf};
 
 /// Words a concept shows in an [`Answer`].
 const TOP_WORDS: usize = 5;
-
-/// Most syllables of an utterance `ask` takes.
-pub const MAX_UTTERANCE_SYLLABLES: usize = 256;
 
 /// The answer to an utterance.
 #[derive(Debug, Clone, PartialEq)]

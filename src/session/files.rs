@@ -7,7 +7,7 @@ use super::{
 use crate::grid::Grid;
 use crate::io::{carmen, map_server, npy, read_text, tum, FileError, StagedDir};
 use crate::math::Pose2;
-use crate::speech::{read_fst, to_fst_text, Script};
+use crate::speech::{read_fst, to_fst_text, Lattice, Script, MAX_UTTERANCE_SYLLABLES};
 use serde::de::DeserializeOwned;
 use serde::Deserialize;
 use serde::Serialize;
@@ -240,6 +240,20 @@ fn check_version(path: &Path, text: &str) -> Result<(), FileError> {
     }
 }
 
+/// A test utterance's lattice, of at most [`MAX_UTTERANCE_SYLLABLES`] syllables (its
+/// 10-best search grows faster than the utterance).
+fn read_query(path: &Path) -> Result<Lattice, FileError> {
+    let lattice = read_fst(path)?;
+    let syllables = lattice.nodes().saturating_sub(1);
+    if syllables > MAX_UTTERANCE_SYLLABLES {
+        let message = format!(
+            "{syllables} syllable positions: a test utterance has at most {MAX_UTTERANCE_SYLLABLES}"
+        );
+        return Err(FileError::parse(path, 1, "lattice", message));
+    }
+    Ok(lattice)
+}
+
 /// Reads a session directory written by [`write_session`].
 pub fn load_session(dir: &Path) -> Result<Session, FileError> {
     let meta_path = dir.join("session.json");
@@ -284,7 +298,7 @@ pub fn load_session(dir: &Path) -> Result<Session, FileError> {
         .collect::<Result<Vec<_>, FileError>>()?;
     let query_truth: Vec<UtteranceTruth> = read_jsonl(&dir.join("truth/queries.jsonl"))?;
     let queries = (0..query_truth.len())
-        .map(|k| read_fst(&dir.join(query_file(k, query_truth.len()))))
+        .map(|k| read_query(&dir.join(query_file(k, query_truth.len()))))
         .collect::<Result<Vec<_>, _>>()?;
     let events_path = dir.join("truth/teaching.jsonl");
     let events: Vec<(usize, TruthEvent)> = read_jsonl_lines(&events_path)?;

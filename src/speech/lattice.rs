@@ -4,6 +4,11 @@ use super::Syllable;
 use crate::math::log_sum_exp;
 use serde::{Deserialize, Serialize};
 
+/// Most syllables of a test utterance (`ask`'s, a session's): a spoken request of a few
+/// seconds has 10 to 30, and the 10-best search of recognition grows faster than the
+/// utterance (2000 syllables took it to 24 GB).
+pub const MAX_UTTERANCE_SYLLABLES: usize = 256;
+
 /// One arc.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Arc {

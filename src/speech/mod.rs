@@ -20,7 +20,7 @@ pub use channel::{confuse, hear, ChannelConfig};
 pub use config::SpeechConfig;
 pub use edit::edit_distance;
 pub use fst::{parse_fst_text, parse_fst_weighted, read_fst, to_fst_text, Script, Weights};
-pub use lattice::{Arc, Lattice, LatticeError};
+pub use lattice::{Arc, Lattice, LatticeError, MAX_UTTERANCE_SYLLABLES};
 pub use phonetics::{distance, is_fragile};
 pub use phrases::{Part, Phrase, PhraseError, Spoken, DEFAULT_PHRASES, NAME, TEST_PHRASE};
 pub use recognizer_fst::{parse_lattice, read_lattice, Encoding, LatticeFormat};
