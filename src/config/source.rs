@@ -47,8 +47,18 @@ impl SourceFile {
     pub fn parse<T: DeserializeOwned>(&self) -> Result<T, ConfigError> {
         toml::from_str(&self.text).map_err(|e| {
             let span = e.span().unwrap_or(0..0);
-            let field = self.field_at(&span).unwrap_or_default();
-            self.error_at_span(span.start, field, e.message().trim())
+            let message = e.message().trim();
+            let field = if message.starts_with("missing field") && span.is_empty() {
+                // A key missing from the top level: the whole file's.
+                Some("(top level)".to_string())
+            } else {
+                // (A file that does not parse, e.g. a key given twice, names the key at
+                // the span.)
+                let found = self.field_at(&span).filter(|f| !f.is_empty());
+                found.or_else(|| self.bare_key_at(&span))
+            };
+            let field = field.unwrap_or_else(|| "(syntax)".into());
+            self.error_at_span(span.start, field, message)
         })
     }
 
@@ -165,6 +175,16 @@ impl SourceFile {
         Some(span)
     }
 
+    /// The text at `span` if it is a bare TOML key (letters, digits, `_`, `-`).
+    fn bare_key_at(&self, span: &Range<usize>) -> Option<String> {
+        let text = self.text.get(span.clone())?.trim();
+        let bare = !text.is_empty()
+            && text
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        bare.then(|| text.to_string())
+    }
+
     /// The dotted path of the innermost key or value whose span contains `span`.
     fn field_at(&self, span: &Range<usize>) -> Option<String> {
         let doc = self.document()?;
@@ -251,6 +271,33 @@ mod tests {
 
     const TEXT: &str =
         "name = \"x\"\n\n[[places]]\nid = \"a\"\n\n[[places]]\nid = \"b\"\ncenter = [1, 2]\n";
+
+    #[test]
+    fn a_parse_error_always_names_a_field() {
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct File {
+            name: String,
+            size: u32,
+        }
+        let error = |text: &str| {
+            let e = SourceFile::from_text("w.toml", text)
+                .parse::<File>()
+                .unwrap_err();
+            e.to_string()
+        };
+        // Issue 27: these printed an empty field (`w.toml:2:1: : duplicate key`).
+        assert_eq!(
+            error("name = \"a\"\nname = \"b\"\n"),
+            "w.toml:2:1: name: duplicate key"
+        );
+        assert_eq!(
+            error("# a world\nname = \"a\"\n"),
+            "w.toml:1:1: (top level): missing field `size`"
+        );
+        assert!(error("name = \"a\n").starts_with("w.toml:1:10: (syntax): "));
+        assert!(error("name = \"a\"\nsize = -3\n").starts_with("w.toml:2:8: size: "));
+    }
 
     #[test]
     fn locates_fields_in_arrays_of_tables() {

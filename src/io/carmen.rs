@@ -152,6 +152,12 @@ fn pose(f: &mut Fields, name: &str) -> Result<Pose2, FileError> {
 
 fn ranges(f: &mut Fields) -> Result<Vec<f32>, FileError> {
     let n: usize = f.next("num_readings")?;
+    let left = f.remaining();
+    if n > left {
+        let message =
+            format!("{n} readings declared, but the line has only {left} fields after the count");
+        return Err(f.error("num_readings", message));
+    }
     // A range is a distance: finite and not negative (no return reads the maximum).
     (0..n)
         .map(|i| {
@@ -357,6 +363,18 @@ mod tests {
         let e = parse_log(Path::new("t.clf"), "FLASER 2 1.0\n")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("t.clf:1: range[1]: missing"), "{e}");
+        assert!(
+            e.contains(
+                "t.clf:1: num_readings: 2 readings declared, but the line has only 1 fields"
+            ),
+            "{e}"
+        );
+        // Issue 27: a count beyond the line is named as the count, not as a later field.
+        let line = "FLASER 1000000000 1.0 2.0 0 0 0 0 0 0 1 host 1\n";
+        let e = parse_log(Path::new("t.clf"), line).unwrap_err().to_string();
+        assert!(
+            e.starts_with("t.clf:1: num_readings: 1000000000 readings declared"),
+            "{e}"
+        );
     }
 }

@@ -90,6 +90,11 @@ impl<'a> Fields<'a> {
         FileError::parse(self.path, self.line, field, message)
     }
 
+    /// How many fields are left on the line.
+    pub fn remaining(&self) -> usize {
+        self.tokens.clone().count()
+    }
+
     /// The next field as text.
     pub fn word(&mut self, field: &str) -> Result<&'a str, FileError> {
         let word = self.tokens.next();
