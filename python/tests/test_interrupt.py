@@ -27,7 +27,10 @@ def test_other_python_threads_run_while_a_session_is_simulated(small_scenario):
 @pytest.mark.parametrize("method", ["A", "D"])
 def test_ctrl_c_stops_learning_with_keyboard_interrupt(small_scenario, method):
     script = (
-        "import spcoslam, sys\n"
+        "import signal, spcoslam, sys\n"
+        # Python's own Ctrl-C handler, which it does not install when the parent ignores
+        # SIGINT (as a shell does for a job started in the background).
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
         f"session = spcoslam.simulate({str(small_scenario)!r})\n"
         "print('learning', flush=True)\n"
         f"spcoslam.learn(session, {method!r}, particles=30)\n"
