@@ -50,10 +50,7 @@ impl ModelOptions {
     pub fn slam(&self) -> Result<SlamParams> {
         let params = SlamParams {
             particles: self.particles,
-            ..self
-                .slam_params
-                .as_deref()
-                .map_or(Ok(SlamParams::default()), SlamParams::read)?
+            ..SlamParams::read_or_default(self.slam_params.as_deref())?
         };
         params.validate()?;
         Ok(params)
@@ -213,7 +210,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
     // `run --seed N` is the sweep trial of seed N: session and learner.
     let seed = args.learn.seed.unwrap_or(scenario.seed);
     let scenario = scenario.with_seed(seed);
-    let out = (args.learn.output).dir_or_fresh(&format!("runs/{}-seed{seed}-run", scenario.name));
+    let out = args
+        .learn
+        .output
+        .dir_or_fresh(&format!("runs/{}-seed{seed}-run", scenario.name));
     let params = args.learn.engine_params(seed, slam);
     let request = args.learn.request(&methods, &params, &out);
     let progress = Progress::new(args.learn.output.shows_progress());
@@ -241,7 +241,9 @@ pub fn run_learn(args: &LearnArgs) -> Result<()> {
     let slam = args.learn.model.slam()?;
     let session = load_session(&args.session)?;
     let meta = &session.meta;
-    let out = (args.learn.output)
+    let out = args
+        .learn
+        .output
         .dir_or_fresh(&format!("runs/{}-seed{}-learn", meta.scenario, meta.seed));
     let params = args.learn.engine_params(meta.seed, slam);
     let request = args.learn.request(&methods, &params, &out);

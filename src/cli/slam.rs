@@ -83,10 +83,7 @@ fn read_input(args: &SlamArgs) -> Result<ScanLog> {
 pub fn run(args: &SlamArgs) -> Result<()> {
     let started = Instant::now();
     // Parameters first: a refused one costs no reading of the log.
-    let base = args
-        .params
-        .as_deref()
-        .map_or(Ok(SlamParams::default()), SlamParams::read)?;
+    let base = SlamParams::read_or_default(args.params.as_deref())?;
     let params = SlamParams {
         particles: args.particles,
         resolution: args.resolution,

@@ -74,8 +74,15 @@ pub fn run_scenario(
         streamed(scenario, methods, &params, navigation, into, live, observer)?
     } else {
         // The scans are kept only if the session is written.
-        let keep = keep_session;
-        simulate_and_learn_into(scenario, methods, &params, keep, navigation, into, observer)?
+        simulate_and_learn_into(
+            scenario,
+            methods,
+            &params,
+            keep_session,
+            navigation,
+            into,
+            observer,
+        )?
     };
     if keep_session {
         write_session(&session, &into.join("session"), false)?;

@@ -423,20 +423,8 @@ impl Npylm {
         if max_len == 0 {
             return Err(invalid("max_len", "0: must be at least 1".into()));
         }
-        // (Not `new`: its P_char(k) costs chars² to compute, and is read from the file.)
-        let mut m = Self {
-            chars,
-            max_len,
-            char_model: Hpylm::new(2),
-            word_model: Hpylm::new(2),
-            ids: DetHashMap::default(),
-            spellings: vec![Vec::new(), Vec::new()],
-            lambda: saved.lambda,
-            length_mass: saved.length_mass.clone(),
-            base_draws: saved.base_draws,
-            stale_draws: saved.stale_draws,
-            prefixes: DetHashMap::default(),
-        };
+        let mut ids: DetHashMap<Vec<u32>, u32> = DetHashMap::default();
+        let mut spellings = vec![Vec::new(), Vec::new()];
         for (i, spelling) in saved.spellings.iter().enumerate() {
             let field = format!("spellings[{i}]");
             if spelling.is_empty()
@@ -448,10 +436,13 @@ impl Npylm {
                 );
                 return Err(invalid(&field, message));
             }
-            if m.id(spelling).is_some() {
+            if ids
+                .insert(spelling.clone(), spellings.len() as u32)
+                .is_some()
+            {
                 return Err(invalid(&field, format!("{spelling:?} is spelled twice")));
             }
-            m.intern(spelling);
+            spellings.push(spelling.clone());
         }
         if !(saved.lambda.is_finite() && saved.lambda > 0.0) {
             return Err(invalid(
@@ -468,11 +459,25 @@ impl Npylm {
             );
             return Err(invalid("length_mass", message));
         }
-        m.char_model = Hpylm::restored(&saved.char_model, chars + 2, 2..=3)
+        let char_model = Hpylm::restored(&saved.char_model, chars + 2, 2..=3)
             .map_err(|e| e.within("char_model"))?;
-        let words = m.spellings.len() as u32;
-        m.word_model =
+        let words = spellings.len() as u32;
+        let word_model =
             Hpylm::restored(&saved.word_model, words, 2..=3).map_err(|e| e.within("word_model"))?;
+        // (Not `new`: its P_char(k) costs chars² to compute, and is read from the file.)
+        let mut m = Self {
+            chars,
+            max_len,
+            char_model,
+            word_model,
+            ids,
+            spellings,
+            lambda: saved.lambda,
+            length_mass: saved.length_mass.clone(),
+            base_draws: saved.base_draws,
+            stale_draws: saved.stale_draws,
+            prefixes: DetHashMap::default(),
+        };
         let mut draws = (0u64, 0u64);
         for (id, spelling) in m.spellings.iter().enumerate().skip(2) {
             let tables = u64::from(m.unigram_tables(id as u32));

@@ -256,11 +256,12 @@ impl ModelFile {
     /// The scorecard's recognition settings; for a file without them, `seed`'s stream 0
     /// and unit scales.
     pub fn recognition_or(&self, seed: u64) -> Recognition {
+        let scales = Scales::default();
         self.recognition.unwrap_or(Recognition {
             seed,
             stream: 0,
-            lm_scale: 1.0,
-            acoustic_scale: 1.0,
+            lm_scale: scales.lm,
+            acoustic_scale: scales.acoustic,
         })
     }
 

@@ -75,6 +75,14 @@ impl SlamParams {
     /// defaults), checked ([`SlamParams::validate`]), a refusal pointing at the field's
     /// line and column.
     pub fn read(path: &Path) -> Result<Self, ConfigError> {
+        Self::read_or_default(Some(path))
+    }
+
+    /// [`SlamParams::read`] of `path` if given, else the defaults.
+    pub fn read_or_default(path: Option<&Path>) -> Result<Self, ConfigError> {
+        let Some(path) = path else {
+            return Ok(Self::default());
+        };
         let file = SourceFile::read(path)?;
         let params: Self = file.parse()?;
         params
