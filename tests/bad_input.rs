@@ -755,7 +755,7 @@ fn values_that_would_exhaust_memory_or_time_are_refused_before_any_work() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("steps: the tour drives") && e.contains("more than the 2e8 ranges"),
+        e.contains("steps: the tour drives") && e.contains("above the memory budget of"),
         "{e}"
     );
     // The command line: a map resolution or particle count beyond memory, too many samples.
@@ -781,6 +781,53 @@ fn values_that_would_exhaust_memory_or_time_are_refused_before_any_work() {
         cwd,
         "-n 1000000000: at most 1000000 utterances",
     );
+}
+
+#[test]
+fn what_outgrows_the_memory_budget_is_refused_with_its_estimate_and_leaves_nothing() {
+    let dir = workdir(&[]);
+    let cwd = dir.path();
+    // The default session's frames, at least 17.2 MiB, against 10 MiB: refused from the
+    // plan, before a frame is simulated.
+    let e = refused(
+        "simulate --max-memory 10M --out s",
+        cwd,
+        "steps: the tour drives 1129 m, at least 1.13e4 frames of 360 beams",
+    );
+    assert!(
+        e.contains("MiB (estimated), above the memory budget of 10.0 MiB (--max-memory"),
+        "{e}"
+    );
+    // The SLAM particles' maps are counted as they grow, and stop the filter at the
+    // update where they pass the budget.
+    let log = std::fs::canonicalize("../shared/data/mit-csail/mit-csail.clf").unwrap();
+    let e = refused(
+        &format!("slam --log {} --max-memory 40M --out m", log.display()),
+        cwd,
+        "the maps after filter update ",
+    );
+    assert!(e.contains("above the memory budget of 40.0 MiB"), "{e}");
+    // A world's rasters are estimated from its bounds before any is made: 400 m × 400 m
+    // is 6.4·10⁷ cells of 5 cm, 2.4 GiB.
+    let world = "name = \"big\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [400.0, 400.0]\n[[places]]\nid = \"a\"\nname = \"toire\"\ncategory = \"a\"\ncenter = [5.0, 5.0]\nsize = [1.0, 1.0]\n";
+    std::fs::write(cwd.join("big.toml"), world).unwrap();
+    std::fs::write(
+        cwd.join("big-tour.toml"),
+        "world = \"big.toml\"\nseed = 1\nsteps = 2\n",
+    )
+    .unwrap();
+    refused(
+        "simulate --scenario big-tour.toml --max-memory 1G --out s",
+        cwd,
+        "big.toml:2:1: bounds: the world's 1 layout(s) rasterised at 0.05 m (6.40e7 cells each): 2.4 GiB (estimated), above the memory budget of 1.0 GiB",
+    );
+    std::fs::remove_file(cwd.join("big.toml")).unwrap();
+    std::fs::remove_file(cwd.join("big-tour.toml")).unwrap();
+    refused("simulate --max-memory 4Q --out s", cwd, "unknown unit `Q`");
+    refused("simulate --max-memory 0 --out s", cwd, "at least one byte");
+    // Neither left an output behind, staged or not.
+    let left: Vec<_> = std::fs::read_dir(cwd).unwrap().collect();
+    assert!(left.is_empty(), "{left:?}");
 }
 
 /// The small scenario simulated and written to `session/` in a fresh directory.

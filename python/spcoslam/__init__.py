@@ -14,6 +14,8 @@ acquisition with SLAM (SpCoSLAM, Taniguchi et al., IROS 2017), from Python.
   ``relations_error``; ``truth(session)``, the ceiling the model itself reaches.
 - ``segment(lattices_dir, encoding=None, weights="cost")``: a real recognizer's lattices
   (OpenFst text in UTF-8, Shift-JIS or EUC-JP) segmented online into words.
+- ``set_max_memory(size)`` (bytes, or ``"512M"``, ``"4G"``), ``max_memory()``: the
+  process's memory budget (default half this machine's memory), as ``--max-memory``.
 
 Errors raise ``SpcoslamError`` with the command-line tool's message; a move into a wall
 raises ``Collision``. Long calls let go of the interpreter and stop on Ctrl-C.
@@ -33,9 +35,11 @@ from ._native import (
     SpcoslamError,
     __version__,
     ate,
+    max_memory,
     relations_error,
     score,
     segment,
+    set_max_memory,
     simulate,
     truth,
 )
@@ -50,9 +54,11 @@ __all__ = [
     "__version__",
     "ate",
     "learn",
+    "max_memory",
     "relations_error",
     "score",
     "segment",
+    "set_max_memory",
     "simulate",
     "truth",
 ]

@@ -23,6 +23,39 @@ pyo3::create_exception!(
     "A move of the stepping simulator that would put the robot's disc into a wall or box: the frame does not advance."
 );
 
+/// A size in bytes, or as text with a unit (`"512M"`, `"4G"`).
+#[derive(FromPyObject)]
+enum Size {
+    Bytes(u64),
+    Text(String),
+}
+
+/// Sets the memory budget of this process: the most a call may hold of what grows with
+/// its input (a session's frames, the SLAM particles' maps), refused beyond with the
+/// estimate, as the command line's `--max-memory`.
+#[pyfunction]
+fn set_max_memory(size: Size) -> PyResult<()> {
+    let bytes = match size {
+        Size::Bytes(0) => {
+            return Err(SpcoslamError::new_err(
+                "the memory budget must be at least one byte",
+            ))
+        }
+        Size::Bytes(b) => b,
+        Size::Text(t) => {
+            spcoslam::config::budget::parse_size(&t).map_err(SpcoslamError::new_err)?
+        }
+    };
+    spcoslam::config::budget::set_max_memory(bytes);
+    Ok(())
+}
+
+/// The memory budget in bytes: as set, else half this machine's memory.
+#[pyfunction]
+fn max_memory() -> u64 {
+    spcoslam::config::budget::max_memory()
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -38,5 +71,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(learn::ate, m)?)?;
     m.add_function(wrap_pyfunction!(learn::relations_error, m)?)?;
     m.add_function(wrap_pyfunction!(learn::segment, m)?)?;
+    m.add_function(wrap_pyfunction!(set_max_memory, m)?)?;
+    m.add_function(wrap_pyfunction!(max_memory, m)?)?;
     Ok(())
 }

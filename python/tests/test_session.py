@@ -102,3 +102,20 @@ def test_an_exception_in_the_callback_stops_the_simulation_and_is_raised(small_s
 
     with pytest.raises(KeyError, match="enough"):
         spcoslam.simulate(small_scenario, on_frame=stop)
+
+
+def test_a_session_beyond_the_memory_budget_is_refused_with_its_estimate():
+    before = spcoslam.max_memory()
+    assert before > 0
+    try:
+        spcoslam.set_max_memory("10M")
+        assert spcoslam.max_memory() == 10 << 20
+        with pytest.raises(spcoslam.SpcoslamError, match=r"frames of 360 beams.*above the memory budget of 10\.0 MiB"):
+            spcoslam.simulate()
+        with pytest.raises(spcoslam.SpcoslamError, match="unknown unit"):
+            spcoslam.set_max_memory("4Q")
+        with pytest.raises(spcoslam.SpcoslamError, match="at least one byte"):
+            spcoslam.set_max_memory(0)
+    finally:
+        spcoslam.set_max_memory(before)
+    assert spcoslam.max_memory() == before

@@ -31,6 +31,11 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// The most memory a command may hold of what grows with its input (a session's
+    /// frames, the SLAM particles' maps), e.g. 512M or 4G; beyond it, a clear refusal
+    /// instead of an abort [default: half this machine's memory]
+    #[arg(long, global = true, value_parser = spcoslam::config::budget::parse_size)]
+    max_memory: Option<u64>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -104,6 +109,9 @@ pub fn main() -> ExitCode {
         eprintln!("\ninterrupted: unfinished output removed");
         std::process::exit(130);
     });
+    if let Some(bytes) = cli.max_memory {
+        spcoslam::config::budget::set_max_memory(bytes);
+    }
     let result = match cli.command {
         None => run::run(&defaults::<run::RunArgs>()),
         Some(Command::Run(args)) => run::run(&args),

@@ -1,8 +1,10 @@
 //! Reading hand-written TOML files with errors that name file, line, column and field.
 
+pub mod budget;
 pub mod param;
 pub mod source;
 
+pub use budget::BudgetError;
 pub use param::{ParamCheck, ParamError};
 pub use source::SourceFile;
 

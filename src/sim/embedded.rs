@@ -22,6 +22,7 @@ pub const FILES: &[(&str, &str)] = &[
         "worlds/school.toml",
         include_str!("../../worlds/school.toml"),
     ),
+    ("worlds/ring.toml", include_str!("../../worlds/ring.toml")),
     (
         "scenarios/office.toml",
         include_str!("../../scenarios/office.toml"),
@@ -57,6 +58,10 @@ pub const FILES: &[(&str, &str)] = &[
     (
         "scenarios/long.toml",
         include_str!("../../scenarios/long.toml"),
+    ),
+    (
+        "scenarios/ring.toml",
+        include_str!("../../scenarios/ring.toml"),
     ),
     (
         "scenarios/look-alike-offices.toml",

@@ -6,6 +6,7 @@ use super::scenario::{Scenario, Tour};
 use super::stepper::Sim;
 use super::utterance::{utterance, Occasion};
 use super::SimError;
+use crate::config::budget;
 use crate::math::Pose2;
 use crate::rng::{stream, Channel};
 use crate::session::{
@@ -31,13 +32,14 @@ pub struct Leg {
     pub waypoints: Vec<[f64; 2]>,
 }
 
-/// The most laser ranges a session may hold (frames × beams; 0.8 GB as float32): the
-/// tour's frames are counted from its planned length before any is simulated.
-pub const MAX_RANGES: f64 = 2e8;
-
 /// Refuses a tour whose frames (at least its way points' length at full speed, one
-/// frame per scan) times the lidar's beams exceed [`MAX_RANGES`].
-fn check_frame_budget(scenario: &Scenario, legs: &[Leg]) -> Result<(), SimError> {
+/// frame per scan, each with its ranges if `keep_ranges`) the memory budget
+/// ([`crate::config::budget`]) cannot hold.
+fn check_frame_budget(
+    scenario: &Scenario,
+    legs: &[Leg],
+    keep_ranges: bool,
+) -> Result<(), SimError> {
     let length: f64 = legs
         .iter()
         .flat_map(|l| l.waypoints.windows(2))
@@ -45,17 +47,23 @@ fn check_frame_budget(scenario: &Scenario, legs: &[Leg]) -> Result<(), SimError>
         .sum();
     let step = scenario.robot.max_linear * scenario.lidar.frame_period();
     let frames = length / step + legs.len() as f64;
-    let ranges = frames * scenario.lidar.beams as f64;
-    if ranges > MAX_RANGES {
-        return Err(SimError::Config(scenario.error(
-            "steps",
-            format!(
-                "the tour drives {length:.0} m: at least {frames:.2e} frames of {} beams at robot.max_linear {} m/s and lidar.rate_hz {}, more than the {MAX_RANGES:.0e} ranges a session may hold; fewer steps, a faster robot or a slower lidar",
-                scenario.lidar.beams, scenario.robot.max_linear, scenario.lidar.rate_hz
-            ),
-        )));
-    }
-    Ok(())
+    let beams = scenario.lidar.beams;
+    let ranges = if keep_ranges {
+        beams * size_of::<f32>()
+    } else {
+        0
+    };
+    let per_frame = size_of::<Observation>() + size_of::<Pose2>() + ranges;
+    let what = || {
+        format!(
+            "the tour drives {length:.0} m, at least {frames:.2e} frames of {beams} beams at robot.max_linear {} m/s and lidar.rate_hz {}",
+            scenario.robot.max_linear, scenario.lidar.rate_hz
+        )
+    };
+    budget::check(what, frames * per_frame as f64).map_err(|e| {
+        let advice = "; fewer steps, a faster robot or a slower lidar";
+        SimError::Config(scenario.error("steps", format!("{e}{advice}")))
+    })
 }
 
 /// Stage 1: the place index taught at each step.
@@ -142,7 +150,7 @@ pub fn simulate_streamed<E: From<SimError>>(
     sink: &mut dyn FnMut(&Observation) -> Result<(), E>,
 ) -> Result<Session, E> {
     let legs = plan_tour(scenario)?;
-    check_frame_budget(scenario, &legs)?;
+    check_frame_budget(scenario, &legs, keep_ranges)?;
     let mut sim = Sim::new(scenario.clone())?;
     let mut frames = Frames {
         pending: sim.observe(),

@@ -17,6 +17,21 @@ pub struct Terrain {
     pub goals: Vec<Vec<[f64; 2]>>,
 }
 
+/// Bytes a simulation holds per raster cell of one [`Terrain`]: the occupancy (1), the
+/// clearance (8) and the distance transform's working copy of it (8), the reachability
+/// mask (1), a path search's cost and parent (16), the session's truth map (1) and what
+/// the heap's growth adds: 40 measured (peak RSS 2.39 GiB simulating a 400 m × 400 m
+/// world of 6.4·10⁷ cells).
+pub const BYTES_PER_CELL: usize = 40;
+
+/// The bytes of one [`Terrain`] of `world`: its cells at [`RASTER_RESOLUTION`] times
+/// [`BYTES_PER_CELL`].
+pub fn terrain_bytes(world: &World) -> (f64, f64) {
+    let size = world.bounds.size();
+    let cells = (size[0] / RASTER_RESOLUTION).ceil() * (size[1] / RASTER_RESOLUTION).ceil();
+    (cells, cells * BYTES_PER_CELL as f64)
+}
+
 impl Terrain {
     /// Rasterises `world` with the obstacles standing in `layout` for `robot`, whose
     /// centre is at `from`; `None` if the robot does not fit there.

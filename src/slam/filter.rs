@@ -1,12 +1,12 @@
 //! The Rao-Blackwellized particle filter: the SLAM part of SpCoSLAM's Algorithm 1.
 
-use super::map::OccupancyMap;
+use super::map::{live_map_bytes, size_of_patch, OccupancyMap};
 use super::matcher::{fit_proposal, BeamModel, Likelihood, PoseGaussian};
 use super::motion::{motion_log_prior, sample_motion_model};
 use super::params::SlamParams;
 use super::resample::{effective_sample_size, normalized_weights, systematic_resample};
 use super::scan::{BeamTable, PreparedScan};
-use crate::config::ParamError;
+use crate::config::{budget, BudgetError, ParamError};
 use crate::math::Pose2;
 use crate::rng::{stream, Channel};
 use crate::sensors::LaserGeometry;
@@ -73,6 +73,9 @@ pub enum SlamError {
         /// Scans in all.
         total: usize,
     },
+    /// The particles' maps have outgrown the memory budget.
+    #[error(transparent)]
+    Memory(#[from] BudgetError),
     /// A factor vector has the wrong length.
     #[error("{got} weight factors for {want} particles")]
     FactorCount {
@@ -284,6 +287,14 @@ impl ParticleFilter {
                 self.stats.fallbacks += fallbacks;
             }
         }
+        let bytes = live_map_bytes();
+        let what = || {
+            let patches = bytes / size_of_patch();
+            format!(
+                "the maps after filter update {update} ({patches} patches of 32 × 32 cells, in every map alive)"
+            )
+        };
+        budget::check(what, bytes as f64)?;
         for particle in &mut self.particles {
             let parent = (update > 0).then_some(particle.node);
             self.tree.push(PathNode {

@@ -7,6 +7,7 @@
 //! pointers, and a patch is copied the first time a particle writes to it while shared
 //! (copy-on-write). The map grows as needed in every direction.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 /// Cells per patch side (a power of two).
@@ -116,7 +117,21 @@ fn floor(v: f64) -> i64 {
     }
 }
 
-#[derive(Debug, Clone)]
+/// Patches alive in the process, in every map (a clone shares them; a write to a shared
+/// one copies it): what the memory budget counts of the filters' maps.
+static LIVE_PATCHES: AtomicUsize = AtomicUsize::new(0);
+
+/// Bytes held by the patches of every map alive in the process.
+pub fn live_map_bytes() -> usize {
+    LIVE_PATCHES.load(Ordering::Relaxed) * size_of_patch()
+}
+
+/// Bytes of one patch.
+pub fn size_of_patch() -> usize {
+    size_of::<Patch>()
+}
+
+#[derive(Debug)]
 struct Patch {
     cells: [Cell; PATCH * PATCH],
     /// Per row, bit x set iff cell x of the row is a surface.
@@ -125,8 +140,26 @@ struct Patch {
     surfaces: [Surface; PATCH * PATCH],
 }
 
+impl Clone for Patch {
+    fn clone(&self) -> Self {
+        LIVE_PATCHES.fetch_add(1, Ordering::Relaxed);
+        Self {
+            cells: self.cells,
+            rows: self.rows,
+            surfaces: self.surfaces,
+        }
+    }
+}
+
+impl Drop for Patch {
+    fn drop(&mut self) {
+        LIVE_PATCHES.fetch_sub(1, Ordering::Relaxed);
+    }
+}
+
 impl Patch {
     fn new() -> Self {
+        LIVE_PATCHES.fetch_add(1, Ordering::Relaxed);
         Self {
             cells: [Cell::default(); PATCH * PATCH],
             rows: [0; PATCH],

@@ -1,10 +1,11 @@
 //! The world's layouts over a session (`[[change]]`): which walls and boxes stand from
 //! which teaching step, each layout rasterised for the robot and checked.
 
-use super::super::terrain::Terrain;
+use super::super::raster::RASTER_RESOLUTION;
+use super::super::terrain::{terrain_bytes, Terrain};
 use super::super::world::World;
 use super::file::{ChangeFile, ScenarioFile};
-use crate::config::{ConfigError, SourceFile};
+use crate::config::{budget, ConfigError, SourceFile};
 
 /// The world from one teaching step on: which walls and boxes stand, and the terrain
 /// they leave.
@@ -39,6 +40,13 @@ pub(super) fn phases(
     world: &World,
     file: &ScenarioFile,
 ) -> Result<Vec<Phase>, ConfigError> {
+    let (cells, bytes) = terrain_bytes(world);
+    let layouts = 1 + file.change.len();
+    let what = || {
+        format!("the world's {layouts} layout(s) rasterised at {RASTER_RESOLUTION} m ({cells:.2e} cells each)")
+    };
+    budget::check(what, layouts as f64 * bytes)
+        .map_err(|e| world_source.error("bounds", e.to_string()))?;
     let start = [world.start.x, world.start.y];
     let robot = &file.robot;
     let rasterise = |layout: Vec<bool>, from_step: usize| {
