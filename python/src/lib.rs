@@ -31,8 +31,8 @@ enum Size {
 }
 
 /// Sets the memory budget of this process: the most a call may hold of what grows with
-/// its input (a session's frames, the SLAM particles' maps), refused beyond with the
-/// estimate, as the command line's `--max-memory`.
+/// its input (a world's rasters, a session's frames, the SLAM particles' maps), refused
+/// beyond with the estimate, as the command line's `--max-memory`.
 #[pyfunction]
 fn set_max_memory(size: Size) -> PyResult<()> {
     let bytes = match size {

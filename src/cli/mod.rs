@@ -31,9 +31,9 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
-    /// The most memory a command may hold of what grows with its input (a session's
-    /// frames, the SLAM particles' maps), e.g. 512M or 4G; beyond it, a clear refusal
-    /// instead of an abort [default: half this machine's memory]
+    /// The most memory a command may hold of what grows with its input (a world's
+    /// rasters, a session's frames, the SLAM particles' maps), e.g. 512M or 4G; beyond
+    /// it, a clear refusal instead of an abort [default: half this machine's memory]
     #[arg(long, global = true, value_parser = spcoslam::config::budget::parse_size)]
     max_memory: Option<u64>,
 }
