@@ -35,17 +35,12 @@ enum Size {
 /// beyond with the estimate, as the command line's `--max-memory`.
 #[pyfunction]
 fn set_max_memory(size: Size) -> PyResult<()> {
-    let bytes = match size {
-        Size::Bytes(0) => {
-            return Err(SpcoslamError::new_err(
-                "the memory budget must be at least one byte",
-            ))
-        }
-        Size::Bytes(b) => b,
-        Size::Text(t) => {
-            spcoslam::config::budget::parse_size(&t).map_err(SpcoslamError::new_err)?
-        }
+    // A number of bytes is read as its text is, so both meet the same rule.
+    let text = match size {
+        Size::Bytes(b) => b.to_string(),
+        Size::Text(t) => t,
     };
+    let bytes = spcoslam::config::budget::parse_size(&text).map_err(SpcoslamError::new_err)?;
     spcoslam::config::budget::set_max_memory(bytes);
     Ok(())
 }

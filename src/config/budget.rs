@@ -1,5 +1,5 @@
 //! The memory budget: the most a command may hold of what grows with its input (a
-//! session's frames, the SLAM particles' maps). Each is estimated before it is
+//! world's rasters, a session's frames, the SLAM particles' maps). Each is estimated before it is
 //! allocated, or, for maps that grow as the robot explores, counted as they grow, and
 //! refused above the budget with the estimate in the message, instead of the allocation
 //! aborting the process.

@@ -1,6 +1,6 @@
 //! The Rao-Blackwellized particle filter: the SLAM part of SpCoSLAM's Algorithm 1.
 
-use super::map::{live_map_bytes, size_of_patch, OccupancyMap};
+use super::map::{live_patches, OccupancyMap};
 use super::matcher::{fit_proposal, BeamModel, Likelihood, PoseGaussian};
 use super::motion::{motion_log_prior, sample_motion_model};
 use super::params::SlamParams;
@@ -287,9 +287,8 @@ impl ParticleFilter {
                 self.stats.fallbacks += fallbacks;
             }
         }
-        let bytes = live_map_bytes();
+        let (patches, bytes) = live_patches();
         let what = || {
-            let patches = bytes / size_of_patch();
             format!(
                 "the maps after filter update {update} ({patches} patches of 32 × 32 cells, in every map alive)"
             )

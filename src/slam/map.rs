@@ -121,14 +121,10 @@ fn floor(v: f64) -> i64 {
 /// one copies it): what the memory budget counts of the filters' maps.
 static LIVE_PATCHES: AtomicUsize = AtomicUsize::new(0);
 
-/// Bytes held by the patches of every map alive in the process.
-pub fn live_map_bytes() -> usize {
-    LIVE_PATCHES.load(Ordering::Relaxed) * size_of_patch()
-}
-
-/// Bytes of one patch.
-pub fn size_of_patch() -> usize {
-    size_of::<Patch>()
+/// The patches of every map alive in the process, and the bytes they hold.
+pub fn live_patches() -> (usize, usize) {
+    let patches = LIVE_PATCHES.load(Ordering::Relaxed);
+    (patches, patches * size_of::<Patch>())
 }
 
 #[derive(Debug)]
