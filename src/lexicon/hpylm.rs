@@ -89,6 +89,21 @@ impl Hpylm {
         })
     }
 
+    /// [`Hpylm::predictive_at`] of every outcome at once (see
+    /// [`Restaurant::predictive_row`]).
+    pub fn predictive_row_at(
+        &self,
+        r: Option<&Restaurant>,
+        depth: usize,
+        parents: &[f64],
+        index: impl Fn(u32) -> Option<usize>,
+    ) -> Vec<f64> {
+        r.map_or_else(
+            || parents.to_vec(),
+            |r| r.predictive_row(parents, self.discount[depth], self.strength[depth], index),
+        )
+    }
+
     /// The probabilities from the base up: `[G0, P(w | ∅), P(w | h₁), …]`.
     fn chain(&self, ctx: &[u32], w: u32, base: f64) -> Vec<f64> {
         let mut out = Vec::with_capacity(ctx.len() + 2);

@@ -306,18 +306,17 @@ impl Npylm {
         let (bow, eow, base) = (self.bow(), self.eow(), self.char_base());
         let cm = &self.char_model;
         // Outcome i: symbol i for i < c, the end of the word for i = c.
-        let outcome = |i: usize| if i == c { eow } else { i as u32 };
-        let root = cm.restaurant(&[]);
-        let row0: Vec<f64> = (0..=c)
-            .map(|i| cm.predictive_at(root, 0, outcome(i), base))
-            .collect();
+        let index = |w: u32| match w as usize {
+            i if i < c => Some(i),
+            _ if w == eow => Some(c),
+            _ => None,
+        };
+        let row0 = cm.predictive_row_at(cm.restaurant(&[]), 0, &vec![base; c + 1], index);
         // Rows of one-symbol contexts b ∈ symbols ∪ {BOW} (index c).
         let row1: Vec<Vec<f64>> = (0..=c)
             .map(|b| {
                 let r = cm.restaurant(&[if b == c { bow } else { b as u32 }]);
-                (0..=c)
-                    .map(|i| cm.predictive_at(r, 1, outcome(i), row0[i]))
-                    .collect()
+                cm.predictive_row_at(r, 1, &row0, index)
             })
             .collect();
         // Trigram contexts (a, b), a ∈ symbols ∪ {BOW}, b a symbol, and their rows.
@@ -334,11 +333,7 @@ impl Npylm {
                     continue;
                 }
                 contexts.push((a, b));
-                row2.push(
-                    (0..=c)
-                        .map(|i| cm.predictive_at(Some(r), 2, outcome(i), row1[b][i]))
-                        .collect(),
-                );
+                row2.push(cm.predictive_row_at(Some(r), 2, &row1[b], index));
             }
         }
         // State: the mass of explicit trigram contexts, and per last symbol the rest.

@@ -55,6 +55,45 @@ impl Restaurant {
             return parent;
         }
         let (cw, tw) = self.dish(w);
+        self.predictive_of((cw, tw), parent, discount, strength)
+    }
+
+    /// [`Restaurant::predictive`] of every dish at once: `row[i]` for the dish whose
+    /// `index` is `i`, given its parent probability `parents[i]` — the same values, bit
+    /// for bit, with one pass over the seated dishes instead of a look-up per dish.
+    pub fn predictive_row(
+        &self,
+        parents: &[f64],
+        discount: f64,
+        strength: f64,
+        index: impl Fn(u32) -> Option<usize>,
+    ) -> Vec<f64> {
+        if self.customers == 0 {
+            return parents.to_vec();
+        }
+        let mut row: Vec<f64> = parents
+            .iter()
+            .map(|&p| self.predictive_of((0, 0), p, discount, strength))
+            .collect();
+        for (&w, dish) in &self.tables {
+            if let Some(i) = index(w) {
+                let seated = (dish.customers, dish.tables.len() as u32);
+                row[i] = self.predictive_of(seated, parents[i], discount, strength);
+            }
+        }
+        row
+    }
+
+    /// Teh's eq. 4 for a dish of `cw` customers at `tw` tables, in a restaurant that
+    /// holds someone.
+    #[inline]
+    fn predictive_of(
+        &self,
+        (cw, tw): (u32, u32),
+        parent: f64,
+        discount: f64,
+        strength: f64,
+    ) -> f64 {
         let c = f64::from(self.customers);
         let t = f64::from(self.table_count);
         (f64::from(cw) - discount * f64::from(tw) + (strength + discount * t) * parent)
@@ -183,6 +222,28 @@ impl Restaurant {
 mod tests {
     use super::*;
     use crate::rng::{stream, Channel};
+
+    #[test]
+    fn a_row_holds_the_bits_of_each_dish_predictive() {
+        let mut r = Restaurant::default();
+        let mut rng = stream(3, Channel::Lexicon, 0);
+        let parents: Vec<f64> = (0..7).map(|w| (f64::from(w) + 1.0) / 28.0).collect();
+        let index = |w: u32| (w != 6).then_some(w as usize);
+        assert_eq!(r.predictive_row(&parents, 0.4, 1.5, index), parents);
+        for w in [0, 0, 1, 3, 0, 3, 4, 6, 4, 4] {
+            r.add(w, parents[w as usize], 0.4, 1.5, &mut rng);
+        }
+        let row = r.predictive_row(&parents, 0.4, 1.5, index);
+        for w in 0..6u32 {
+            let one = r.predictive(w, parents[w as usize], 0.4, 1.5);
+            assert_eq!(row[w as usize].to_bits(), one.to_bits(), "dish {w}");
+        }
+        // A dish without an index is left out: its slot is the empty-dish value.
+        assert_eq!(
+            row[6].to_bits(),
+            r.predictive(99, parents[6], 0.4, 1.5).to_bits()
+        );
+    }
 
     #[test]
     fn predictive_sums_to_one_over_a_finite_base() {

@@ -109,16 +109,30 @@ struct Value {
     spelling: f64,
 }
 
-/// The states of `layer` that `keep` keeps, in key order: sums and draws over them
-/// must not follow the hash table's layout, which a new standard library may change.
-fn in_key_order(layer: &DetHashMap<Key, Value>, keep: impl Fn(&Key) -> bool) -> Vec<(Key, Value)> {
-    let mut states: Vec<(Key, Value)> = layer
+/// The states of `layer` (held in key order) that `keep` keeps.
+fn kept(layer: &[(Key, Value)], keep: impl Fn(&Key) -> bool) -> Vec<(Key, Value)> {
+    layer
         .iter()
         .filter(|(key, _)| keep(key))
         .map(|(a, b)| (a.clone(), *b))
-        .collect();
-    states.sort_unstable_by(|a, b| a.0.cmp(&b.0));
-    states
+        .collect()
+}
+
+/// The next layer from the moves `(state, score, spelling)` in the order they were made:
+/// one state per key, in key order, its score the ⊕ of its moves' scores in that order
+/// and its spelling the first move's. Sums and draws over a layer follow its key order,
+/// not a hash table's layout, which a new standard library may change.
+fn merged(mut moves: Vec<(Key, Value)>, semiring: Semiring) -> Vec<(Key, Value)> {
+    // Stable: moves into one state stay in the order they were made.
+    moves.sort_by(|a, b| a.0.cmp(&b.0));
+    let mut layer: Vec<(Key, Value)> = Vec::with_capacity(moves.len());
+    for (key, value) in moves {
+        match layer.last_mut() {
+            Some((last, v)) if *last == key => v.score = semiring.plus(v.score, value.score),
+            _ => layer.push((key, value)),
+        }
+    }
+    layer
 }
 
 /// The spans of one lattice.
@@ -127,8 +141,9 @@ pub struct Spans<'m> {
     model: &'m Npylm,
     semiring: Semiring,
     scales: Scales,
-    /// Per start node, its walk: `layers[s][k]` are the states after `k` syllables.
-    layers: Vec<Vec<DetHashMap<Key, Value>>>,
+    /// Per start node, its walk: `layers[s][k]` are the states after `k` syllables, in
+    /// key order.
+    layers: Vec<Vec<Vec<(Key, Value)>>>,
     /// Per start node, the known words it begins.
     pub known: Vec<Vec<KnownSpan>>,
     /// Per start node, `(end, ⊕ over unknown spellings of scaled acoustic + lm·ln G0')`.
@@ -209,41 +224,33 @@ impl<'m> Spans<'m> {
     }
 
     fn walk_from(&mut self, s: usize, lattice: &Lattice, out: &[Vec<usize>]) {
-        let mut layers = vec![DetHashMap::default()];
-        layers[0].insert(
-            Key::Prefix(s, Vec::new()),
-            Value {
-                score: 0.0,
-                spelling: 0.0,
-            },
-        );
+        let start = Value {
+            score: 0.0,
+            spelling: 0.0,
+        };
+        let mut layers = vec![vec![(Key::Prefix(s, Vec::new()), start)]];
         let mut known = Vec::new();
         let mut unknown: Vec<(usize, f64)> = Vec::new();
         for k in 1..=self.model.max_len() {
-            let mut next: DetHashMap<Key, Value> = DetHashMap::default();
-            let previous: &DetHashMap<Key, Value> = &layers[k - 1];
-            let states = in_key_order(previous, |_| true);
-            for (key, value) in states {
+            let mut moves = Vec::new();
+            for (key, value) in &layers[k - 1] {
                 for &i in &out[key.node()] {
                     let arc = lattice.arcs()[i];
                     let c = u32::from(arc.syllable.0);
-                    let lp = self.char_score(&key, c);
-                    let to = self.step(&key, c, arc.to);
+                    let lp = self.char_score(key, c);
+                    let to = self.step(key, c, arc.to);
                     let score = value.score + self.scales.acoustic * arc.log_prob + lp;
                     let spelling = value.spelling + lp;
-                    let semiring = self.semiring;
-                    next.entry(to)
-                        .and_modify(|v| v.score = semiring.plus(v.score, score))
-                        .or_insert(Value { score, spelling });
+                    moves.push((to, Value { score, spelling }));
                 }
             }
-            if next.is_empty() {
+            if moves.is_empty() {
                 break;
             }
-            let ends = in_key_order(&next, |_| true);
-            for (key, value) in ends {
+            let next = merged(moves, self.semiring);
+            for (key, value) in &next {
                 let end = key.node();
-                let word = match &key {
+                let word = match key {
                     Key::Prefix(_, spelling) => self.model.known(spelling),
                     Key::Free(..) => None,
                 };
@@ -254,7 +261,7 @@ impl<'m> Spans<'m> {
                         acoustic: value.score - value.spelling,
                     }),
                     None => {
-                        let score = self.end_score(&key, value, k);
+                        let score = self.end_score(key, *value, k);
                         match unknown.iter_mut().find(|(e, _)| *e == end) {
                             Some(slot) => slot.1 = self.semiring.plus(slot.1, score),
                             None => unknown.push((end, score)),
@@ -273,7 +280,7 @@ impl<'m> Spans<'m> {
     fn unknown_ends(&mut self, s: usize, e: usize) -> Vec<UnknownEnd> {
         let mut ends = Vec::new();
         for k in 1..self.layers[s].len() {
-            let states = in_key_order(&self.layers[s][k], |key| key.node() == e);
+            let states = kept(&self.layers[s][k], |key| key.node() == e);
             for (key, value) in states {
                 if let Key::Prefix(_, spelling) = &key {
                     if self.model.known(spelling).is_some() {
@@ -343,7 +350,7 @@ impl<'m> Spans<'m> {
             if u32::from(arc.syllable.0) != c {
                 continue;
             }
-            let states = in_key_order(&self.layers[s][k - 1], |p| p.node() == arc.from);
+            let states = kept(&self.layers[s][k - 1], |p| p.node() == arc.from);
             for (p, value) in states {
                 if self.step(&p, c, node) != *key {
                     continue;

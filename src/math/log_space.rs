@@ -1,7 +1,9 @@
 //! Sums of probabilities held as logarithms.
 
 /// `ln(eᵃ + eᵇ)`, stable: the larger term is factored out, so neither exponential
-/// overflows, and −∞ (probability zero) leaves the other term exactly.
+/// overflows, and −∞ (probability zero) leaves the other term exactly. One exponential:
+/// the larger term's is `e⁰ = 1` (exactly, as `exp` would return it). A NaN gives NaN.
+#[inline]
 pub fn log_sum_exp(a: f64, b: f64) -> f64 {
     if a == f64::NEG_INFINITY {
         return b;
@@ -9,8 +11,8 @@ pub fn log_sum_exp(a: f64, b: f64) -> f64 {
     if b == f64::NEG_INFINITY {
         return a;
     }
-    let m = a.max(b);
-    m + ((a - m).exp() + (b - m).exp()).ln()
+    let (high, low) = if a >= b { (a, b) } else { (b, a) };
+    high + (1.0 + (low - high).exp()).ln()
 }
 
 /// `ln Σᵢ exp(xᵢ)`, stable: the largest term factored out, one exponential per term and
@@ -59,5 +61,26 @@ mod tests {
             log_sum_exp(f64::NEG_INFINITY, f64::NEG_INFINITY),
             f64::NEG_INFINITY
         );
+    }
+
+    #[test]
+    fn one_exponential_gives_the_bits_of_both_exponentials() {
+        // The textbook form, both terms shifted by the maximum: its result to the bit.
+        let both = |a: f64, b: f64| {
+            let m = a.max(b);
+            m + ((a - m).exp() + (b - m).exp()).ln()
+        };
+        let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+        for _ in 0..100_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let a = -((x >> 11) as f64 / (1u64 << 53) as f64) * 60.0;
+            let b = a - ((x & 0xffff) as f64 / 4096.0);
+            for (p, q) in [(a, b), (b, a), (a, a)] {
+                assert_eq!(log_sum_exp(p, q).to_bits(), both(p, q).to_bits(), "{p} {q}");
+            }
+        }
+        assert!(log_sum_exp(f64::NAN, 1.0).is_nan() && log_sum_exp(1.0, f64::NAN).is_nan());
     }
 }
