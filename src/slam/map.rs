@@ -15,22 +15,15 @@ pub const PATCH_BITS: u32 = 5;
 const PATCH: usize = 1 << PATCH_BITS;
 const MASK: i64 = PATCH as i64 - 1;
 
-/// One cell's counts (20 bytes; its mean hit point and surface direction, which the
-/// likelihood reads, are kept apart in a dense [`Surface`] array).
+/// One cell's counts (8 bytes: the Bresenham trace of every beam reads and writes only
+/// these; the mean hit point and surface direction, which the likelihood reads, and the
+/// directions summed, which only a hit changes, are kept apart in dense arrays).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Cell {
-    /// Whether the cell is a surface (`hits / visits` above the map's threshold),
-    /// refreshed on every write.
-    pub surface: bool,
-    /// Number of directions summed.
-    pub directions: u16,
     /// Beams that ended in this cell.
     pub hits: u32,
     /// Beams that crossed or ended in this cell.
     pub visits: u32,
-    /// Sum of the surface directions seen here, as unit vectors of twice the angle
-    /// (`cos 2φ, sin 2φ`), so that φ and φ + π add up.
-    pub direction_sum: [f32; 2],
 }
 
 impl Cell {
@@ -39,33 +32,45 @@ impl Cell {
         (self.visits > 0).then(|| f64::from(self.hits) / f64::from(self.visits))
     }
 
-    /// Counts a beam ending at `p` in this cell, on a surface of direction `φ` if known,
-    /// updating its mean hit point and direction in `surface`.
-    #[inline]
-    fn add_hit(&mut self, surface: &mut Surface, p: [f64; 2], direction: Option<f64>) {
-        self.hits += 1;
-        let n = self.hits as f32;
-        surface.mean[0] += (p[0] as f32 - surface.mean[0]) / n;
-        surface.mean[1] += (p[1] as f32 - surface.mean[1]) / n;
-        if let Some(phi) = direction {
-            let (s, c) = (2.0 * phi).sin_cos();
-            self.direction_sum[0] += c as f32;
-            self.direction_sum[1] += s as f32;
-            self.directions = self.directions.saturating_add(1);
-            let norm = self.direction_sum[0].hypot(self.direction_sum[1]);
-            // Directions that agree give a long sum; a corner's cancel out.
-            surface.direction = if norm >= DIRECTION_AGREEMENT * f32::from(self.directions) {
-                [self.direction_sum[0] / norm, self.direction_sum[1] / norm]
-            } else {
-                [0.0, 0.0]
-            };
-        }
-    }
-
     /// Whether this cell is a surface: hit, and `hits / visits > threshold`.
     #[inline]
     pub fn is_surface(&self, threshold: f32) -> bool {
         self.hits > 0 && self.hits as f32 > threshold * self.visits as f32
+    }
+}
+
+/// The surface directions seen in one cell, summed.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Headings {
+    /// Sum of the directions as unit vectors of twice the angle (`cos 2φ, sin 2φ`), so
+    /// that φ and φ + π add up.
+    sum: [f32; 2],
+    /// Number of directions summed.
+    count: u16,
+}
+
+impl Headings {
+    /// Counts a beam ending at `p` in a cell of `hits` hits (this one included), on a
+    /// surface of direction `φ` if known, updating the cell's mean hit point and
+    /// direction in `surface`.
+    #[inline]
+    fn add_hit(&mut self, surface: &mut Surface, hits: u32, p: [f64; 2], direction: Option<f64>) {
+        let n = hits as f32;
+        surface.mean[0] += (p[0] as f32 - surface.mean[0]) / n;
+        surface.mean[1] += (p[1] as f32 - surface.mean[1]) / n;
+        if let Some(phi) = direction {
+            let (s, c) = (2.0 * phi).sin_cos();
+            self.sum[0] += c as f32;
+            self.sum[1] += s as f32;
+            self.count = self.count.saturating_add(1);
+            let norm = self.sum[0].hypot(self.sum[1]);
+            // Directions that agree give a long sum; a corner's cancel out.
+            surface.direction = if norm >= DIRECTION_AGREEMENT * f32::from(self.count) {
+                [self.sum[0] / norm, self.sum[1] / norm]
+            } else {
+                [0.0, 0.0]
+            };
+        }
     }
 }
 
@@ -134,6 +139,8 @@ struct Patch {
     rows: [u32; PATCH],
     /// Every cell's mean hit point and direction.
     surfaces: [Surface; PATCH * PATCH],
+    /// Every cell's directions summed.
+    headings: [Headings; PATCH * PATCH],
 }
 
 impl Clone for Patch {
@@ -143,6 +150,7 @@ impl Clone for Patch {
             cells: self.cells,
             rows: self.rows,
             surfaces: self.surfaces,
+            headings: self.headings,
         }
     }
 }
@@ -160,6 +168,7 @@ impl Patch {
             cells: [Cell::default(); PATCH * PATCH],
             rows: [0; PATCH],
             surfaces: [Surface::default(); PATCH * PATCH],
+            headings: [Headings::default(); PATCH * PATCH],
         }
     }
 
@@ -187,10 +196,8 @@ impl Patch {
     /// Recomputes the surface flag of cell `k`.
     #[inline]
     fn refresh(&mut self, k: usize, threshold: f32) {
-        let c = &mut self.cells[k];
-        c.surface = c.is_surface(threshold);
         let bit = 1u32 << (k % PATCH);
-        if c.surface {
+        if self.cells[k].is_surface(threshold) {
             self.rows[k / PATCH] |= bit;
         } else {
             self.rows[k / PATCH] &= !bit;
@@ -404,7 +411,9 @@ impl OccupancyMap {
             patch.cells[o].visits += 1;
             let end = c == b;
             if end && hit {
-                patch.cells[o].add_hit(&mut patch.surfaces[o], to, direction);
+                patch.cells[o].hits += 1;
+                let hits = patch.cells[o].hits;
+                patch.headings[o].add_hit(&mut patch.surfaces[o], hits, to, direction);
             }
             // A cell never hit is no surface before or after: nothing to refresh.
             if patch.cells[o].hits > 0 {
