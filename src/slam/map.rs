@@ -50,26 +50,20 @@ struct Headings {
 }
 
 impl Headings {
-    /// Counts a beam ending at `p` in a cell of `hits` hits (this one included), on a
-    /// surface of direction `φ` if known, updating the cell's mean hit point and
-    /// direction in `surface`.
+    /// Adds the direction `φ` of a surface seen in the cell; returns the cell's surface
+    /// direction: the unit mean of the doubled angles, or zero where they disagree.
     #[inline]
-    fn add_hit(&mut self, surface: &mut Surface, hits: u32, p: [f64; 2], direction: Option<f64>) {
-        let n = hits as f32;
-        surface.mean[0] += (p[0] as f32 - surface.mean[0]) / n;
-        surface.mean[1] += (p[1] as f32 - surface.mean[1]) / n;
-        if let Some(phi) = direction {
-            let (s, c) = (2.0 * phi).sin_cos();
-            self.sum[0] += c as f32;
-            self.sum[1] += s as f32;
-            self.count = self.count.saturating_add(1);
-            let norm = self.sum[0].hypot(self.sum[1]);
-            // Directions that agree give a long sum; a corner's cancel out.
-            surface.direction = if norm >= DIRECTION_AGREEMENT * f32::from(self.count) {
-                [self.sum[0] / norm, self.sum[1] / norm]
-            } else {
-                [0.0, 0.0]
-            };
+    fn add(&mut self, phi: f64) -> [f32; 2] {
+        let (s, c) = (2.0 * phi).sin_cos();
+        self.sum[0] += c as f32;
+        self.sum[1] += s as f32;
+        self.count = self.count.saturating_add(1);
+        let norm = self.sum[0].hypot(self.sum[1]);
+        // Directions that agree give a long sum; a corner's cancel out.
+        if norm >= DIRECTION_AGREEMENT * f32::from(self.count) {
+            [self.sum[0] / norm, self.sum[1] / norm]
+        } else {
+            [0.0, 0.0]
         }
     }
 }
@@ -85,6 +79,14 @@ pub struct Surface {
 }
 
 impl Surface {
+    /// Moves the mean hit point towards `p`, the cell's `hits`-th hit.
+    #[inline]
+    fn add_hit(&mut self, p: [f64; 2], hits: u32) {
+        let n = hits as f32;
+        self.mean[0] += (p[0] as f32 - self.mean[0]) / n;
+        self.mean[1] += (p[1] as f32 - self.mean[1]) / n;
+    }
+
     /// Squared distance from `e` to the surface: to the line through the mean hit point
     /// along the surface direction if known, else to the mean hit point.
     #[inline]
@@ -412,8 +414,10 @@ impl OccupancyMap {
             let end = c == b;
             if end && hit {
                 patch.cells[o].hits += 1;
-                let hits = patch.cells[o].hits;
-                patch.headings[o].add_hit(&mut patch.surfaces[o], hits, to, direction);
+                patch.surfaces[o].add_hit(to, patch.cells[o].hits);
+                if let Some(phi) = direction {
+                    patch.surfaces[o].direction = patch.headings[o].add(phi);
+                }
             }
             // A cell never hit is no surface before or after: nothing to refresh.
             if patch.cells[o].hits > 0 {
