@@ -211,22 +211,30 @@ fn lattice_files() {
     });
 }
 
+/// The first `lines` lines of the shared data file `path`, as a corpus entry named by
+/// its extension.
+fn head(path: &str, lines: usize) -> (String, Vec<u8>) {
+    let path = repo("../shared/data").join(path);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let head = text
+        .lines()
+        .take(lines)
+        .flat_map(|l| format!("{l}\n").into_bytes());
+    let name = format!("head.{}", path.extension().unwrap().to_string_lossy());
+    (name, head.collect())
+}
+
 #[test]
 fn carmen_logs_tum_trajectories_and_relations() {
-    let log = repo("../shared/data/mit-csail/mit-csail.clf");
-    let head: Vec<u8> = std::fs::read_to_string(&log)
-        .unwrap_or_else(|e| panic!("{}: {e}", log.display()))
-        .lines()
-        .take(300)
-        .flat_map(|l| format!("{l}\n").into_bytes())
-        .collect();
-    let relations = repo("../shared/data/mit-csail/mit-csail.relations");
-    let relations: Vec<u8> = std::fs::read(&relations).unwrap()[..20_000].to_vec();
-    let poses = std::fs::read(session().join("truth/poses.tum")).unwrap()[..20_000].to_vec();
+    // Short heads (a few kilobytes, as fuzzers prefer): a mutation then lands in the
+    // structure of a line more often than in one more run of ranges.
+    let poses = std::fs::read_to_string(session().join("truth/poses.tum")).unwrap();
+    let poses: String = poses.lines().take(40).map(|l| format!("{l}\n")).collect();
     let corpus = vec![
-        ("log.clf".to_string(), head),
-        ("r.relations".to_string(), relations),
-        ("poses.tum".to_string(), poses),
+        head("mit-csail/mit-csail.clf", 8),
+        head("mit-killian/mit-killian.clf", 6),
+        head("mit-csail/mit-csail.relations", 40),
+        ("poses.tum".to_string(), poses.into_bytes()),
     ];
     fuzz(
         "CARMEN logs, TUM trajectories, relations",
@@ -242,12 +250,14 @@ fn carmen_logs_tum_trajectories_and_relations() {
 }
 
 /// A small session written once for the session, model and labels readers: 6 steps of
-/// the office, learned by (A) with 3 particles (model.json, labels.json).
+/// the office seen by a 36-beam lidar at 2 Hz (small files, so that a case costs
+/// little), learned by (A) with 3 particles (model.json, labels.json).
 fn session() -> &'static Path {
     static RUN: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     let (_, run) = RUN.get_or_init(|| {
         let tmp = tempfile::tempdir().unwrap();
-        let run = common::kept_run(tmp.path(), "A", 6);
+        let keys = "seed = 3\nsteps = 6\n[lidar]\nbeams = 36\nrate_hz = 2.0\n";
+        let run = common::kept_run_of(tmp.path(), "A", keys);
         (tmp, run)
     });
     // `kept_run` writes the session into the run.
@@ -274,11 +284,23 @@ fn session_directories() {
         .filter_map(|n| Some((n.to_string(), std::fs::read(dir.join(n)).ok()?)))
         .collect();
     assert!(corpus.len() >= 8, "the session's files: {corpus:?}");
+    // One copy of the session, each case's file written into it and put back after; in
+    // memory (tmpfs) where the machine has it, since a case is mostly file system calls.
+    let shm = Path::new("/dev/shm");
+    let copy = if shm.is_dir() {
+        tempfile::tempdir_in(shm)
+    } else {
+        tempfile::tempdir()
+    };
+    let copy = copy.unwrap();
+    copy_dir(dir, copy.path());
     fuzz("sessions", &corpus, |k, bytes| {
-        let copy = tempfile::tempdir().unwrap();
-        copy_dir(dir, copy.path());
-        std::fs::write(copy.path().join(&corpus[k].0), bytes).unwrap();
-        spcoslam::session::load_session(copy.path()).is_ok()
+        let (name, original) = &corpus[k];
+        let path = copy.path().join(name);
+        std::fs::write(&path, bytes).unwrap();
+        let read = spcoslam::session::load_session(copy.path()).is_ok();
+        std::fs::write(&path, original).unwrap();
+        read
     });
 }
 

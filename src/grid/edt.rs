@@ -1,6 +1,7 @@
 //! Exact Euclidean distance transform (Felzenszwalb & Huttenlocher, "Distance Transforms
 //! of Sampled Functions", Theory of Computing 8, 2012): two passes of the 1-D lower
-//! envelope of parabolas, O(cells).
+//! envelope of parabolas, O(cells). On a binary image the first pass is a plain
+//! distance along each column, swept without parabolas.
 
 use super::Grid;
 
@@ -8,23 +9,11 @@ use super::Grid;
 /// where `occupied` is true; `f64::INFINITY` everywhere if no cell is occupied.
 pub fn distance_transform(occupied: &Grid<bool>) -> Grid<f64> {
     let g = occupied.geometry;
-    let (w, h) = (g.width, g.height);
-    let mut sq: Vec<f64> = occupied
-        .cells
-        .iter()
-        .map(|&o| if o { 0.0 } else { f64::INFINITY })
-        .collect();
+    let w = g.width;
+    let mut sq = column_pass(occupied);
     let mut line = Vec::new();
     let mut out = Vec::new();
-    for i in 0..w {
-        line.clear();
-        line.extend((0..h).map(|j| sq[g.index(i, j)]));
-        lower_envelope(&line, &mut out);
-        for j in 0..h {
-            sq[g.index(i, j)] = out[j];
-        }
-    }
-    for j in 0..h {
+    for j in 0..g.height {
         let row = &mut sq[j * w..(j + 1) * w];
         line.clear();
         line.extend_from_slice(row);
@@ -34,6 +23,37 @@ pub fn distance_transform(occupied: &Grid<bool>) -> Grid<f64> {
     Grid {
         geometry: g,
         cells: sq.into_iter().map(|d| d.sqrt() * g.resolution).collect(),
+    }
+}
+
+/// The first pass, down the columns: for the function that is 0 on occupied cells and
+/// ∞ elsewhere, the lower envelope is the squared distance (cells²) to the nearest
+/// occupied cell of the column, found here by one sweep down and one up, row by row.
+fn column_pass(occupied: &Grid<bool>) -> Vec<f64> {
+    let w = occupied.geometry.width;
+    let mut sq = vec![f64::INFINITY; occupied.cells.len()];
+    let rows = occupied.cells.chunks_exact(w.max(1)).enumerate();
+    sweep(rows.clone(), &mut sq);
+    sweep(rows.rev(), &mut sq);
+    sq
+}
+
+/// One sweep of [`column_pass`] over `rows` (index, cells) in the order given: each cell's
+/// squared distance to the nearest occupied cell of its column met so far, if nearer.
+fn sweep<'a>(rows: impl Iterator<Item = (usize, &'a [bool])>, sq: &mut [f64]) {
+    let mut nearest: Vec<Option<usize>> = Vec::new();
+    for (j, row) in rows {
+        nearest.resize(row.len(), None);
+        for (i, &o) in row.iter().enumerate() {
+            if o {
+                nearest[i] = Some(j);
+            }
+            if let Some(p) = nearest[i] {
+                let d = j.abs_diff(p) as f64;
+                let cell = &mut sq[j * row.len() + i];
+                *cell = cell.min(d * d);
+            }
+        }
     }
 }
 
@@ -111,6 +131,38 @@ mod tests {
                     }
                 }
                 assert!((d.get(i, j) - best).abs() < 1e-9, "cell {i},{j}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_column_sweeps_give_the_lower_envelope_of_each_column_to_the_bit() {
+        let geometry = GridGeometry {
+            origin: [0.0, 0.0],
+            resolution: 1.0,
+            width: 19,
+            height: 37,
+        };
+        for density in [0, 3, 17, 61] {
+            let mut occ = Grid::filled(geometry, false);
+            for (k, c) in occ.cells.iter_mut().enumerate() {
+                *c = density > 0 && (k * 7919) % density == 0 && k % 5 != 1;
+            }
+            let sq = column_pass(&occ);
+            let mut out = Vec::new();
+            for i in 0..geometry.width {
+                let column: Vec<f64> = (0..geometry.height)
+                    .map(|j| if *occ.get(i, j) { 0.0 } else { f64::INFINITY })
+                    .collect();
+                lower_envelope(&column, &mut out);
+                for (j, value) in out.iter().enumerate() {
+                    let swept = sq[geometry.index(i, j)];
+                    assert_eq!(
+                        swept.to_bits(),
+                        value.to_bits(),
+                        "density {density}, {i},{j}"
+                    );
+                }
             }
         }
     }

@@ -196,21 +196,47 @@ pub fn geodesic_distance(
     None
 }
 
-/// Cells reachable from the cell of `start` through free cells (flood fill).
+/// Cells reachable from the cell of `start` through free cells, 8-connected as the
+/// planner moves (the cell of `start` itself counts even if it is not free). A scanline
+/// fill: each run of free cells in a row is marked at once, and the rows above and below
+/// it (one cell wider, for the diagonal steps) seed the runs next to it.
 pub fn reachable(free: &FreeSpace, start: [f64; 2]) -> Vec<bool> {
     let g = free.clearance.geometry;
     let mut seen = vec![false; g.len()];
     let Some((si, sj)) = g.cell_of(start) else {
         return seen;
     };
-    let mut queue = VecDeque::from([(si, sj)]);
     seen[g.index(si, sj)] = true;
-    while let Some((i, j)) = queue.pop_front() {
-        for (ni, nj, _) in neighbours(&g, i, j) {
-            let k = g.index(ni, nj);
-            if !seen[k] && free.is_free(ni, nj) {
-                seen[k] = true;
-                queue.push_back((ni, nj));
+    let mut seeds: Vec<(usize, usize)> = neighbours(&g, si, sj).map(|(i, j, _)| (i, j)).collect();
+    if free.is_free(si, sj) {
+        seeds = vec![(si, sj)];
+        seen[g.index(si, sj)] = false;
+    }
+    let open = |seen: &[bool], i: usize, j: usize| !seen[g.index(i, j)] && free.is_free(i, j);
+    while let Some((i, j)) = seeds.pop() {
+        if !open(&seen, i, j) {
+            continue;
+        }
+        let mut first = i;
+        while first > 0 && open(&seen, first - 1, j) {
+            first -= 1;
+        }
+        let mut last = i;
+        while last + 1 < g.width && open(&seen, last + 1, j) {
+            last += 1;
+        }
+        seen[g.index(first, j)..=g.index(last, j)].fill(true);
+        let columns = first.saturating_sub(1)..=(last + 1).min(g.width - 1);
+        for row in [j.checked_sub(1), Some(j + 1).filter(|&r| r < g.height)] {
+            let Some(row) = row else { continue };
+            // The first open cell of each open run: the fill of that run reaches the rest.
+            let mut in_run = false;
+            for column in columns.clone() {
+                let now = open(&seen, column, row);
+                if now && !in_run {
+                    seeds.push((column, row));
+                }
+                in_run = now;
             }
         }
     }
@@ -219,11 +245,64 @@ pub fn reachable(free: &FreeSpace, start: [f64; 2]) -> Vec<bool> {
 
 #[cfg(test)]
 mod tests {
+    use super::FreeSpace;
+
     #[test]
     fn a_diagonal_step_is_what_hypot_gives() {
         // The steps were `hypot(di, dj)`: the constants give the same paths to the bit.
         assert_eq!(1f64.hypot(1.0), std::f64::consts::SQRT_2);
         assert_eq!((-1f64).hypot(1.0), std::f64::consts::SQRT_2);
         assert_eq!(1f64.hypot(0.0), 1.0);
+    }
+
+    /// The flood fill the scanline fill replaced: breadth first, cell by cell.
+    fn reachable_cell_by_cell(free: &FreeSpace, start: [f64; 2]) -> Vec<bool> {
+        let g = free.clearance.geometry;
+        let mut seen = vec![false; g.len()];
+        let Some((si, sj)) = g.cell_of(start) else {
+            return seen;
+        };
+        let mut queue = std::collections::VecDeque::from([(si, sj)]);
+        seen[g.index(si, sj)] = true;
+        while let Some((i, j)) = queue.pop_front() {
+            for (ni, nj, _) in super::neighbours(&g, i, j) {
+                let k = g.index(ni, nj);
+                if !seen[k] && free.is_free(ni, nj) {
+                    seen[k] = true;
+                    queue.push_back((ni, nj));
+                }
+            }
+        }
+        seen
+    }
+
+    #[test]
+    fn the_scanline_fill_reaches_what_a_cell_by_cell_fill_reaches() {
+        use crate::grid::{Grid, GridGeometry};
+        use rand::RngExt;
+        let geometry = GridGeometry {
+            origin: [0.0, 0.0],
+            resolution: 1.0,
+            width: 41,
+            height: 29,
+        };
+        let mut rng = crate::rng::stream(5, crate::rng::Channel::Goals, 0);
+        for density in [0.1, 0.3, 0.45, 0.55, 0.7] {
+            for _ in 0..20 {
+                let mut occupied = Grid::filled(geometry, false);
+                occupied
+                    .cells
+                    .iter_mut()
+                    .for_each(|c| *c = rng.random_bool(density));
+                // Clearance 0.5: a cell is free unless it is occupied (or on the border).
+                let free = FreeSpace::new(&occupied, 0.5);
+                let start = [rng.random_range(-1.0..42.0), rng.random_range(-1.0..30.0)];
+                assert_eq!(
+                    super::reachable(&free, start),
+                    reachable_cell_by_cell(&free, start),
+                    "density {density}, start {start:?}"
+                );
+            }
+        }
     }
 }

@@ -103,8 +103,12 @@ pub fn stops_in_a_place_named(
 /// `run --method METHODS --particles 3 --keep-session` of a `steps`-step office scenario
 /// (seed 3) into `dir/run`; that run directory.
 pub fn kept_run(dir: &Path, methods: &str, steps: usize) -> PathBuf {
-    let keys = format!("seed = 3\nsteps = {steps}\n");
-    let scenario = office_scenario_file(dir, "kept.toml", &keys);
+    kept_run_of(dir, methods, &format!("seed = 3\nsteps = {steps}\n"))
+}
+
+/// [`kept_run`] of the office scenario with `keys`.
+pub fn kept_run_of(dir: &Path, methods: &str, keys: &str) -> PathBuf {
+    let scenario = office_scenario_file(dir, "kept.toml", keys);
     let run = dir.join("run");
     ok(bin()
         .args(["run", "--method", methods, "--particles", "3", "--quiet"])
