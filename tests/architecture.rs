@@ -14,7 +14,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("config", &[]),
     ("grid", &[]),
     ("sensors", &["config", "math"]),
-    ("io", &["grid", "math", "sensors"]),
+    ("io", &["config", "grid", "math", "sensors"]),
     ("speech", &["io", "math", "rng"]),
     ("lexicon", &["config", "det", "io", "math", "rng", "speech"]),
     (

@@ -823,6 +823,26 @@ fn what_outgrows_the_memory_budget_is_refused_with_its_estimate_and_leaves_nothi
     );
     std::fs::remove_file(cwd.join("big.toml")).unwrap();
     std::fs::remove_file(cwd.join("big-tour.toml")).unwrap();
+    // A file larger than the budget is refused by its length, before it is read.
+    std::fs::write(cwd.join("long.tum"), "0 0 0 0 0 0 0 1\n".repeat(2000)).unwrap();
+    std::fs::write(cwd.join("r.relations"), "").unwrap();
+    refused(
+        "eval relations --trajectory long.tum --relations r.relations --max-memory 16K",
+        cwd,
+        "long.tum: the file, read whole: 31.2 KiB, above the memory budget of 16.0 KiB",
+    );
+    let office = std::fs::canonicalize("scenarios/office.toml").unwrap();
+    let e = refused(
+        &format!(
+            "simulate --scenario {} --max-memory 2K --out s",
+            office.display()
+        ),
+        cwd,
+        "office.toml: cannot read: the file, read whole: ",
+    );
+    assert!(e.contains("KiB, above the memory budget of 2.0 KiB"), "{e}");
+    std::fs::remove_file(cwd.join("long.tum")).unwrap();
+    std::fs::remove_file(cwd.join("r.relations")).unwrap();
     refused("simulate --max-memory 4Q --out s", cwd, "unknown unit `Q`");
     refused("simulate --max-memory 0 --out s", cwd, "at least one byte");
     // Neither left an output behind, staged or not.

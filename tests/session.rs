@@ -474,3 +474,27 @@ fn simulate_writes_the_carmen_log_only_with_carmen() {
         assert!(load_session(&out).is_ok());
     }
 }
+
+#[test]
+fn simulate_reports_each_leg_planned_then_each_leg_driven() {
+    let scenario = common::office_scenario("seed = 4\nsteps = 5\n");
+    let reports = std::sync::Mutex::new(Vec::new());
+    let progress = |stage: &str, done: usize, total: usize| {
+        reports
+            .lock()
+            .unwrap()
+            .push((stage.to_string(), done, total));
+    };
+    simulate(&scenario, &progress).unwrap();
+    let reports = reports.into_inner().unwrap();
+    let (planning, driving): (Vec<_>, Vec<_>) = reports.iter().partition(|r| r.0 == "planning");
+    // Legs are planned in parallel, so in any order, but each is counted once.
+    let mut planned: Vec<usize> = planning.iter().map(|r| r.1).collect();
+    planned.sort();
+    assert_eq!(planned, [1, 2, 3, 4, 5]);
+    assert!(planning.iter().all(|r| r.2 == 5));
+    // Planning comes first; then the legs driven, 0 to 5 of 5.
+    assert_eq!(reports[..5].iter().filter(|r| r.0 == "planning").count(), 5);
+    let driven: Vec<usize> = driving.iter().map(|r| r.1).collect();
+    assert_eq!(driven, [0, 1, 2, 3, 4, 5]);
+}

@@ -11,15 +11,33 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
 
-/// Arguments of `spcoslam simulate`.
+/// The scenario a command simulates, and its seed.
 #[derive(Debug, Args)]
-pub struct SimulateArgs {
+pub struct ScenarioArgs {
     /// Scenario file [default: the embedded scenarios/office.toml].
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// Seed of every random stream [default: the scenario's].
     #[arg(long)]
     pub seed: Option<u64>,
+}
+
+impl ScenarioArgs {
+    /// The scenario, with `--seed` if given.
+    pub fn load(&self) -> Result<Scenario> {
+        let scenario = load_scenario(self.scenario.as_deref())?;
+        Ok(match self.seed {
+            Some(seed) => scenario.with_seed(seed),
+            None => scenario,
+        })
+    }
+}
+
+/// Arguments of `spcoslam simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// Also write `session.clf`, the observations as a CARMEN log for other SLAM tools
     /// (46 MB for the default session, twice the rest of it).
     #[arg(long)]
@@ -39,10 +57,7 @@ pub fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
 /// Runs `spcoslam simulate`.
 pub fn run(args: &SimulateArgs) -> Result<()> {
     let started = Instant::now();
-    let mut scenario = load_scenario(args.scenario.as_deref())?;
-    if let Some(seed) = args.seed {
-        scenario = scenario.with_seed(seed);
-    }
+    let scenario = args.scenario.load()?;
     let out = args
         .output
         .dir_or_fresh(&format!("runs/{}-seed{}", scenario.name, scenario.seed));

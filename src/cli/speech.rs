@@ -1,10 +1,9 @@
 //! `spcoslam speech ...`.
 
-use super::simulate::load_scenario;
+use super::simulate::ScenarioArgs;
 use anyhow::{bail, Result};
 use clap::{Args, Subcommand};
-use spcoslam::sim::{speech_samples, SpeechSample};
-use std::path::PathBuf;
+use spcoslam::sim::speech_samples;
 
 /// Subcommands of `spcoslam speech`.
 #[derive(Debug, Subcommand)]
@@ -16,18 +15,14 @@ pub enum SpeechCommand {
 /// Arguments of `spcoslam speech sample`.
 #[derive(Debug, Args)]
 pub struct SampleArgs {
-    /// Scenario file [default: the embedded scenarios/office.toml].
-    #[arg(long)]
-    pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
     /// Number of utterances (at most a million: all are made before any is printed).
     #[arg(short = 'n', default_value_t = 10, value_parser = super::at_least_one)]
     pub count: usize,
     /// Syllable error rate of the channel [default: the scenario's].
     #[arg(long)]
     pub ser: Option<f64>,
-    /// Seed [default: the scenario's].
-    #[arg(long)]
-    pub seed: Option<u64>,
     /// One JSON object per utterance instead of text.
     #[arg(long)]
     pub json: bool,
@@ -39,10 +34,7 @@ const MAX_SAMPLES: usize = 1_000_000;
 /// Runs a `spcoslam speech` subcommand.
 pub fn run(cmd: &SpeechCommand) -> Result<()> {
     let SpeechCommand::Sample(args) = cmd;
-    let mut scenario = load_scenario(args.scenario.as_deref())?;
-    if let Some(seed) = args.seed {
-        scenario = scenario.with_seed(seed);
-    }
+    let mut scenario = args.scenario.load()?;
     if let Some(rate) = args.ser {
         if !(0.0..1.0).contains(&rate) {
             bail!("--ser must be in [0, 1), got {rate}");
@@ -57,33 +49,11 @@ pub fn run(cmd: &SpeechCommand) -> Result<()> {
     }
     let samples = speech_samples(&scenario, args.count)?;
     if args.json {
-        for s in &samples {
+        for s in &samples.samples {
             say!("{}", serde_json::to_string(s)?)?;
         }
         return Ok(());
     }
-    for (i, s) in samples.iter().enumerate() {
-        say!("{:>4}  {:<14} said  {}", i + 1, s.place, s.said)?;
-        say!(
-            "      {:<14} heard {}   (SER {:.2}, oracle {:.2}, {} arcs)",
-            "",
-            s.heard,
-            s.errors as f64 / s.syllables as f64,
-            s.oracle_errors as f64 / s.syllables as f64,
-            s.arcs
-        )?;
-    }
-    let total: usize = samples.iter().map(|s| s.syllables).sum();
-    let rate = |f: fn(&SpeechSample) -> usize| {
-        samples.iter().map(f).sum::<usize>() as f64 / total.max(1) as f64
-    };
-    say!(
-        "{} utterances, {} syllables: 1-best SER {:.3} (configured {:.3}), lattice oracle error rate {:.3}",
-        samples.len(),
-        total,
-        rate(|s| s.errors),
-        scenario.speech.channel.error_rate,
-        rate(|s| s.oracle_errors)
-    )?;
+    say!("{samples}")?;
     Ok(())
 }

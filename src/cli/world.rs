@@ -58,11 +58,12 @@ pub fn run(cmd: &WorldCommand) -> Result<()> {
                     args.world.display()
                 );
             }
-            let first = &scenario.phases[0].layout;
-            let changing = (0..first.len())
-                .map(|o| scenario.phases.iter().any(|p| p.layout[o] != first[o]))
-                .collect();
-            (scenario.world.clone(), plan_tour(&scenario)?, changing)
+            let changing = scenario.changing_obstacles();
+            (
+                scenario.world.clone(),
+                plan_tour(&scenario, &|_, _, _| ())?,
+                changing,
+            )
         }
         None => (world, Vec::new(), Vec::new()),
     };

@@ -1,5 +1,5 @@
-//! The memory budget: the most a command may hold of what grows with its input (a
-//! world's rasters, a session's frames, the SLAM particles' maps). Each is estimated before it is
+//! The memory budget: the most a command may hold of what grows with its input (the
+//! files it reads, a world's rasters, a session's frames, the SLAM particles' maps). Each is estimated before it is
 //! allocated, or, for maps that grow as the robot explores, counted as they grow, and
 //! refused above the budget with the estimate in the message, instead of the allocation
 //! aborting the process.
@@ -38,12 +38,14 @@ fn machine_memory() -> Option<u64> {
 
 /// Something the budget cannot hold.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{what}: {} (estimated), above the memory budget of {} (--max-memory; by default half this machine's memory)", human(*.bytes), human(*.limit as f64))]
+#[error("{what}: {}{}, above the memory budget of {} (--max-memory; by default half this machine's memory)", human(*.bytes), if *.measured { "" } else { " (estimated)" }, human(*.limit as f64))]
 pub struct BudgetError {
     /// What would be held, e.g. "4.1e7 frames of 360 beams".
     pub what: String,
     /// The estimate (bytes).
     pub bytes: f64,
+    /// Whether `bytes` is a size measured (a file's length) rather than estimated.
+    pub measured: bool,
     /// The budget (bytes).
     pub limit: u64,
 }
@@ -57,7 +59,34 @@ pub fn check(what: impl FnOnce() -> String, bytes: f64) -> Result<(), BudgetErro
     Err(BudgetError {
         what: what(),
         bytes,
+        measured: false,
         limit,
+    })
+}
+
+/// Reads the file at `path` whole, refusing it before any of it is read if its length
+/// is above the budget (an [`std::io::ErrorKind::OutOfMemory`] error with the
+/// [`BudgetError`]'s message): what a reader parses from a file begins as the file.
+pub fn read_file(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
+    check_file(path)?;
+    std::fs::read(path)
+}
+
+/// [`read_file`] of a text file (UTF-8).
+pub fn read_text_file(path: &std::path::Path) -> std::io::Result<String> {
+    check_file(path)?;
+    std::fs::read_to_string(path)
+}
+
+/// Refuses the file at `path` if its length is above the budget.
+fn check_file(path: &std::path::Path) -> std::io::Result<()> {
+    let length = std::fs::metadata(path)?.len() as f64;
+    check(|| "the file, read whole".to_string(), length).map_err(|e| {
+        let measured = BudgetError {
+            measured: true,
+            ..e
+        };
+        std::io::Error::new(std::io::ErrorKind::OutOfMemory, measured)
     })
 }
 

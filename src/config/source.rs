@@ -17,7 +17,7 @@ pub struct SourceFile {
 impl SourceFile {
     /// Reads a file from disk.
     pub fn read(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        let text = super::budget::read_text_file(path).map_err(|source| ConfigError::Io {
             path: path.to_path_buf(),
             source,
         })?;

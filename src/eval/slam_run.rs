@@ -118,7 +118,7 @@ pub fn score_slam_run(
     let (update_est, update_truth) = paired("trajectory.tum")?;
     let odometry: Vec<Pose2> = session.observations.iter().map(|o| o.odometry).collect();
     let map_path = run.join("map.pgm");
-    let pgm = std::fs::read(&map_path).map_err(|e| FileError::io(&map_path, e))?;
+    let pgm = crate::io::read_bytes(&map_path)?;
     let estimate = map_server::parse(&map_path, &pgm, &read_text(&run.join("map.yaml"))?)?;
     let truth = map_server::from_occupancy(&session.truth.map);
     Ok(SlamScores {

@@ -63,9 +63,16 @@ impl FileError {
     }
 }
 
-/// Reads a whole text file.
+/// Reads a whole text file, refused before reading if it is larger than the memory
+/// budget.
 pub fn read_text(path: &Path) -> Result<String, FileError> {
-    std::fs::read_to_string(path).map_err(|e| FileError::io(path, e))
+    crate::config::budget::read_text_file(path).map_err(|e| FileError::io(path, e))
+}
+
+/// The bytes of the file at `path`, refused before reading if it is larger than the
+/// memory budget.
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>, FileError> {
+    crate::config::budget::read_file(path).map_err(|e| FileError::io(path, e))
 }
 
 /// Whitespace-separated fields of one line, parsed with errors naming line and field.

@@ -123,7 +123,7 @@ pub fn from_npy<T: Element>(
 
 /// Reads the `.npy` file `path`.
 pub fn read_npy<T: Element>(path: &Path) -> Result<((usize, usize), Vec<T>), FileError> {
-    let bytes = std::fs::read(path).map_err(|e| FileError::io(path, e))?;
+    let bytes = super::read_bytes(path)?;
     from_npy(path, &bytes)
 }
 

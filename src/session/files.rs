@@ -328,7 +328,7 @@ pub fn load_session(dir: &Path) -> Result<Session, FileError> {
         meta.steps,
     )?;
     let pgm_path = dir.join("truth/map.pgm");
-    let pgm = std::fs::read(&pgm_path).map_err(|e| FileError::io(&pgm_path, e))?;
+    let pgm = crate::io::read_bytes(&pgm_path)?;
     let raster = map_server::parse(&pgm_path, &pgm, &read_text(&dir.join("truth/map.yaml"))?)?;
     let map = Grid {
         geometry: raster.geometry,

@@ -44,7 +44,7 @@ pub use rays::{Fan, RayBoxes};
 pub use scenario::{Phase, Rename, Scenario, Tour, BALANCED, DEFAULT_SCENARIO};
 pub use scene::Scene;
 pub use simulate::{plan_tour, simulate, simulate_streamed, test_utterances, Leg, Progress};
-pub use speech_sample::{speech_samples, SpeechSample};
+pub use speech_sample::{speech_samples, SpeechSample, SpeechSamples};
 pub use stepper::{Sim, Taught};
 pub use terrain::Terrain;
 pub use utterance::{utterance, Occasion};

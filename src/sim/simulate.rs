@@ -99,9 +99,11 @@ fn tour(scenario: &Scenario) -> Vec<usize> {
 }
 
 /// Stages 1–3 without driving: the tour's legs, as planned. Legs are independent once
-/// their goals are drawn, so they are planned in parallel.
-pub fn plan_tour(scenario: &Scenario) -> Result<Vec<Leg>, SimError> {
+/// their goals are drawn, so they are planned in parallel; `progress` is told of each
+/// leg planned (stage `planning`: across a large open world a leg takes seconds).
+pub fn plan_tour(scenario: &Scenario, progress: Progress<'_>) -> Result<Vec<Leg>, SimError> {
     let places = tour(scenario);
+    let planned = std::sync::atomic::AtomicUsize::new(0);
     let start = [scenario.world.start.x, scenario.world.start.y];
     let goals: Vec<[f64; 2]> = places
         .iter()
@@ -122,6 +124,8 @@ pub fn plan_tour(scenario: &Scenario) -> Result<Vec<Leg>, SimError> {
                 step: k + 1,
                 place: scenario.world.places[place].id.clone(),
             })?;
+            let done = planned.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress("planning", done, places.len());
             Ok(Leg {
                 step: k + 1,
                 place,
@@ -149,7 +153,7 @@ pub fn simulate_streamed<E: From<SimError>>(
     keep_ranges: bool,
     sink: &mut dyn FnMut(&Observation) -> Result<(), E>,
 ) -> Result<Session, E> {
-    let legs = plan_tour(scenario)?;
+    let legs = plan_tour(scenario, progress)?;
     check_frame_budget(scenario, &legs, keep_ranges)?;
     let mut sim = Sim::new(scenario.clone())?;
     let mut frames = Frames {

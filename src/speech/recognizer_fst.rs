@@ -59,7 +59,7 @@ pub struct LatticeFormat {
 /// Reads the lattice file `path` written in `format`; the lattice and the encoding it
 /// was read in.
 pub fn read_lattice(path: &Path, format: &LatticeFormat) -> Result<(Lattice, Encoding), FileError> {
-    let bytes = std::fs::read(path).map_err(|e| FileError::io(path, e))?;
+    let bytes = crate::io::read_bytes(path)?;
     parse_lattice(path, &bytes, format)
 }
 

@@ -177,6 +177,15 @@ impl Scenario {
         self
     }
 
+    /// Per obstacle of the world, whether it stands in some phase and not in another
+    /// (a wall or box that appears or disappears during the session).
+    pub fn changing_obstacles(&self) -> Vec<bool> {
+        let first = &self.phases[0].layout;
+        (0..first.len())
+            .map(|o| self.phases.iter().any(|p| p.layout[o] != first[o]))
+            .collect()
+    }
+
     /// The name of place `place` at teaching step `step` (1-based), renames applied
     /// (`step = steps` gives the names at the end of the session).
     pub fn name_at(&self, place: usize, step: usize) -> &str {
