@@ -1,8 +1,8 @@
 //! The memory budget: the most a command may hold of what grows with its input (the
-//! files it reads, a world's rasters, a session's frames, the SLAM particles' maps). Each is estimated before it is
-//! allocated, or, for maps that grow as the robot explores, counted as they grow, and
-//! refused above the budget with the estimate in the message, instead of the allocation
-//! aborting the process.
+//! files it reads, a world's rasters, a session's frames, the SLAM particles' maps).
+//! Each is measured (a file's length) or estimated before it is allocated, or, for maps
+//! that grow as the robot explores, counted as they grow, and refused above the budget
+//! with the size in the message, instead of the allocation aborting the process.
 //!
 //! The budget is one per process, as the memory is: half of this machine's memory unless
 //! set ([`set_max_memory`]; the CLI's `--max-memory`).

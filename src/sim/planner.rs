@@ -206,12 +206,14 @@ pub fn reachable(free: &FreeSpace, start: [f64; 2]) -> Vec<bool> {
     let Some((si, sj)) = g.cell_of(start) else {
         return seen;
     };
-    seen[g.index(si, sj)] = true;
-    let mut seeds: Vec<(usize, usize)> = neighbours(&g, si, sj).map(|(i, j, _)| (i, j)).collect();
-    if free.is_free(si, sj) {
-        seeds = vec![(si, sj)];
-        seen[g.index(si, sj)] = false;
-    }
+    // A free start is filled from; a tight one (the robot is already there) counts itself
+    // and seeds its neighbours.
+    let mut seeds: Vec<(usize, usize)> = if free.is_free(si, sj) {
+        vec![(si, sj)]
+    } else {
+        seen[g.index(si, sj)] = true;
+        neighbours(&g, si, sj).map(|(i, j, _)| (i, j)).collect()
+    };
     let open = |seen: &[bool], i: usize, j: usize| !seen[g.index(i, j)] && free.is_free(i, j);
     while let Some((i, j)) = seeds.pop() {
         if !open(&seen, i, j) {
