@@ -211,11 +211,10 @@ fn lattice_files() {
     });
 }
 
-/// The first `lines` lines of the shared data file `path`, as a corpus entry named by
-/// its extension.
-fn head(path: &str, lines: usize) -> (String, Vec<u8>) {
-    let path = repo("../shared/data").join(path);
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+/// The first `lines` lines of the file at `path`, as a corpus entry named by its
+/// extension.
+fn head(path: &Path, lines: usize) -> (String, Vec<u8>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let head = text
         .lines()
         .take(lines)
@@ -228,13 +227,12 @@ fn head(path: &str, lines: usize) -> (String, Vec<u8>) {
 fn carmen_logs_tum_trajectories_and_relations() {
     // Short heads (a few kilobytes, as fuzzers prefer): a mutation then lands in the
     // structure of a line more often than in one more run of ranges.
-    let poses = std::fs::read_to_string(session().join("truth/poses.tum")).unwrap();
-    let poses: String = poses.lines().take(40).map(|l| format!("{l}\n")).collect();
+    let shared = |file: &str| repo("../shared/data").join(file);
     let corpus = vec![
-        head("mit-csail/mit-csail.clf", 8),
-        head("mit-killian/mit-killian.clf", 6),
-        head("mit-csail/mit-csail.relations", 40),
-        ("poses.tum".to_string(), poses.into_bytes()),
+        head(&shared("mit-csail/mit-csail.clf"), 8),
+        head(&shared("mit-killian/mit-killian.clf"), 6),
+        head(&shared("mit-csail/mit-csail.relations"), 40),
+        head(&session().join("truth/poses.tum"), 40),
     ];
     fuzz(
         "CARMEN logs, TUM trajectories, relations",
