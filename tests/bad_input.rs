@@ -6,7 +6,6 @@ mod common;
 use common::{bin, refused, spcoslam, workdir};
 use spcoslam::io::npy;
 use spcoslam::sim::Scenario;
-use std::path::Path;
 
 const WORLD: &str = r#"name = "tiny"
 [bounds]
@@ -905,7 +904,10 @@ fn sessions_whose_files_disagree_with_session_json_are_refused_by_line() {
         let copy = tmp.path().join("copy");
         let _ = std::fs::remove_dir_all(&copy);
         std::fs::create_dir_all(copy.join("truth")).unwrap();
-        for entry in walk(&dir) {
+        for entry in common::entries_under(&dir)
+            .into_iter()
+            .filter(|e| e.is_file())
+        {
             let to = copy.join(entry.strip_prefix(&dir).unwrap());
             std::fs::create_dir_all(to.parent().unwrap()).unwrap();
             std::fs::copy(&entry, &to).unwrap();
@@ -1037,20 +1039,6 @@ fn sessions_whose_files_disagree_with_session_json_are_refused_by_line() {
             && e.ends_with(&format!("session.json declares {frames}")),
         "{e}"
     );
-}
-
-/// Every file under `dir`.
-fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
-    let mut files = Vec::new();
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.is_dir() {
-            files.extend(walk(&path));
-        } else {
-            files.push(path);
-        }
-    }
-    files
 }
 
 /// A hand-made model: concept 0 with the word `toire` and two positions in

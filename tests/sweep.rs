@@ -542,3 +542,71 @@ fn a_short_run_streams_the_world_particles_maps_and_utterances_to_rerun() {
         assert!(text.contains(entity), "{entity} is not in the stream");
     }
 }
+
+/// Issue 27: a sweep stopped by Ctrl-C leaves its finished trials, each whole, and
+/// nothing unfinished (no temporary file or staging directory); run again, it keeps
+/// those trials and goes on.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_sweep_leaves_whole_trials_only_and_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = scenario(tmp.path());
+    let out = tmp.path().join("out");
+    let sweep = |trials: &str| {
+        let mut c = bin();
+        c.args([
+            "sweep",
+            "--trials",
+            trials,
+            "--methods",
+            "C",
+            "--particles",
+            "3",
+        ])
+        .args(["--parallel", "1", "--scenario"])
+        .arg(&s)
+        .arg("--out")
+        .arg(&out);
+        c
+    };
+    // Twenty trials one at a time: many seconds after the first is written.
+    let mut child = sweep("20")
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let first = out.join("trials/trial-000.json");
+    while !first.exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the sweep ended before its first trial was written"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    let mut trials = Vec::new();
+    for entry in common::entries_under(&out) {
+        let name = entry.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(
+            !name.starts_with('.'),
+            "left unfinished: {}",
+            entry.display()
+        );
+        if name.starts_with("trial-") {
+            let text = std::fs::read_to_string(&entry).unwrap();
+            let trial: serde_json::Value = serde_json::from_str(&text)
+                .unwrap_or_else(|e| panic!("{}: not whole: {e}", entry.display()));
+            trials.push(trial["trial"].as_u64().unwrap());
+        }
+    }
+    assert!(trials.contains(&0) && trials.len() < 20, "{trials:?}");
+    let again = sweep("1").output().unwrap();
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(again.status.success(), "{err}");
+    assert!(err.contains("trial 0: kept"), "{err}");
+    assert!(out.join("table.txt").exists());
+}

@@ -2,33 +2,22 @@
 //! shortcutting by line of sight so the robot drives straight segments.
 
 use super::raster::FreeSpace;
-use std::cmp::Ordering;
+use std::cmp::Reverse;
 use std::collections::{BinaryHeap, VecDeque};
 
 /// Extra cost per metre of driving with clearance below this much above the minimum
 /// (keeps paths near corridor centres rather than grazing corners).
 const COMFORT_MARGIN: f64 = 0.3;
 
-/// An open node: estimated total cost `f`, cost so far `g`.
-#[derive(PartialEq)]
-struct Open {
-    f: f64,
-    g: f64,
-    cell: usize,
-}
+/// An open node: the bits of its estimated total cost `f` and its cell. Costs are
+/// non-negative, so their bits order as the numbers do, and the heap (a max-heap on the
+/// reversed key) pops the smallest `f` first, ties by the smallest cell for determinism.
+#[derive(PartialEq, Eq, PartialOrd, Ord)]
+struct Open(Reverse<(u64, usize)>);
 
-impl Eq for Open {}
-
-impl Ord for Open {
-    fn cmp(&self, other: &Self) -> Ordering {
-        // Smallest f first (a min-heap on a max-heap), ties by cell for determinism.
-        other.f.total_cmp(&self.f).then(other.cell.cmp(&self.cell))
-    }
-}
-
-impl PartialOrd for Open {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
+impl Open {
+    fn new(f: f64, cell: usize) -> Self {
+        Self(Reverse((f.to_bits(), cell)))
     }
 }
 
@@ -47,28 +36,22 @@ pub fn plan_path(free: &FreeSpace, start: [f64; 2], goal: [f64; 2]) -> Option<Ve
     let mut heap = BinaryHeap::new();
     // Octile distance: the exact cost of an 8-connected path in open space, so the
     // heuristic is admissible and tight.
-    let heuristic = |c: usize| {
-        let di = (c % g.width).abs_diff(gi) as f64;
-        let dj = (c / g.width).abs_diff(gj) as f64;
+    let heuristic = |i: usize, j: usize| {
+        let (di, dj) = (i.abs_diff(gi) as f64, j.abs_diff(gj) as f64);
         (di.max(dj) + (std::f64::consts::SQRT_2 - 1.0) * di.min(dj)) * g.resolution
     };
     cost[s] = 0.0;
-    heap.push(Open {
-        f: heuristic(s),
-        g: 0.0,
-        cell: s,
-    });
-    while let Some(Open {
-        g: reached, cell, ..
-    }) = heap.pop()
-    {
+    heap.push(Open::new(heuristic(si, sj), s));
+    while let Some(Open(Reverse((f, cell)))) = heap.pop() {
         if cell == t {
             break;
         }
-        if reached > cost[cell] {
+        let (i, j) = (cell % g.width, cell / g.width);
+        // An entry left from before the cell's cost fell (its f is above the cost's; one
+        // equal by rounding expands the cell as the current entry does, adding nothing).
+        if f64::from_bits(f) > cost[cell] + heuristic(i, j) {
             continue;
         }
-        let (i, j) = (cell % g.width, cell / g.width);
         for (ni, nj, step) in neighbours(&g, i, j) {
             // The start cell may be tight (the robot is already there); others must be free.
             if !free.is_free(ni, nj) {
@@ -80,11 +63,7 @@ pub fn plan_path(free: &FreeSpace, start: [f64; 2], goal: [f64; 2]) -> Option<Ve
             if c < cost[next] {
                 cost[next] = c;
                 parent[next] = cell;
-                heap.push(Open {
-                    f: c + heuristic(next),
-                    g: c,
-                    cell: next,
-                });
+                heap.push(Open::new(c + heuristic(ni, nj), next));
             }
         }
     }
@@ -164,15 +143,9 @@ pub fn geodesic_distance(
     let mut cost = vec![f64::INFINITY; g.len()];
     let s = g.index(si, sj);
     cost[s] = 0.0;
-    let mut heap = BinaryHeap::from([Open {
-        f: 0.0,
-        g: 0.0,
-        cell: s,
-    }]);
-    while let Some(Open {
-        g: reached, cell, ..
-    }) = heap.pop()
-    {
+    let mut heap = BinaryHeap::from([Open::new(0.0, s)]);
+    while let Some(Open(Reverse((reached, cell)))) = heap.pop() {
+        let reached = f64::from_bits(reached);
         if reached > cost[cell] {
             continue;
         }
@@ -185,11 +158,7 @@ pub fn geodesic_distance(
             let c = reached + step;
             if free.is_free(ni, nj) && c < cost[next] {
                 cost[next] = c;
-                heap.push(Open {
-                    f: c,
-                    g: c,
-                    cell: next,
-                });
+                heap.push(Open::new(c, next));
             }
         }
     }

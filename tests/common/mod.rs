@@ -119,3 +119,16 @@ pub fn kept_run_of(dir: &Path, methods: &str, keys: &str) -> PathBuf {
         .arg(&run));
     run
 }
+
+/// Every file and directory under `dir`, at any depth.
+pub fn entries_under(dir: &Path) -> Vec<PathBuf> {
+    let mut entries = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            entries.extend(entries_under(&path));
+        }
+        entries.push(path);
+    }
+    entries
+}
