@@ -297,21 +297,11 @@ fn an_interrupted_run_leaves_no_staging_behind() {
             .filter_map(|e| e.ok())
             .any(|e| e.file_name().to_string_lossy().starts_with(".out.partial-"))
     };
-    // (No time limit: a run that never stages its output ends, and fails here.)
-    while !staging() {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the run ended without staging its output"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let kill = std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130));
+    let ended = "the run ended without staging its output";
+    assert_eq!(
+        common::interrupt_when(&mut child, staging, ended),
+        Some(130)
+    );
     let left: Vec<_> = std::fs::read_dir(tmp.path())
         .unwrap()
         .filter_map(|e| e.ok())

@@ -575,19 +575,11 @@ fn an_interrupted_sweep_leaves_whole_trials_only_and_resumes() {
         .spawn()
         .unwrap();
     let first = out.join("trials/trial-000.json");
-    while !first.exists() {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the sweep ended before its first trial was written"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    assert_eq!(child.wait().unwrap().code(), Some(130));
+    let ended = "the sweep ended before its first trial was written";
+    assert_eq!(
+        common::interrupt_when(&mut child, || first.exists(), ended),
+        Some(130)
+    );
     let mut trials = Vec::new();
     for entry in common::entries_under(&out) {
         let name = entry.file_name().unwrap().to_string_lossy().into_owned();

@@ -132,3 +132,24 @@ pub fn entries_under(dir: &Path) -> Vec<PathBuf> {
     }
     entries
 }
+
+/// Waits until `ready` holds while `child` runs (failing with `ended` if it stops
+/// first; no time limit: a child that never gets ready ends, and fails here), then
+/// stops it with SIGINT, as Ctrl-C would: its exit status code.
+#[cfg(unix)]
+pub fn interrupt_when(
+    child: &mut std::process::Child,
+    ready: impl Fn() -> bool,
+    ended: &str,
+) -> Option<i32> {
+    while !ready() {
+        assert!(child.try_wait().unwrap().is_none(), "{ended}");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    child.wait().unwrap().code()
+}
