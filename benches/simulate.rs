@@ -1,13 +1,13 @@
 //! Simulator benchmarks (issue 2): 360-beam scans on the office world, one frame of the
-//! stepping simulator, and the whole default session (simulation alone, and simulation
-//! plus writing the directory).
+//! stepping simulator, the default tour's path planning, and the whole default session
+//! (simulation alone, and simulation plus writing the directory).
 //!
 //! `cargo bench --bench simulate`
 
 use spcoslam::math::Pose2;
 use spcoslam::sensors::LidarConfig;
 use spcoslam::session::write_session;
-use spcoslam::sim::{exact_scan, fan, simulate, Command, Scenario, Scene, Sim};
+use spcoslam::sim::{exact_scan, fan, plan_tour, simulate, Command, Scenario, Scene, Sim};
 
 fn main() {
     divan::main();
@@ -62,6 +62,13 @@ fn sim_step(bencher: divan::Bencher) {
         angular: 0.5,
     };
     bencher.bench_local(|| divan::black_box(sim.step(turn).unwrap()));
+}
+
+/// The default tour's 50 legs planned (A* and shortcutting, legs in parallel).
+#[divan::bench(sample_count = 10, sample_size = 1)]
+fn plan_default_tour(bencher: divan::Bencher) {
+    let scenario = Scenario::embedded_default().unwrap();
+    bencher.bench_local(|| divan::black_box(plan_tour(&scenario, &quiet).unwrap()));
 }
 
 /// The whole default session, in memory.

@@ -5,6 +5,7 @@
 //! ([`remove_unfinished`]) and leave only what it completed.
 
 use super::FileError;
+use rayon::prelude::*;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -156,6 +157,8 @@ pub struct StagedDir {
     /// Replace a non-empty target at commit.
     force: bool,
     committed: bool,
+    /// Files [`StagedDir::write`] wrote, flushed to disk at commit.
+    written: Mutex<Vec<PathBuf>>,
 }
 
 impl StagedDir {
@@ -183,6 +186,7 @@ impl StagedDir {
             staging,
             force,
             committed: false,
+            written: Mutex::new(Vec::new()),
         })
     }
 
@@ -215,13 +219,31 @@ impl StagedDir {
         &self.staging
     }
 
-    /// Writes `relative` (e.g. `truth/map.pgm`) inside the staged directory.
+    /// Writes `relative` (e.g. `truth/map.pgm`) inside the staged directory. No one reads
+    /// it before the commit, so it is written in place; the commit flushes it to disk
+    /// (with the others, at once) before the directory appears.
     pub fn write(&self, relative: &str, bytes: &[u8]) -> Result<(), FileError> {
         let path = self.staging.join(relative);
         if let Some(dir) = path.parent() {
             fs::create_dir_all(dir).map_err(|e| FileError::io(dir, e))?;
         }
-        write_atomic(&path, bytes)
+        fs::write(&path, bytes).map_err(|e| FileError::io(&path, e))?;
+        self.written
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(path);
+        Ok(())
+    }
+
+    /// Flushes every file [`StagedDir::write`] wrote to disk, in parallel: a directory
+    /// renamed into place after a crash holds whole files.
+    fn sync_written(&self) -> Result<(), FileError> {
+        let written = std::mem::take(&mut *self.written.lock().unwrap_or_else(|e| e.into_inner()));
+        written.par_iter().try_for_each(|path| {
+            fs::File::open(path)
+                .and_then(|f| f.sync_all())
+                .map_err(|e| FileError::io(path, e))
+        })
     }
 
     /// Moves the finished directory onto the target and returns where it went. With
@@ -229,6 +251,7 @@ impl StagedDir {
     /// filled while this one worked is kept, and the output goes beside it, to the
     /// first free `TARGET-2`, `TARGET-3`, …: nothing is lost either way.
     pub fn commit(mut self) -> Result<PathBuf, FileError> {
+        self.sync_written()?;
         let mut list = unfinished();
         if self.force && self.target.exists() {
             fs::remove_dir_all(&self.target).map_err(|e| FileError::io(&self.target, e))?;

@@ -47,26 +47,31 @@ fn write_with(
         "session.json",
         &pretty_json(&session.meta, dir, "session.json")?,
     )?;
-    // The two big files are formatted in parallel.
-    let (observations, log) = rayon::join(
+    // The big files are formatted in parallel.
+    let ((observations, log), (scans, odometry)) = rayon::join(
         || {
-            let records: Vec<ObservationRecord> = session
-                .observations
-                .iter()
-                .map(ObservationRecord::from)
-                .collect();
-            jsonl(&records, dir, "observations.jsonl")
+            rayon::join(
+                || {
+                    let records: Vec<ObservationRecord> = session
+                        .observations
+                        .iter()
+                        .map(ObservationRecord::from)
+                        .collect();
+                    jsonl(&records, dir, "observations.jsonl")
+                },
+                || carmen.then(|| carmen_log(session)),
+            )
         },
-        || carmen.then(|| carmen_log(session)),
+        || {
+            let odometry = session.observations.iter().map(|o| o.odometry);
+            let rows = odometry.flat_map(|p| [p.x, p.y, p.theta]);
+            let odometry = npy::to_npy(session.observations.len(), 3, rows);
+            (scans_npy(session, dir), odometry)
+        },
     );
     out.write("observations.jsonl", &observations?)?;
-    out.write("scans.npy", &scans_npy(session, dir)?)?;
-    let odometry = session.observations.iter().map(|o| o.odometry);
-    let rows = odometry.flat_map(|p| [p.x, p.y, p.theta]);
-    out.write(
-        "odometry.npy",
-        &npy::to_npy(session.observations.len(), 3, rows),
-    )?;
+    out.write("scans.npy", &scans?)?;
+    out.write("odometry.npy", &odometry)?;
     if let Some(log) = log {
         out.write("session.clf", log.as_bytes())?;
     }

@@ -3,7 +3,7 @@
 
 use super::raster::FreeSpace;
 use std::cmp::Reverse;
-use std::collections::{BinaryHeap, VecDeque};
+use std::collections::BinaryHeap;
 
 /// Extra cost per metre of driving with clearance below this much above the minimum
 /// (keeps paths near corridor centres rather than grazing corners).
@@ -24,63 +24,124 @@ impl Open {
 /// A* from the cell of `start` to the cell of `goal`; the path's way points, from
 /// `start` to `goal`, joined by straight free segments. `None` if no path exists.
 pub fn plan_path(free: &FreeSpace, start: [f64; 2], goal: [f64; 2]) -> Option<Vec<[f64; 2]>> {
-    let g = free.clearance.geometry;
-    let (si, sj) = g.cell_of(start)?;
-    let (gi, gj) = g.cell_of(goal)?;
-    if !free.is_free(gi, gj) {
-        return None;
+    PathPlanner::default().plan(free, start, goal)
+}
+
+/// The arrays of A* searches over a raster, kept from one search to the next: every
+/// cell's cost so far and parent, the open nodes, and the cells reached. A search resets
+/// only the cells the one before reached, instead of allocating and filling a raster's
+/// worth (a tour plans dozens of legs on one raster).
+#[derive(Default)]
+pub(super) struct PathPlanner {
+    cost: Vec<f64>,
+    parent: Vec<usize>,
+    reached: Vec<usize>,
+    open: BinaryHeap<Open>,
+}
+
+impl PathPlanner {
+    /// [`plan_path`], with these arrays.
+    pub(super) fn plan(
+        &mut self,
+        free: &FreeSpace,
+        start: [f64; 2],
+        goal: [f64; 2],
+    ) -> Option<Vec<[f64; 2]>> {
+        let g = free.clearance.geometry;
+        let (si, sj) = g.cell_of(start)?;
+        let (gi, gj) = g.cell_of(goal)?;
+        if !free.is_free(gi, gj) {
+            return None;
+        }
+        let cells = self.search(free, g.index(si, sj), g.index(gi, gj))?;
+        let mut points: Vec<[f64; 2]> = vec![start];
+        points.extend(cells.iter().map(|&c| g.center_of(c % g.width, c / g.width)));
+        points.pop();
+        points.push(goal);
+        Some(shortcut(free, &points))
     }
-    let (s, t) = (g.index(si, sj), g.index(gi, gj));
-    let mut cost = vec![f64::INFINITY; g.len()];
-    let mut parent = vec![usize::MAX; g.len()];
-    let mut heap = BinaryHeap::new();
-    // Octile distance: the exact cost of an 8-connected path in open space, so the
-    // heuristic is admissible and tight.
-    let heuristic = |i: usize, j: usize| {
-        let (di, dj) = (i.abs_diff(gi) as f64, j.abs_diff(gj) as f64);
-        (di.max(dj) + (std::f64::consts::SQRT_2 - 1.0) * di.min(dj)) * g.resolution
-    };
-    cost[s] = 0.0;
-    heap.push(Open::new(heuristic(si, sj), s));
-    while let Some(Open(Reverse((f, cell)))) = heap.pop() {
-        if cell == t {
-            break;
-        }
-        let (i, j) = (cell % g.width, cell / g.width);
-        // An entry left from before the cell's cost fell (its f is above the cost's; one
-        // equal by rounding expands the cell as the current entry does, adding nothing).
-        if f64::from_bits(f) > cost[cell] + heuristic(i, j) {
-            continue;
-        }
-        for (ni, nj, step) in neighbours(&g, i, j) {
-            // The start cell may be tight (the robot is already there); others must be free.
-            if !free.is_free(ni, nj) {
+
+    /// The cells of the cheapest 8-connected path from cell `s` (excluded) to cell `t`
+    /// (included) through free cells, each step's length weighted up where the clearance
+    /// is below [`COMFORT_MARGIN`] above the minimum; `None` if `t` cannot be reached.
+    fn search(&mut self, free: &FreeSpace, s: usize, t: usize) -> Option<Vec<usize>> {
+        let g = free.clearance.geometry;
+        self.reset(g.len());
+        let clearance = &free.clearance.cells;
+        let (gi, gj) = (t % g.width, t / g.width);
+        // Octile distance: the exact cost of an 8-connected path in open space, so the
+        // heuristic is admissible and tight.
+        let heuristic = |i: usize, j: usize| {
+            let (di, dj) = (i.abs_diff(gi) as f64, j.abs_diff(gj) as f64);
+            (di.max(dj) + (std::f64::consts::SQRT_2 - 1.0) * di.min(dj)) * g.resolution
+        };
+        self.reach(s, 0.0, usize::MAX);
+        self.open
+            .push(Open::new(heuristic(s % g.width, s / g.width), s));
+        while let Some(Open(Reverse((f, cell)))) = self.open.pop() {
+            if cell == t {
+                break;
+            }
+            let (i, j) = (cell % g.width, cell / g.width);
+            // An entry left from before the cell's cost fell (its f is above the cost's;
+            // one equal by rounding expands the cell as the current entry does, adding
+            // nothing).
+            let here = self.cost[cell];
+            if f64::from_bits(f) > here + heuristic(i, j) {
                 continue;
             }
-            let next = g.index(ni, nj);
-            let tight = (free.min_clearance + COMFORT_MARGIN - free.clearance.cells[next]).max(0.0);
-            let c = cost[cell] + step * (1.0 + 4.0 * tight / COMFORT_MARGIN);
-            if c < cost[next] {
-                cost[next] = c;
-                parent[next] = cell;
-                heap.push(Open::new(c + heuristic(ni, nj), next));
+            for (ni, nj, step) in neighbours(&g, i, j) {
+                let next = g.index(ni, nj);
+                // The start cell may be tight (the robot is already there); others must
+                // be free (clearances are never NaN).
+                let room = clearance[next];
+                if room < free.min_clearance {
+                    continue;
+                }
+                let tight = (free.min_clearance + COMFORT_MARGIN - room).max(0.0);
+                let c = here + step * (1.0 + 4.0 * tight / COMFORT_MARGIN);
+                if c < self.cost[next] {
+                    self.reach(next, c, cell);
+                    self.open.push(Open::new(c + heuristic(ni, nj), next));
+                }
             }
         }
+        if !self.cost[t].is_finite() {
+            return None;
+        }
+        let mut path = Vec::new();
+        let mut c = t;
+        while c != s {
+            path.push(c);
+            c = self.parent[c];
+        }
+        path.reverse();
+        Some(path)
     }
-    if !cost[t].is_finite() {
-        return None;
+
+    /// Cell `cell` reached at cost `cost` from `parent`.
+    fn reach(&mut self, cell: usize, cost: f64, parent: usize) {
+        if self.cost[cell] == f64::INFINITY {
+            self.reached.push(cell);
+        }
+        self.cost[cell] = cost;
+        self.parent[cell] = parent;
     }
-    let mut cells = VecDeque::new();
-    let mut c = t;
-    while c != s {
-        cells.push_front(c);
-        c = parent[c];
+
+    /// Every cell unreached, for a raster of `len` cells.
+    fn reset(&mut self, len: usize) {
+        if self.cost.len() != len {
+            self.cost = vec![f64::INFINITY; len];
+            self.parent = vec![usize::MAX; len];
+        } else {
+            for &cell in &self.reached {
+                self.cost[cell] = f64::INFINITY;
+                self.parent[cell] = usize::MAX;
+            }
+        }
+        self.reached.clear();
+        self.open.clear();
     }
-    let mut points: Vec<[f64; 2]> = vec![start];
-    points.extend(cells.iter().map(|&c| g.center_of(c % g.width, c / g.width)));
-    points.pop();
-    points.push(goal);
-    Some(shortcut(free, &points))
 }
 
 /// The 8-connected neighbours of cell `(i, j)` inside `g`, each with the distance to it
@@ -92,15 +153,19 @@ fn neighbours(
 ) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
     NEIGHBOURS.into_iter().filter_map(move |(di, dj)| {
         let (ni, nj) = (i.checked_add_signed(di)?, j.checked_add_signed(dj)?);
-        // A diagonal step is √2 cells (`hypot(1, 1)` is exactly `SQRT_2`), a straight one 1.
-        let cells = if di != 0 && dj != 0 {
-            std::f64::consts::SQRT_2
-        } else {
-            1.0
-        };
-        let step = cells * g.resolution;
-        (ni < g.width && nj < g.height).then_some((ni, nj, step))
+        (ni < g.width && nj < g.height).then_some((ni, nj, step_length(g, di, dj)))
     })
+}
+
+/// The length (m) of the step `(di, dj)` to a neighbour: a diagonal step is √2 cells
+/// (`hypot(1, 1)` is exactly `SQRT_2`), a straight one 1.
+fn step_length(g: &crate::grid::GridGeometry, di: isize, dj: isize) -> f64 {
+    let cells = if di != 0 && dj != 0 {
+        std::f64::consts::SQRT_2
+    } else {
+        1.0
+    };
+    cells * g.resolution
 }
 
 const NEIGHBOURS: [(isize, isize); 8] = [
@@ -247,9 +312,24 @@ mod tests {
         seen
     }
 
+    /// Cells of `geometry` occupied each with probability `density`.
+    fn random_raster(
+        geometry: crate::grid::GridGeometry,
+        density: f64,
+        rng: &mut impl rand::Rng,
+    ) -> crate::grid::Grid<bool> {
+        use rand::RngExt;
+        let mut occupied = crate::grid::Grid::filled(geometry, false);
+        occupied
+            .cells
+            .iter_mut()
+            .for_each(|c| *c = rng.random_bool(density));
+        occupied
+    }
+
     #[test]
     fn the_scanline_fill_reaches_what_a_cell_by_cell_fill_reaches() {
-        use crate::grid::{Grid, GridGeometry};
+        use crate::grid::GridGeometry;
         use rand::RngExt;
         let geometry = GridGeometry {
             origin: [0.0, 0.0],
@@ -260,13 +340,8 @@ mod tests {
         let mut rng = crate::rng::stream(5, crate::rng::Channel::Goals, 0);
         for density in [0.1, 0.3, 0.45, 0.55, 0.7] {
             for _ in 0..20 {
-                let mut occupied = Grid::filled(geometry, false);
-                occupied
-                    .cells
-                    .iter_mut()
-                    .for_each(|c| *c = rng.random_bool(density));
                 // Clearance 0.5: a cell is free unless it is occupied (or on the border).
-                let free = FreeSpace::new(&occupied, 0.5);
+                let free = FreeSpace::new(&random_raster(geometry, density, &mut rng), 0.5);
                 let start = [rng.random_range(-1.0..42.0), rng.random_range(-1.0..30.0)];
                 assert_eq!(
                     super::reachable(&free, start),
@@ -275,5 +350,49 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_planner_that_searched_other_rasters_finds_what_a_new_one_finds() {
+        use crate::grid::GridGeometry;
+        use rand::RngExt;
+        let mut rng = crate::rng::stream(6, crate::rng::Channel::Goals, 0);
+        let mut planner = super::PathPlanner::default();
+        let (mut paths, mut found) = (0, 0);
+        for k in 0..60 {
+            // Rasters of three sizes in turn: the planner's arrays are reset or remade.
+            let geometry = GridGeometry {
+                origin: [0.0, 0.0],
+                resolution: 0.5,
+                width: [23, 41, 17][k % 3],
+                height: [19, 29, 31][k % 3],
+            };
+            // Densities about where the free cells stop connecting.
+            let density = [0.35, 0.5, 0.6][k % 4 % 3];
+            let free = FreeSpace::new(&random_raster(geometry, density, &mut rng), 0.3);
+            let size = [geometry.width as f64 * 0.5, geometry.height as f64 * 0.5];
+            let mut point = || {
+                [
+                    rng.random_range(0.0..size[0]),
+                    rng.random_range(0.0..size[1]),
+                ]
+            };
+            let (start, goal) = (point(), point());
+            let here = planner.plan(&free, start, goal);
+            assert_eq!(here, super::plan_path(&free, start, goal), "raster {k}");
+            // A free goal is found exactly when the fill reaches it.
+            let (gi, gj) = geometry.cell_of(goal).unwrap();
+            if free.is_free(gi, gj) {
+                paths += 1;
+                let reached = super::reachable(&free, start)[geometry.index(gi, gj)];
+                assert_eq!(here.is_some(), reached, "raster {k}");
+                found += usize::from(reached);
+            }
+        }
+        // Both outcomes were tried.
+        assert!(
+            found >= 3 && paths - found >= 3,
+            "{found} of {paths} goals reached"
+        );
     }
 }

@@ -1,7 +1,7 @@
 //! The simulation pipeline: scenario in, session out.
 
 use super::drive::WaypointFollower;
-use super::planner::plan_path;
+use super::planner::PathPlanner;
 use super::scenario::{Scenario, Tour};
 use super::stepper::Sim;
 use super::utterance::{utterance, Occasion};
@@ -117,13 +117,15 @@ pub fn plan_tour(scenario: &Scenario, progress: Progress<'_>) -> Result<Vec<Leg>
     places
         .par_iter()
         .enumerate()
-        .map(|(k, &place)| {
+        .map_init(PathPlanner::default, |planner, (k, &place)| {
             let from = if k == 0 { start } else { goals[k - 1] };
             let free = &scenario.phase_at(k + 1).terrain.free;
-            let waypoints = plan_path(free, from, goals[k]).ok_or_else(|| SimError::NoPath {
-                step: k + 1,
-                place: scenario.world.places[place].id.clone(),
-            })?;
+            let waypoints = planner
+                .plan(free, from, goals[k])
+                .ok_or_else(|| SimError::NoPath {
+                    step: k + 1,
+                    place: scenario.world.places[place].id.clone(),
+                })?;
             let done = planned.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress("planning", done, places.len());
             Ok(Leg {
@@ -278,14 +280,18 @@ fn drive_leg<E: From<SimError>>(
     };
     let max_periods = (allowed / dt) as usize;
     let mut follower = WaypointFollower::new(&leg.waypoints, robot.max_linear, robot.max_angular);
-    let mut periods = 0;
+    // The drive does not look at its scans, and the layout stays for the leg: the leg is
+    // driven first and its frames scanned after, in parallel, then handed on in order.
+    let mut states = Vec::new();
     while let Some(command) = follower.command(&sim.true_pose(), dt) {
-        if periods >= max_periods {
+        if states.len() >= max_periods {
             return Err(stuck.into());
         }
-        let observation = sim.step(command)?;
-        frame(observation, sim.true_pose())?;
-        periods += 1;
+        states.push(sim.advance(command)?);
+    }
+    let observations: Vec<Observation> = states.par_iter().map(|s| sim.observe_at(s)).collect();
+    for (observation, state) in observations.into_iter().zip(&states) {
+        frame(observation, state.pose)?;
     }
     Ok(())
 }

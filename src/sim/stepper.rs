@@ -35,6 +35,17 @@ pub struct Sim {
     prototypes: Vec<Vec<f64>>,
 }
 
+/// Where the robot is at a frame and what its wheels say there: a frame before its scan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameState {
+    /// The frame.
+    pub frame: usize,
+    /// The robot's true pose.
+    pub pose: Pose2,
+    /// Its odometry reading.
+    pub odometry: Pose2,
+}
+
 /// What one teaching event gives: the learner's part and the ground truth's.
 #[derive(Debug, Clone)]
 pub struct Taught {
@@ -125,13 +136,33 @@ impl Sim {
 
     /// What the robot senses at the current frame: its odometry and a lidar scan.
     pub fn observe(&self) -> Observation {
-        let lidar = &self.scenario.lidar;
-        let mut rng = stream(self.scenario.seed, Channel::Lidar, self.frame as u64);
-        let ranges = noisy_scan(&exact_scan(&self.scene, &self.pose, lidar), lidar, &mut rng);
-        Observation {
+        self.observe_at(&self.state())
+    }
+
+    /// The current frame's kinematic state.
+    pub fn state(&self) -> FrameState {
+        FrameState {
             frame: self.frame,
-            time: self.frame as f64 * self.frame_period(),
+            pose: self.pose,
             odometry: self.odometry,
+        }
+    }
+
+    /// What the robot sensed at `state`, a frame of the layout standing now: the same
+    /// observation [`Sim::observe`] gave then, since a frame's scan noise comes of its own
+    /// stream.
+    pub fn observe_at(&self, state: &FrameState) -> Observation {
+        let lidar = &self.scenario.lidar;
+        let mut rng = stream(self.scenario.seed, Channel::Lidar, state.frame as u64);
+        let ranges = noisy_scan(
+            &exact_scan(&self.scene, &state.pose, lidar),
+            lidar,
+            &mut rng,
+        );
+        Observation {
+            frame: state.frame,
+            time: state.frame as f64 * self.frame_period(),
+            odometry: state.odometry,
             ranges,
             teaching: None,
         }
@@ -150,16 +181,27 @@ impl Sim {
     /// Advances one frame under `command` and returns what the robot senses there. A
     /// pose whose disc overlaps a wall or box is refused (the frame does not advance).
     pub fn step(&mut self, command: Command) -> Result<Observation, SimError> {
+        self.advance(command)?;
+        Ok(self.observe())
+    }
+
+    /// [`Sim::step`] without the scan: the frame's state, to be observed later (frames
+    /// observed together, in parallel, by [`Sim::observe_at`]).
+    pub fn advance(&mut self, command: Command) -> Result<FrameState, SimError> {
         let next = integrate(&self.pose, command, self.frame_period());
-        self.move_to(next)
+        self.move_to(next)?;
+        Ok(self.state())
     }
 
     /// Advances one frame without moving (a second teaching event at the same spot).
     pub fn stay(&mut self) -> Result<Observation, SimError> {
-        self.move_to(self.pose)
+        self.move_to(self.pose)?;
+        Ok(self.observe())
     }
 
-    fn move_to(&mut self, next: Pose2) -> Result<Observation, SimError> {
+    /// Moves the robot to `next` (refused if its disc overlaps a wall or box) and its
+    /// odometry by the noisy motion there: the next frame, not yet observed.
+    fn move_to(&mut self, next: Pose2) -> Result<(), SimError> {
         self.scene.set_robot_pose(&next);
         if self.scene.disc_collides([next.x, next.y]) {
             self.scene.set_robot_pose(&self.pose);
@@ -176,7 +218,7 @@ impl Sim {
         self.odometry = self.odometry.compose(&noisy);
         self.pose = next;
         self.frame += 1;
-        Ok(self.observe())
+        Ok(())
     }
 
     /// Teaching step `step` about place `place`, here and now: the image the robot sees
