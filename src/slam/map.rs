@@ -124,19 +124,37 @@ fn floor(v: f64) -> i64 {
     }
 }
 
-/// Patches alive in the process, in every map (a clone shares them; a write to a shared
-/// one copies it): what the memory budget counts of the filters' maps.
-static LIVE_PATCHES: AtomicUsize = AtomicUsize::new(0);
+/// Patch parts alive in the process, in every map (a clone shares them; a write to a
+/// shared one copies it): what the memory budget counts of the filters' maps.
+static LIVE_COUNTS: AtomicUsize = AtomicUsize::new(0);
+static LIVE_SURFACES: AtomicUsize = AtomicUsize::new(0);
 
-/// The patches of every map alive in the process, and the bytes they hold.
+/// The patches of every map alive in the process, and the bytes their parts hold.
 pub fn live_patches() -> (usize, usize) {
-    let patches = LIVE_PATCHES.load(Ordering::Relaxed);
-    (patches, patches * size_of::<Patch>())
+    let counts = LIVE_COUNTS.load(Ordering::Relaxed);
+    let surfaces = LIVE_SURFACES.load(Ordering::Relaxed);
+    let bytes = counts * size_of::<Counts>() + surfaces * size_of::<Surfaces>();
+    (counts, bytes)
 }
 
-#[derive(Debug)]
+/// A square of `PATCH × PATCH` cells in two parts, each shared between maps until one
+/// writes it: the counts, which every beam crossing the patch writes, and the surfaces,
+/// which only a beam ending in a hit writes (or one that makes a cell stop being a
+/// surface), absent until the first hit. So a particle's map that a scan only crosses
+/// copies 8 KB of a patch, not all 37 KB.
+#[derive(Debug, Clone)]
 struct Patch {
-    cells: [Cell; PATCH * PATCH],
+    counts: Arc<Counts>,
+    surfaces: Option<Arc<Surfaces>>,
+}
+
+/// Every cell's hits and visits.
+#[derive(Debug)]
+struct Counts([Cell; PATCH * PATCH]);
+
+/// The surfaces of a patch's cells.
+#[derive(Debug)]
+struct Surfaces {
     /// Per row, bit x set iff cell x of the row is a surface.
     rows: [u32; PATCH],
     /// Every cell's mean hit point and direction.
@@ -145,29 +163,30 @@ struct Patch {
     headings: [Headings; PATCH * PATCH],
 }
 
-impl Clone for Patch {
-    fn clone(&self) -> Self {
-        LIVE_PATCHES.fetch_add(1, Ordering::Relaxed);
-        Self {
-            cells: self.cells,
-            rows: self.rows,
-            surfaces: self.surfaces,
-            headings: self.headings,
-        }
-    }
-}
-
-impl Drop for Patch {
-    fn drop(&mut self) {
-        LIVE_PATCHES.fetch_sub(1, Ordering::Relaxed);
-    }
-}
-
-impl Patch {
+impl Counts {
     fn new() -> Self {
-        LIVE_PATCHES.fetch_add(1, Ordering::Relaxed);
+        LIVE_COUNTS.fetch_add(1, Ordering::Relaxed);
+        Self([Cell::default(); PATCH * PATCH])
+    }
+}
+
+impl Clone for Counts {
+    fn clone(&self) -> Self {
+        LIVE_COUNTS.fetch_add(1, Ordering::Relaxed);
+        Self(self.0)
+    }
+}
+
+impl Drop for Counts {
+    fn drop(&mut self) {
+        LIVE_COUNTS.fetch_sub(1, Ordering::Relaxed);
+    }
+}
+
+impl Surfaces {
+    fn new() -> Self {
+        LIVE_SURFACES.fetch_add(1, Ordering::Relaxed);
         Self {
-            cells: [Cell::default(); PATCH * PATCH],
             rows: [0; PATCH],
             surfaces: [Surface::default(); PATCH * PATCH],
             headings: [Headings::default(); PATCH * PATCH],
@@ -195,14 +214,72 @@ impl Patch {
         best
     }
 
-    /// Recomputes the surface flag of cell `k`.
+    /// Whether cell `k` is marked a surface.
+    #[inline]
+    fn is_marked(&self, k: usize) -> bool {
+        self.rows[k / PATCH] & (1 << (k % PATCH)) != 0
+    }
+}
+
+impl Clone for Surfaces {
+    fn clone(&self) -> Self {
+        LIVE_SURFACES.fetch_add(1, Ordering::Relaxed);
+        Self {
+            rows: self.rows,
+            surfaces: self.surfaces,
+            headings: self.headings,
+        }
+    }
+}
+
+impl Drop for Surfaces {
+    fn drop(&mut self) {
+        LIVE_SURFACES.fetch_sub(1, Ordering::Relaxed);
+    }
+}
+
+impl Patch {
+    fn new() -> Self {
+        Self {
+            counts: Arc::new(Counts::new()),
+            surfaces: None,
+        }
+    }
+
+    /// The patch opened for writing: its counts unshared, its surfaces unshared (or
+    /// made) only when written.
+    #[inline]
+    fn writing(&mut self) -> Writing<'_> {
+        Writing {
+            cells: &mut Arc::make_mut(&mut self.counts).0,
+            surfaces: &mut self.surfaces,
+        }
+    }
+}
+
+/// A patch being written: its own counts, and its surfaces to unshare when written.
+struct Writing<'a> {
+    cells: &'a mut [Cell; PATCH * PATCH],
+    surfaces: &'a mut Option<Arc<Surfaces>>,
+}
+
+impl Writing<'_> {
+    /// The surfaces, unshared (made at the first hit).
+    #[inline]
+    fn surfaces(&mut self) -> &mut Surfaces {
+        Arc::make_mut(
+            self.surfaces
+                .get_or_insert_with(|| Arc::new(Surfaces::new())),
+        )
+    }
+
+    /// Recomputes the surface flag of cell `k`, writing the surfaces only if it changes.
     #[inline]
     fn refresh(&mut self, k: usize, threshold: f32) {
-        let bit = 1u32 << (k % PATCH);
-        if self.cells[k].is_surface(threshold) {
-            self.rows[k / PATCH] |= bit;
-        } else {
-            self.rows[k / PATCH] &= !bit;
+        let surface = self.cells[k].is_surface(threshold);
+        let marked = self.surfaces.as_ref().is_some_and(|s| s.is_marked(k));
+        if surface != marked {
+            self.surfaces().rows[k / PATCH] ^= 1 << (k % PATCH);
         }
     }
 }
@@ -217,7 +294,7 @@ pub struct OccupancyMap {
     origin: [i64; 2],
     /// Patches along x and y.
     size: [usize; 2],
-    patches: Vec<Option<Arc<Patch>>>,
+    patches: Vec<Option<Patch>>,
 }
 
 impl OccupancyMap {
@@ -273,13 +350,21 @@ impl OccupancyMap {
     #[inline]
     pub fn cell(&self, c: [i64; 2]) -> Option<&Cell> {
         let patch = self.patches[self.patch_index(c)?].as_ref()?;
-        Some(&patch.cells[Self::offset(c)])
+        Some(&patch.counts.0[Self::offset(c)])
     }
 
-    /// The mean hit point and surface direction of cell `c`, if its patch exists.
+    /// The mean hit point and surface direction of cell `c`, if a beam ever ended in a
+    /// hit in its patch.
     pub fn surface(&self, c: [i64; 2]) -> Option<&Surface> {
         let patch = self.patches[self.patch_index(c)?].as_ref()?;
-        Some(&patch.surfaces[Self::offset(c)])
+        Some(&patch.surfaces.as_ref()?.surfaces[Self::offset(c)])
+    }
+
+    /// The surfaces of the patch holding cell `c`, if any.
+    #[inline]
+    fn surfaces_at(&self, c: [i64; 2]) -> Option<&Surfaces> {
+        let patch = self.patches[self.patch_index(c)?].as_ref()?;
+        patch.surfaces.as_deref()
     }
 
     /// Squared distance from `e` to the nearest surface among the 3 × 3 cells around the
@@ -292,8 +377,8 @@ impl OccupancyMap {
         let (lx, ly) = ((c[0] & MASK) as usize, (c[1] & MASK) as usize);
         if lx > 0 && lx < PATCH - 1 && ly > 0 && ly < PATCH - 1 {
             // The window lies inside one patch: one look-up.
-            return match self.patch_index(c).and_then(|k| self.patches[k].as_ref()) {
-                Some(patch) => patch.nearest_surface(lx, ly, ef),
+            return match self.surfaces_at(c) {
+                Some(surfaces) => surfaces.nearest_surface(lx, ly, ef),
                 None => f32::INFINITY,
             };
         }
@@ -301,10 +386,10 @@ impl OccupancyMap {
         for dy in -1..=1 {
             for dx in -1..=1 {
                 let n = [c[0] + dx, c[1] + dy];
-                if let Some(patch) = self.patch_index(n).and_then(|k| self.patches[k].as_ref()) {
+                if let Some(surfaces) = self.surfaces_at(n) {
                     let o = Self::offset(n);
-                    if patch.rows[o / PATCH] & (1 << (o % PATCH)) != 0 {
-                        best = best.min(patch.surfaces[o].distance2(ef));
+                    if surfaces.is_marked(o) {
+                        best = best.min(surfaces.surfaces[o].distance2(ef));
                     }
                 }
             }
@@ -378,7 +463,7 @@ impl OccupancyMap {
     pub fn modify(&mut self, c: [i64; 2], f: impl FnOnce(&mut Cell)) {
         self.reserve(c, c);
         let threshold = self.threshold;
-        let patch = self.patch_mut(c);
+        let mut patch = self.patch_mut(c);
         let o = Self::offset(c);
         f(&mut patch.cells[o]);
         patch.refresh(o, threshold);
@@ -414,9 +499,11 @@ impl OccupancyMap {
             let end = c == b;
             if end && hit {
                 patch.cells[o].hits += 1;
-                patch.surfaces[o].add_hit(to, patch.cells[o].hits);
+                let hits = patch.cells[o].hits;
+                let surfaces = patch.surfaces();
+                surfaces.surfaces[o].add_hit(to, hits);
                 if let Some(phi) = direction {
-                    patch.surfaces[o].direction = patch.headings[o].add(phi);
+                    surfaces.surfaces[o].direction = surfaces.headings[o].add(phi);
                 }
             }
             // A cell never hit is no surface before or after: nothing to refresh.
@@ -444,11 +531,11 @@ impl OccupancyMap {
     }
 
     /// The patch holding cell `c` (which [`OccupancyMap::reserve`] has covered), created
-    /// or unshared for writing.
+    /// or opened for writing.
     #[inline]
-    fn patch_mut(&mut self, c: [i64; 2]) -> &mut Patch {
+    fn patch_mut(&mut self, c: [i64; 2]) -> Writing<'_> {
         let k = self.patch_index(c).unwrap_or(0);
-        Arc::make_mut(self.patches[k].get_or_insert_with(|| Arc::new(Patch::new())))
+        self.patches[k].get_or_insert_with(Patch::new).writing()
     }
 
     /// Cell bounds `(lo, hi)` of everything written, if anything was.
@@ -470,15 +557,19 @@ impl OccupancyMap {
         (lo[0] <= hi[0]).then_some((lo, hi))
     }
 
-    /// Number of patches this map and `other` share (the same allocation).
+    /// Number of patches whose counts this map and `other` share (the same allocation).
     pub fn shared_patches(&self, other: &OccupancyMap) -> usize {
-        let mine: std::collections::HashSet<*const Patch> =
-            self.patches.iter().flatten().map(Arc::as_ptr).collect();
+        let mine: std::collections::HashSet<*const Counts> = self
+            .patches
+            .iter()
+            .flatten()
+            .map(|p| Arc::as_ptr(&p.counts))
+            .collect();
         other
             .patches
             .iter()
             .flatten()
-            .filter(|p| mine.contains(&Arc::as_ptr(p)))
+            .filter(|p| mine.contains(&Arc::as_ptr(&p.counts)))
             .count()
     }
 
@@ -551,5 +642,32 @@ mod tests {
         b.modify([0, 0], |c| c.hits = 1);
         assert_eq!(a.shared_patches(&b), a.patch_count() - 1);
         assert_eq!(a.cell([0, 0]).unwrap().hits, 0);
+    }
+
+    #[test]
+    fn a_beam_that_only_crosses_a_shared_patch_copies_its_counts_not_its_surfaces() {
+        let mut a = OccupancyMap::new(0.05, 0.25);
+        // A hit at cell (20, 0), in the patch of cells 0..32 × 0..32.
+        a.integrate_beam([0.01, 0.01], [1.01, 0.01], true, None);
+        let mut b = a.clone();
+        // Up through cell column 5 of that patch, ending beyond it, without a hit.
+        b.integrate_beam([0.26, -2.0], [0.26, 3.0], false, None);
+        let parts = |m: &OccupancyMap| {
+            let p = m.patches[m.patch_index([0, 0]).unwrap()].as_ref().unwrap();
+            (p.counts.clone(), p.surfaces.clone().unwrap())
+        };
+        let ((counts_a, surfaces_a), (counts_b, surfaces_b)) = (parts(&a), parts(&b));
+        assert!(!Arc::ptr_eq(&counts_a, &counts_b));
+        assert!(Arc::ptr_eq(&surfaces_a, &surfaces_b));
+        assert_eq!(a.cell([5, 0]).unwrap().visits, 1);
+        assert_eq!(b.cell([5, 0]).unwrap().visits, 2);
+        // A hit in the patch copies its surfaces too, and leaves the other map's alone.
+        b.integrate_beam([0.26, -2.0], [0.26, 0.51], true, None);
+        let (_, surfaces_b) = parts(&b);
+        assert!(!Arc::ptr_eq(&surfaces_a, &surfaces_b));
+        assert!(b.surface([5, 10]).unwrap().mean[1] > 0.5);
+        assert_eq!(a.surface([5, 10]).unwrap().mean, [0.0, 0.0]);
+        assert_eq!(a.nearest_surface([0.26, 0.51]), f32::INFINITY);
+        assert!(b.nearest_surface([0.26, 0.51]) < 1e-6);
     }
 }
