@@ -1,13 +1,18 @@
 //! Simulator benchmarks (issue 2): 360-beam scans on the office world, one frame of the
-//! stepping simulator, the default tour's path planning, and the whole default session
-//! (simulation alone, and simulation plus writing the directory).
+//! stepping simulator, the default scenario read and validated (and the distance
+//! transform of its raster, most of that), the default tour's path planning, and the
+//! whole default session (simulation alone, and simulation plus writing the directory).
 //!
 //! `cargo bench --bench simulate`
 
+use spcoslam::grid::distance_transform;
 use spcoslam::math::Pose2;
 use spcoslam::sensors::LidarConfig;
 use spcoslam::session::write_session;
-use spcoslam::sim::{exact_scan, fan, plan_tour, simulate, Command, Scenario, Scene, Sim};
+use spcoslam::sim::{
+    exact_scan, fan, occupancy, plan_tour, simulate, Command, Scenario, Scene, Sim,
+    RASTER_RESOLUTION,
+};
 
 fn main() {
     divan::main();
@@ -62,6 +67,22 @@ fn sim_step(bencher: divan::Bencher) {
         angular: 0.5,
     };
     bencher.bench_local(|| divan::black_box(sim.step(turn).unwrap()));
+}
+
+/// The embedded default scenario and its world parsed and validated (every place reachable:
+/// one raster and its distance transform per layout).
+#[divan::bench(sample_count = 50)]
+fn load_default_scenario() -> Scenario {
+    Scenario::embedded_default().unwrap()
+}
+
+/// The distance transform of the office world's raster at 5 cm (600 × 400 cells).
+#[divan::bench(sample_count = 50)]
+fn distance_transform_of_the_office(bencher: divan::Bencher) {
+    let scenario = Scenario::embedded_default().unwrap();
+    let world = &scenario.world;
+    let raster = occupancy(world, &vec![true; world.obstacles.len()], RASTER_RESOLUTION);
+    bencher.bench_local(|| distance_transform(divan::black_box(&raster)));
 }
 
 /// The default tour's 50 legs planned (A* and shortcutting, legs in parallel).

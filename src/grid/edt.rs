@@ -1,7 +1,10 @@
-//! Exact Euclidean distance transform (Felzenszwalb & Huttenlocher, "Distance Transforms
-//! of Sampled Functions", Theory of Computing 8, 2012): two passes of the 1-D lower
-//! envelope of parabolas, O(cells). On a binary image the first pass is a plain
-//! distance along each column, swept without parabolas.
+//! Exact Euclidean distance transform in integer arithmetic (Meijster, Roerdink &
+//! Hesselink, "A General Algorithm for Computing Distance Transforms in Linear Time",
+//! Mathematical Morphology and its Applications to Image and Signal Processing, 2000):
+//! a pass down the columns finds each cell's distance g to its column's nearest occupied
+//! cell, then a pass along each row takes the lower envelope of the parabolas
+//! (x − i)² + g(i)² rooted at the row's cells. O(cells), and every squared distance is an
+//! exact integer until the one square root per cell.
 
 use super::Grid;
 
@@ -9,96 +12,131 @@ use super::Grid;
 /// where `occupied` is true; `f64::INFINITY` everywhere if no cell is occupied.
 pub fn distance_transform(occupied: &Grid<bool>) -> Grid<f64> {
     let g = occupied.geometry;
-    let w = g.width;
-    let mut sq = column_pass(occupied);
-    let mut line = Vec::new();
-    let mut out = Vec::new();
-    for j in 0..g.height {
-        let row = &mut sq[j * w..(j + 1) * w];
-        line.clear();
-        line.extend_from_slice(row);
-        lower_envelope(&line, &mut out);
-        row.copy_from_slice(&out);
-    }
+    let far = (g.width + g.height) as u64;
     Grid {
         geometry: g,
-        cells: sq.into_iter().map(|d| d.sqrt() * g.resolution).collect(),
+        cells: squared_distances(occupied, far)
+            .into_iter()
+            .map(|d| {
+                if d < far * far {
+                    (d as f64).sqrt() * g.resolution
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect(),
     }
 }
 
-/// The first pass, down the columns: for the function that is 0 on occupied cells and
-/// ∞ elsewhere, the lower envelope is the squared distance (cells²) to the nearest
-/// occupied cell of the column, found here by one sweep down and one up, row by row.
-fn column_pass(occupied: &Grid<bool>) -> Vec<f64> {
-    let w = occupied.geometry.width;
-    let mut sq = vec![f64::INFINITY; occupied.cells.len()];
-    let rows = occupied.cells.chunks_exact(w.max(1)).enumerate();
-    sweep(rows.clone(), &mut sq);
-    sweep(rows.rev(), &mut sq);
-    sq
+/// Every cell's squared distance (cells²) to the nearest occupied cell; `far²` or more
+/// if none is occupied. `far`, width + height, is a column distance beyond every real
+/// one, given to the cells of a column without an occupied cell: their parabolas then
+/// lie above every finite one. Its square fits a `u64` for any grid in memory.
+fn squared_distances(occupied: &Grid<bool>, far: u64) -> Vec<u64> {
+    let w = occupied.geometry.width.max(1);
+    let mut distances = column_distances(occupied, far);
+    let mut envelope = Envelope::default();
+    for row in distances.chunks_exact_mut(w) {
+        envelope.apply(row);
+    }
+    distances
 }
 
-/// One sweep of [`column_pass`] over `rows` (index, cells) in the order given: each cell's
-/// squared distance to the nearest occupied cell of its column met so far, if nearer.
-fn sweep<'a>(rows: impl Iterator<Item = (usize, &'a [bool])>, sq: &mut [f64]) {
-    let mut nearest: Vec<Option<usize>> = Vec::new();
-    for (j, row) in rows {
-        nearest.resize(row.len(), None);
-        for (i, &o) in row.iter().enumerate() {
-            if o {
-                nearest[i] = Some(j);
+/// The first pass: each cell's distance (cells) to the nearest occupied cell of its
+/// column, `far` if there is none; one sweep down the rows and one up.
+fn column_distances(occupied: &Grid<bool>, far: u64) -> Vec<u64> {
+    let w = occupied.geometry.width.max(1);
+    let mut g: Vec<u64> = occupied
+        .cells
+        .iter()
+        .map(|&o| if o { 0 } else { far })
+        .collect();
+    let rows = g.len() / w;
+    // Each row from its neighbour's: `far + 1` is never kept, as every cell starts at
+    // `far` or below.
+    for j in 1..rows {
+        let (before, row) = g.split_at_mut(j * w);
+        let previous = &before[(j - 1) * w..];
+        for (d, &p) in row[..w].iter_mut().zip(previous) {
+            *d = (*d).min(p + 1);
+        }
+    }
+    for j in (0..rows.saturating_sub(1)).rev() {
+        let (upto, after) = g.split_at_mut((j + 1) * w);
+        for (d, &n) in upto[j * w..].iter_mut().zip(&after[..w]) {
+            *d = (*d).min(n + 1);
+        }
+    }
+    g
+}
+
+/// The second pass's working arrays, kept from row to row: a copy of the row's column
+/// distances, the lower envelope's parabolas (the cells they are rooted at) and where
+/// each begins to be the lowest.
+#[derive(Default)]
+struct Envelope {
+    column_distances: Vec<u64>,
+    roots: Vec<usize>,
+    starts: Vec<usize>,
+}
+
+impl Envelope {
+    /// Replaces the column distances of one row by the row's squared distances,
+    /// `min_i (x − i)² + g(i)²` at every x: the lowest parabolas found left to right,
+    /// then read right to left.
+    fn apply(&mut self, row: &mut [u64]) {
+        let Self {
+            column_distances: g,
+            roots,
+            starts,
+        } = self;
+        g.clear();
+        g.extend_from_slice(row);
+        let f = |x: usize, i: usize| (x.abs_diff(i) as u64).pow(2) + g[i] * g[i];
+        roots.clear();
+        starts.clear();
+        roots.push(0);
+        starts.push(0);
+        for u in 1..row.len() {
+            // Drop the parabolas that u's lies below where they begin to be lowest.
+            while let (Some(&root), Some(&start)) = (roots.last(), starts.last()) {
+                if f(start, root) <= f(start, u) {
+                    break;
+                }
+                roots.pop();
+                starts.pop();
             }
-            if let Some(p) = nearest[i] {
-                let d = j.abs_diff(p) as f64;
-                let cell = &mut sq[j * row.len() + i];
-                *cell = cell.min(d * d);
+            match roots.last() {
+                None => {
+                    roots.push(u);
+                    starts.push(0);
+                }
+                Some(&root) => {
+                    let start = 1 + separation(g, root, u);
+                    if start < row.len() {
+                        roots.push(u);
+                        starts.push(start);
+                    }
+                }
+            }
+        }
+        let mut q = roots.len() - 1;
+        for (x, d) in row.iter_mut().enumerate().rev() {
+            *d = f(x, roots[q]);
+            if x == starts[q] {
+                q = q.saturating_sub(1);
             }
         }
     }
 }
 
-/// `out[q] = min_p (q − p)² + f[p]` over the sampled function `f` (cells as unit steps).
-fn lower_envelope(f: &[f64], out: &mut Vec<f64>) {
-    let n = f.len();
-    out.clear();
-    out.resize(n, f64::INFINITY);
-    let mut vertices: Vec<usize> = Vec::with_capacity(n);
-    let mut bounds: Vec<f64> = Vec::with_capacity(n + 1);
-    for q in (0..n).filter(|&q| f[q].is_finite()) {
-        while let Some(&v) = vertices.last() {
-            let s = intersection(f, v, q);
-            if s <= *bounds.last().unwrap_or(&f64::NEG_INFINITY) {
-                vertices.pop();
-                bounds.pop();
-            } else {
-                bounds.push(s);
-                break;
-            }
-        }
-        if vertices.is_empty() {
-            bounds.clear();
-            bounds.push(f64::NEG_INFINITY);
-        }
-        vertices.push(q);
-    }
-    if vertices.is_empty() {
-        return;
-    }
-    bounds.push(f64::INFINITY);
-    let mut k = 0;
-    for (q, slot) in out.iter_mut().enumerate() {
-        while bounds[k + 1] < q as f64 {
-            k += 1;
-        }
-        let d = q as f64 - vertices[k] as f64;
-        *slot = d * d + f[vertices[k]];
-    }
-}
-
-/// Abscissa where the parabolas rooted at `p` and `q` (p < q) meet.
-fn intersection(f: &[f64], p: usize, q: usize) -> f64 {
-    let (p2, q2) = ((p * p) as f64, (q * q) as f64);
-    ((f[q] + q2) - (f[p] + p2)) / (2.0 * (q as f64 - p as f64))
+/// The last x at which the parabola rooted at `i` is at most the one rooted at `u > i`:
+/// `⌊(u² − i² + g(u)² − g(i)²) / 2(u − i)⌋`. Where it is used, the parabola at `i` is the
+/// lower one at the x where it begins to be lowest, so the numerator is at least
+/// 2(u − i) times that x: never negative.
+fn separation(g: &[u64], i: usize, u: usize) -> usize {
+    let (i2, u2) = ((i * i) as u64, (u * u) as u64);
+    ((u2 + g[u] * g[u]) - (i2 + g[i] * g[i])) as usize / (2 * (u - i))
 }
 
 #[cfg(test)]
@@ -106,61 +144,60 @@ mod tests {
     use super::*;
     use crate::grid::GridGeometry;
 
-    #[test]
-    fn matches_brute_force() {
-        let geometry = GridGeometry {
-            origin: [0.0, 0.0],
-            resolution: 0.5,
-            width: 23,
-            height: 17,
-        };
-        let mut occ = Grid::filled(geometry, false);
-        for (k, c) in occ.cells.iter_mut().enumerate() {
-            *c = (k * 7919) % 31 == 0;
-        }
-        let d = distance_transform(&occ);
-        for j in 0..geometry.height {
-            for i in 0..geometry.width {
-                let mut best = f64::INFINITY;
-                for jj in 0..geometry.height {
-                    for ii in 0..geometry.width {
-                        if *occ.get(ii, jj) {
-                            let (dx, dy) = (ii as f64 - i as f64, jj as f64 - j as f64);
-                            best = best.min(dx.hypot(dy) * 0.5);
+    /// The distance transform by trying every occupied cell, in the same arithmetic: the
+    /// exact squared distance in cells, one square root, times the resolution.
+    fn brute_force(occupied: &Grid<bool>) -> Vec<f64> {
+        let g = occupied.geometry;
+        let mut out = Vec::new();
+        for j in 0..g.height {
+            for i in 0..g.width {
+                let mut best = u64::MAX;
+                for jj in 0..g.height {
+                    for ii in 0..g.width {
+                        if *occupied.get(ii, jj) {
+                            let d2 = (i.abs_diff(ii).pow(2) + j.abs_diff(jj).pow(2)) as u64;
+                            best = best.min(d2);
                         }
                     }
                 }
-                assert!((d.get(i, j) - best).abs() < 1e-9, "cell {i},{j}");
+                out.push(match best {
+                    u64::MAX => f64::INFINITY,
+                    d2 => (d2 as f64).sqrt() * g.resolution,
+                });
             }
         }
+        out
     }
 
     #[test]
-    fn the_column_sweeps_give_the_lower_envelope_of_each_column_to_the_bit() {
-        let geometry = GridGeometry {
-            origin: [0.0, 0.0],
-            resolution: 1.0,
-            width: 19,
-            height: 37,
-        };
-        for density in [0, 3, 17, 61] {
-            let mut occ = Grid::filled(geometry, false);
-            for (k, c) in occ.cells.iter_mut().enumerate() {
-                *c = density > 0 && (k * 7919) % density == 0 && k % 5 != 1;
-            }
-            let sq = column_pass(&occ);
-            let mut out = Vec::new();
-            for i in 0..geometry.width {
-                let column: Vec<f64> = (0..geometry.height)
-                    .map(|j| if *occ.get(i, j) { 0.0 } else { f64::INFINITY })
-                    .collect();
-                lower_envelope(&column, &mut out);
-                for (j, value) in out.iter().enumerate() {
-                    let swept = sq[geometry.index(i, j)];
+    fn equals_the_brute_force_to_the_bit_on_every_shape_and_density() {
+        for (width, height) in [(23, 17), (1, 40), (40, 1), (1, 1), (64, 3), (5, 31)] {
+            let geometry = GridGeometry {
+                origin: [0.0, 0.0],
+                resolution: 0.05,
+                width,
+                height,
+            };
+            // Scattered cells, sparse enough to leave rows and columns empty; one corner.
+            let patterns: [&dyn Fn(usize) -> bool; 5] = [
+                &|k| (k * 7919) % 3 == 0,
+                &|k| (k * 7919) % 17 == 0 && k % 5 != 1,
+                &|k| (k * 7919) % 61 == 0,
+                &|k| k == width * height - 1,
+                &|_| true,
+            ];
+            for (p, pattern) in patterns.iter().enumerate() {
+                let mut occupied = Grid::filled(geometry, false);
+                for (k, c) in occupied.cells.iter_mut().enumerate() {
+                    *c = pattern(k);
+                }
+                let fast = distance_transform(&occupied);
+                let slow = brute_force(&occupied);
+                for (k, (a, b)) in fast.cells.iter().zip(&slow).enumerate() {
                     assert_eq!(
-                        swept.to_bits(),
-                        value.to_bits(),
-                        "density {density}, {i},{j}"
+                        a.to_bits(),
+                        b.to_bits(),
+                        "{width}×{height}, pattern {p}, cell {k}"
                     );
                 }
             }

@@ -60,15 +60,18 @@ impl FreeSpace {
     pub fn new(occupied: &Grid<bool>, min_clearance: f64) -> Self {
         let mut clearance = distance_transform(occupied);
         let g = clearance.geometry;
-        for j in 0..g.height {
-            for i in 0..g.width {
-                let [x, y] = g.center_of(i, j);
-                let to_border = (x - g.origin[0])
-                    .min(y - g.origin[1])
-                    .min(g.origin[0] + g.width as f64 * g.resolution - x)
-                    .min(g.origin[1] + g.height as f64 * g.resolution - y);
-                let c = &mut clearance.cells[g.index(i, j)];
-                *c = c.min(to_border);
+        // A cell's distance to the bounds: to the nearer side along x, and along y.
+        let to_sides = |origin: f64, cells: usize, k: usize| {
+            let centre = origin + (k as f64 + 0.5) * g.resolution;
+            (centre - origin).min(origin + cells as f64 * g.resolution - centre)
+        };
+        let along_x: Vec<f64> = (0..g.width)
+            .map(|i| to_sides(g.origin[0], g.width, i))
+            .collect();
+        for (j, row) in clearance.cells.chunks_exact_mut(g.width.max(1)).enumerate() {
+            let along_y = to_sides(g.origin[1], g.height, j);
+            for (c, &x) in row.iter_mut().zip(&along_x) {
+                *c = c.min(x.min(along_y));
             }
         }
         Self {
