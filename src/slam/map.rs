@@ -7,17 +7,18 @@
 //! pointers, and a patch is copied the first time a particle writes to it while shared
 //! (copy-on-write). The map grows as needed in every direction.
 
+use super::surfaces::{live_surfaces, Surface, Surfaces};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 /// Cells per patch side (a power of two).
 pub const PATCH_BITS: u32 = 5;
-const PATCH: usize = 1 << PATCH_BITS;
+pub(super) const PATCH: usize = 1 << PATCH_BITS;
 const MASK: i64 = PATCH as i64 - 1;
 
 /// One cell's counts (8 bytes: the Bresenham trace of every beam reads and writes only
 /// these; the mean hit point and surface direction, which the likelihood reads, and the
-/// directions summed, which only a hit changes, are kept apart in dense arrays).
+/// directions summed, which only a hit changes, are kept apart, for the cells hit).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Cell {
     /// Beams that ended in this cell.
@@ -39,71 +40,6 @@ impl Cell {
     }
 }
 
-/// The surface directions seen in one cell, summed.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-struct Headings {
-    /// Sum of the directions as unit vectors of twice the angle (`cos 2φ, sin 2φ`), so
-    /// that φ and φ + π add up.
-    sum: [f32; 2],
-    /// Number of directions summed.
-    count: u16,
-}
-
-impl Headings {
-    /// Adds the direction `φ` of a surface seen in the cell; returns the cell's surface
-    /// direction: the unit mean of the doubled angles, or zero where they disagree.
-    #[inline]
-    fn add(&mut self, phi: f64) -> [f32; 2] {
-        let (s, c) = (2.0 * phi).sin_cos();
-        self.sum[0] += c as f32;
-        self.sum[1] += s as f32;
-        self.count = self.count.saturating_add(1);
-        let norm = self.sum[0].hypot(self.sum[1]);
-        // Directions that agree give a long sum; a corner's cancel out.
-        if norm >= DIRECTION_AGREEMENT * f32::from(self.count) {
-            [self.sum[0] / norm, self.sum[1] / norm]
-        } else {
-            [0.0, 0.0]
-        }
-    }
-}
-
-/// What the likelihood reads of a cell: 16 bytes, kept densely beside the counts.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Surface {
-    /// Mean of the end points of the beams that ended here (m), updated incrementally.
-    pub mean: [f32; 2],
-    /// The unit doubled-angle direction of the surface, or zero if the directions seen
-    /// disagree (a corner) or none was seen.
-    pub direction: [f32; 2],
-}
-
-impl Surface {
-    /// Moves the mean hit point towards `p`, the cell's `hits`-th hit.
-    #[inline]
-    fn add_hit(&mut self, p: [f64; 2], hits: u32) {
-        let n = hits as f32;
-        self.mean[0] += (p[0] as f32 - self.mean[0]) / n;
-        self.mean[1] += (p[1] as f32 - self.mean[1]) / n;
-    }
-
-    /// Squared distance from `e` to the surface: to the line through the mean hit point
-    /// along the surface direction if known, else to the mean hit point.
-    #[inline]
-    fn distance2(&self, e: [f32; 2]) -> f32 {
-        let v = [e[0] - self.mean[0], e[1] - self.mean[1]];
-        let r2 = v[0] * v[0] + v[1] * v[1];
-        let [c, s] = self.direction;
-        // With t = (cos φ, sin φ): (t·v)² = (|v|² + cos 2φ (vx² − vy²) + 2 sin 2φ vx vy) / 2.
-        let along2 = 0.5 * (r2 + c * (v[0] * v[0] - v[1] * v[1]) + 2.0 * s * v[0] * v[1]);
-        (r2 - along2).max(0.0)
-    }
-}
-
-/// Directions summed in a cell must agree this much (length of the mean unit vector of
-/// doubled angles) for the cell to have a surface direction.
-const DIRECTION_AGREEMENT: f32 = 0.7;
-
 /// `⌊v⌋` of a single-precision value, clamped to about the range of `i32` beyond it (no
 /// map reaches it; the subtraction is in i64, so it cannot overflow there). `t as f32`
 /// is exact: below 2^24 every integer is a float, above it every float is an integer.
@@ -124,16 +60,16 @@ fn floor(v: f64) -> i64 {
     }
 }
 
-/// Patch parts alive in the process, in every map (a clone shares them; a write to a
-/// shared one copies it): what the memory budget counts of the filters' maps.
+/// Patch counts alive in the process, in every map (a clone shares them; a write to a
+/// shared one copies it): with [`live_surfaces`], what the memory budget counts of the
+/// filters' maps.
 static LIVE_COUNTS: AtomicUsize = AtomicUsize::new(0);
-static LIVE_SURFACES: AtomicUsize = AtomicUsize::new(0);
 
 /// The patches of every map alive in the process, and the bytes their parts hold.
 pub fn live_patches() -> (usize, usize) {
     let counts = LIVE_COUNTS.load(Ordering::Relaxed);
-    let surfaces = LIVE_SURFACES.load(Ordering::Relaxed);
-    let bytes = counts * size_of::<Counts>() + surfaces * size_of::<Surfaces>();
+    let (surfaces, heap) = live_surfaces();
+    let bytes = counts * size_of::<Counts>() + surfaces * size_of::<Surfaces>() + heap;
     (counts, bytes)
 }
 
@@ -141,7 +77,8 @@ pub fn live_patches() -> (usize, usize) {
 /// writes it: the counts, which every beam crossing the patch writes, and the surfaces,
 /// which only a beam ending in a hit writes (or one that makes a cell stop being a
 /// surface), absent until the first hit. So a particle's map that a scan only crosses
-/// copies 8 KB of a patch, not all 37 KB.
+/// copies 8 KB of a patch, and one that a scan hits copies besides 2 KB and 28 bytes
+/// per cell ever hit (a few dozen), not 28 KB.
 #[derive(Debug, Clone)]
 struct Patch {
     counts: Arc<Counts>,
@@ -151,17 +88,6 @@ struct Patch {
 /// Every cell's hits and visits.
 #[derive(Debug)]
 struct Counts([Cell; PATCH * PATCH]);
-
-/// The surfaces of a patch's cells.
-#[derive(Debug)]
-struct Surfaces {
-    /// Per row, bit x set iff cell x of the row is a surface.
-    rows: [u32; PATCH],
-    /// Every cell's mean hit point and direction.
-    surfaces: [Surface; PATCH * PATCH],
-    /// Every cell's directions summed.
-    headings: [Headings; PATCH * PATCH],
-}
 
 impl Counts {
     fn new() -> Self {
@@ -180,61 +106,6 @@ impl Clone for Counts {
 impl Drop for Counts {
     fn drop(&mut self) {
         LIVE_COUNTS.fetch_sub(1, Ordering::Relaxed);
-    }
-}
-
-impl Surfaces {
-    fn new() -> Self {
-        LIVE_SURFACES.fetch_add(1, Ordering::Relaxed);
-        Self {
-            rows: [0; PATCH],
-            surfaces: [Surface::default(); PATCH * PATCH],
-            headings: [Headings::default(); PATCH * PATCH],
-        }
-    }
-
-    /// Squared distance from `e` to the nearest surface among the 3 × 3 cells around
-    /// cell (x, y), which are all inside this patch (infinite if none). All nine
-    /// distances are computed and the non-surface ones masked out: no data-dependent
-    /// branches for the processor to mispredict.
-    #[inline]
-    fn nearest_surface(&self, x: usize, y: usize, e: [f32; 2]) -> f32 {
-        let mut best = f32::INFINITY;
-        for row in y - 1..=y + 1 {
-            let bits = self.rows[row] >> (x - 1);
-            for (b, surface) in self.surfaces[row * PATCH + x - 1..][..3].iter().enumerate() {
-                let d = surface.distance2(e);
-                best = if bits & (1 << b) != 0 {
-                    best.min(d)
-                } else {
-                    best
-                };
-            }
-        }
-        best
-    }
-
-    /// Whether cell `k` is marked a surface.
-    #[inline]
-    fn is_marked(&self, k: usize) -> bool {
-        self.rows[k / PATCH] & (1 << (k % PATCH)) != 0
-    }
-}
-
-impl Clone for Surfaces {
-    fn clone(&self) -> Self {
-        LIVE_SURFACES.fetch_add(1, Ordering::Relaxed);
-        Self {
-            rows: self.rows,
-            surfaces: self.surfaces,
-            headings: self.headings,
-        }
-    }
-}
-
-impl Drop for Surfaces {
-    fn drop(&mut self) {
-        LIVE_SURFACES.fetch_sub(1, Ordering::Relaxed);
     }
 }
 
@@ -279,7 +150,7 @@ impl Writing<'_> {
         let surface = self.cells[k].is_surface(threshold);
         let marked = self.surfaces.as_ref().is_some_and(|s| s.is_marked(k));
         if surface != marked {
-            self.surfaces().rows[k / PATCH] ^= 1 << (k % PATCH);
+            self.surfaces().mark(k, surface);
         }
     }
 }
@@ -353,11 +224,10 @@ impl OccupancyMap {
         Some(&patch.counts.0[Self::offset(c)])
     }
 
-    /// The mean hit point and surface direction of cell `c`, if a beam ever ended in a
-    /// hit in its patch.
+    /// The mean hit point and surface direction of cell `c`, if a beam ever ended in it.
     pub fn surface(&self, c: [i64; 2]) -> Option<&Surface> {
         let patch = self.patches[self.patch_index(c)?].as_ref()?;
-        Some(&patch.surfaces.as_ref()?.surfaces[Self::offset(c)])
+        patch.surfaces.as_ref()?.get(Self::offset(c))
     }
 
     /// The surfaces of the patch holding cell `c`, if any.
@@ -388,8 +258,8 @@ impl OccupancyMap {
                 let n = [c[0] + dx, c[1] + dy];
                 if let Some(surfaces) = self.surfaces_at(n) {
                     let o = Self::offset(n);
-                    if surfaces.is_marked(o) {
-                        best = best.min(surfaces.surfaces[o].distance2(ef));
+                    if let Some(surface) = surfaces.get(o).filter(|_| surfaces.is_marked(o)) {
+                        best = best.min(surface.distance2(ef));
                     }
                 }
             }
@@ -500,10 +370,10 @@ impl OccupancyMap {
             if end && hit {
                 patch.cells[o].hits += 1;
                 let hits = patch.cells[o].hits;
-                let surfaces = patch.surfaces();
-                surfaces.surfaces[o].add_hit(to, hits);
+                let (surface, headings) = patch.surfaces().entry(o);
+                surface.add_hit(to, hits);
                 if let Some(phi) = direction {
-                    surfaces.surfaces[o].direction = surfaces.headings[o].add(phi);
+                    surface.direction = headings.add(phi);
                 }
             }
             // A cell never hit is no surface before or after: nothing to refresh.
@@ -666,7 +536,7 @@ mod tests {
         let (_, surfaces_b) = parts(&b);
         assert!(!Arc::ptr_eq(&surfaces_a, &surfaces_b));
         assert!(b.surface([5, 10]).unwrap().mean[1] > 0.5);
-        assert_eq!(a.surface([5, 10]).unwrap().mean, [0.0, 0.0]);
+        assert!(a.surface([5, 10]).is_none());
         assert_eq!(a.nearest_surface([0.26, 0.51]), f32::INFINITY);
         assert!(b.nearest_surface([0.26, 0.51]) < 1e-6);
     }

@@ -20,15 +20,17 @@ pub mod params;
 pub mod resample;
 pub mod run;
 pub mod scan;
+mod surfaces;
 
 pub use crate::config::ParamError;
 pub use filter::{
     integrate_scan, map_along, FilterStats, Particle, ParticleFilter, PathNode, SlamError,
 };
-pub use map::{Cell, OccupancyMap, Surface};
+pub use map::{Cell, OccupancyMap};
 pub use matcher::{fit_proposal, BeamModel, Likelihood, Match, PoseGaussian};
 pub use motion::{motion_log_prior, sample_motion_model};
 pub use params::SlamParams;
 pub use resample::{effective_sample_size, normalized_weights, systematic_resample};
 pub use run::{map_server_grid, run_scans, session_scans, RunOutput, ScanInput};
 pub use scan::{BeamTable, PreparedScan};
+pub use surfaces::Surface;
