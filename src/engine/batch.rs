@@ -213,6 +213,7 @@ pub fn learn_batch(
         best_words: (0..teachings.len())
             .map(|u| learner.segmenter.words(u))
             .collect(),
+        words_from: 0,
         recognized: Vec::new(),
         names: learner.concept_names(),
         answers: learner.answer(

@@ -132,8 +132,14 @@ pub struct StepRecord {
     /// the labels their ancestors had ([`labels_at`]), so records grow with particles ×
     /// steps × the window, not with particles × steps².
     pub window: Vec<Vec<(usize, usize)>>,
-    /// The max-weight particle's words of every utterance so far (syllable indices).
+    /// The max-weight particle's words of utterances `words_from..` (syllable indices):
+    /// those that differ from the record before's (at the first record, all); the
+    /// utterances before `words_from` have the words the record before gave them
+    /// ([`StepRecord::words_so_far`]). So records grow with the words revised, not with
+    /// steps².
     pub best_words: Vec<Vec<Vec<u32>>>,
+    /// The first utterance of `best_words`.
+    pub words_from: usize,
     /// This step's utterance recognised with LM_{t−1} (syllable indices).
     pub recognized: Vec<u32>,
     /// The max-weight particle's name of each concept ([`Learner::concept_names`]).
@@ -143,6 +149,30 @@ pub struct StepRecord {
     pub answers: Vec<Option<[f64; 2]>>,
     /// Wall time since the start of learning (s).
     pub seconds: f64,
+}
+
+impl StepRecord {
+    /// Keeps of `words`, the max-weight particle's words of every utterance so far, only
+    /// those that differ from `previous` (the words at the record before), which then
+    /// become `words`.
+    pub fn set_words(&mut self, words: Vec<Vec<Vec<u32>>>, previous: &mut Vec<Vec<Vec<u32>>>) {
+        let same = words
+            .iter()
+            .zip(previous.iter())
+            .take_while(|(a, b)| a == b)
+            .count();
+        self.words_from = same;
+        self.best_words = words[same..].to_vec();
+        *previous = words;
+    }
+
+    /// The max-weight particle's words of every utterance so far, from `previous`, the
+    /// words at the record before (updated in place).
+    pub fn words_so_far<'a>(&self, previous: &'a mut Vec<Vec<Vec<u32>>>) -> &'a [Vec<Vec<u32>>] {
+        previous.truncate(self.words_from);
+        previous.extend_from_slice(&self.best_words);
+        previous
+    }
 }
 
 /// The `(C, i)` of every event so far held by particle `particle` at `records[step]`:
@@ -334,10 +364,49 @@ mod tests {
             window_start,
             window,
             best_words: Vec::new(),
+            words_from: 0,
             recognized: Vec::new(),
             names: Vec::new(),
             answers: Vec::new(),
             seconds: 0.0,
+        }
+    }
+
+    #[test]
+    fn a_record_keeps_the_words_revised_and_the_records_give_back_every_steps_words() {
+        let w = |spellings: &[&[u32]]| -> Vec<Vec<u32>> {
+            spellings.iter().map(|s| s.to_vec()).collect()
+        };
+        // Per step, every utterance's words: the second step revises nothing, the third
+        // the first utterance, the fourth the third.
+        let steps: Vec<Vec<Vec<Vec<u32>>>> = vec![
+            vec![w(&[&[1, 2], &[3]])],
+            vec![w(&[&[1, 2], &[3]]), w(&[&[4]])],
+            vec![w(&[&[1], &[2, 3]]), w(&[&[4]]), w(&[&[5, 6]])],
+            vec![
+                w(&[&[1], &[2, 3]]),
+                w(&[&[4]]),
+                w(&[&[5], &[6]]),
+                w(&[&[7]]),
+            ],
+        ];
+        let mut previous = Vec::new();
+        let records: Vec<StepRecord> = steps
+            .iter()
+            .map(|words| {
+                let mut r = record(vec![0], 0, vec![vec![]]);
+                r.set_words(words.clone(), &mut previous);
+                r
+            })
+            .collect();
+        let kept: Vec<(usize, usize)> = records
+            .iter()
+            .map(|r| (r.words_from, r.best_words.len()))
+            .collect();
+        assert_eq!(kept, [(0, 1), (1, 1), (0, 3), (2, 2)]);
+        let mut words = Vec::new();
+        for (r, expected) in records.iter().zip(&steps) {
+            assert_eq!(r.words_so_far(&mut words), expected.as_slice());
         }
     }
 

@@ -71,6 +71,8 @@ pub struct OnlineRun<'a> {
     lineage: Vec<usize>,
     /// The shared lexicon search of (A) and its variants.
     search: Option<Chains>,
+    /// The max-weight particle's words of every utterance at the last record.
+    best_words: Vec<Vec<Vec<u32>>>,
 }
 
 impl<'a> OnlineRun<'a> {
@@ -108,6 +110,7 @@ impl<'a> OnlineRun<'a> {
             snapshots: Vec::new(),
             lineage: (0..particles).collect(),
             search,
+            best_words: Vec::new(),
         })
     }
 
@@ -139,6 +142,8 @@ impl<'a> OnlineRun<'a> {
                 self.params,
             )?;
             record.parents = std::mem::replace(&mut self.lineage, (0..particles).collect());
+            let words = std::mem::take(&mut record.best_words);
+            record.set_words(words, &mut self.best_words);
             if self.params.snapshots.contains(&record.step) {
                 self.snapshots.push(Snapshot {
                     step: record.step,
@@ -279,9 +284,11 @@ fn teach(
             .iter()
             .map(|l| l.concepts.assignments[window_start..].to_vec())
             .collect(),
+        // All of them here; `OnlineRun::observe` keeps those that changed.
         best_words: (0..learners[best].segmenter.segmentations().len())
             .map(|u| learners[best].segmenter.words(u))
             .collect(),
+        words_from: 0,
         recognized,
         names: learners[best].concept_names(),
         answers: learners[best].answer(

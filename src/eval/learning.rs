@@ -282,23 +282,25 @@ fn score_steps(
     let (mut online, mut truth_at): (Vec<Pose2>, Vec<Pose2>) = (Vec::new(), Vec::new());
     let teachings: Vec<_> = session.teachings().collect();
     let truths = &session.truth.utterances;
+    let mut words = Vec::new();
     learned
         .steps
         .iter()
         .enumerate()
         .map(|(s, r)| {
+            let best_words = r.words_so_far(&mut words);
             let labels: Vec<Vec<(usize, usize)>> = (0..r.window.len())
                 .map(|i| labels_at(&learned.steps, s, i))
                 .collect();
             let per: Vec<ConceptScores> =
                 labels.iter().map(|l| concept_scores(l, tc, ti)).collect();
-            let t = r.best_words.len();
+            let t = best_words.len();
             let truth_syllables = |u: usize| syllable_ids(&truths[u].spoken.syllables);
             let heard = syllable_ids(&teachings[t - 1].lattice.best_path());
             // The word types discovered by this step's best particle: the words of its
             // segmentations are exactly the words its model holds customers of.
             let types: std::collections::HashSet<&[u32]> =
-                r.best_words.iter().flatten().map(Vec::as_slice).collect();
+                best_words.iter().flatten().map(Vec::as_slice).collect();
             let rates = recognition_rates(session, r.step, &r.answers);
             if let Some(&truth) = truth_poses.get(r.step - 1) {
                 online.push(r.pose);
@@ -327,7 +329,7 @@ fn score_steps(
                 ],
                 best: per[r.best],
                 mean: ConceptScores::mean(&per, &r.weights),
-                words: word_scores(t, &r.best_words, truths, &|w| types.contains(w)),
+                words: word_scores(t, best_words, truths, &|w| types.contains(w)),
                 par_recognized: learned
                     .method
                     .online()

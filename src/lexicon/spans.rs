@@ -150,6 +150,8 @@ pub struct Spans<'m> {
     pub unknown: Vec<Vec<(usize, f64)>>,
     into: Vec<Vec<usize>>,
     chars: CharCache,
+    /// A spelling being looked up.
+    scratch: Vec<u32>,
 }
 
 /// Memoised `ln P_char(c | h₂, h₁)` for one fixed model.
@@ -187,6 +189,7 @@ impl<'m> Spans<'m> {
             unknown: Vec::with_capacity(nodes),
             into,
             chars: CharCache::default(),
+            scratch: Vec::new(),
         };
         for s in 0..nodes {
             spans.walk_from(s, lattice, &out);
@@ -194,15 +197,17 @@ impl<'m> Spans<'m> {
         spans
     }
 
-    /// The state after `key` reads syllable `c` into `node`.
-    fn step(&self, key: &Key, c: u32, node: usize) -> Key {
+    /// The state after `key` reads syllable `c` into `node` (the longer spelling is
+    /// looked up in `scratch`, and allocated only if it is a known prefix).
+    fn step(&mut self, key: &Key, c: u32, node: usize) -> Key {
         match key {
             Key::Prefix(_, s) => {
-                let mut longer = Vec::with_capacity(s.len() + 1);
+                let longer = &mut self.scratch;
+                longer.clear();
                 longer.extend_from_slice(s);
                 longer.push(c);
-                if self.model.is_known_prefix(&longer) {
-                    Key::Prefix(node, longer)
+                if self.model.is_known_prefix(longer) {
+                    Key::Prefix(node, longer.clone())
                 } else {
                     Key::Free(node, key.history(self.model.begin_of_word()).1, c)
                 }
