@@ -7,13 +7,11 @@
 //! pointers, and a patch is copied the first time a particle writes to it while shared
 //! (copy-on-write). The map grows as needed in every direction.
 
-use super::surfaces::{live_surfaces, Surface, Surfaces};
+pub use super::surfaces::PATCH_BITS;
+use super::surfaces::{live_surfaces, Surface, Surfaces, PATCH};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
-/// Cells per patch side (a power of two).
-pub const PATCH_BITS: u32 = 5;
-pub(super) const PATCH: usize = 1 << PATCH_BITS;
 const MASK: i64 = PATCH as i64 - 1;
 
 /// One cell's counts (8 bytes: the Bresenham trace of every beam reads and writes only

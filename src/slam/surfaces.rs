@@ -4,8 +4,12 @@
 //! patch's surfaces copied for a particle (copy-on-write) are then 2 KB of slots and
 //! 28 bytes per cell hit, not 28 KB.
 
-use super::map::PATCH;
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// A patch is `2^PATCH_BITS` cells on a side.
+pub const PATCH_BITS: u32 = 5;
+/// Cells per patch side.
+pub(super) const PATCH: usize = 1 << PATCH_BITS;
 
 /// Directions summed in a cell must agree this much (length of the mean unit vector of
 /// doubled angles) for the cell to have a surface direction.
