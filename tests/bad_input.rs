@@ -798,14 +798,14 @@ fn what_outgrows_the_memory_budget_is_refused_with_its_estimate_and_leaves_nothi
         "{e}"
     );
     // The SLAM particles' maps are counted as they grow, and stop the filter at the
-    // update where they pass the budget.
+    // update where they pass the budget (MIT-CSAIL's pass 16 MiB near update 73).
     let log = std::fs::canonicalize("../shared/data/mit-csail/mit-csail.clf").unwrap();
     let e = refused(
-        &format!("slam --log {} --max-memory 40M --out m", log.display()),
+        &format!("slam --log {} --max-memory 16M --out m", log.display()),
         cwd,
         "the maps after filter update ",
     );
-    assert!(e.contains("above the memory budget of 40.0 MiB"), "{e}");
+    assert!(e.contains("above the memory budget of 16.0 MiB"), "{e}");
     // A world's rasters are estimated from its bounds before any is made: 400 m × 400 m
     // is 6.4·10⁷ cells of 5 cm, 2.4 GiB.
     let world = "name = \"big\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [400.0, 400.0]\n[[places]]\nid = \"a\"\nname = \"toire\"\ncategory = \"a\"\ncenter = [5.0, 5.0]\nsize = [1.0, 1.0]\n";
