@@ -3,9 +3,10 @@
 //! the end points that hit it, so its occupancy is `hits / visits` and its mean hit point
 //! locates the surface to sub-cell accuracy.
 //!
-//! Cells live in 32 × 32 patches behind `Arc`: cloning a map (at resampling) copies only
-//! pointers, and a patch is copied the first time a particle writes to it while shared
-//! (copy-on-write). The map grows as needed in every direction.
+//! Cells live in 32 × 32 patches of two parts behind `Arc`, the counts and the surfaces
+//! (of the cells hit): cloning a map (at resampling) copies only pointers, and a part
+//! is copied the first time a particle writes to it while shared (copy-on-write). The
+//! map grows as needed in every direction.
 
 pub use super::surfaces::PATCH_BITS;
 use super::surfaces::{live_surfaces, Surface, Surfaces, PATCH};
@@ -256,6 +257,7 @@ impl OccupancyMap {
                 let n = [c[0] + dx, c[1] + dy];
                 if let Some(surfaces) = self.surfaces_at(n) {
                     let o = Self::offset(n);
+                    // A cell marked a surface is stored.
                     if let Some(surface) = surfaces.get(o).filter(|_| surfaces.is_marked(o)) {
                         best = best.min(surface.distance2(ef));
                     }
