@@ -72,6 +72,7 @@ fn the_relation_metric_on_killian_equals_a_computation_from_the_text() {
 
     // Independent: homogeneous matrices, exact look-up of each time within 1 ms.
     let mut errors = Vec::new();
+    let mut times = Vec::new();
     for line in relations_text.lines() {
         let f: Vec<f64> = line
             .split_whitespace()
@@ -90,6 +91,7 @@ fn the_relation_metric_on_killian_equals_a_computation_from_the_text() {
             error[0][2].hypot(error[1][2]),
             error[1][0].atan2(error[0][0]).abs().to_degrees(),
         ));
+        times.push((f[0], f[1]));
     }
     let n = errors.len() as f64;
     let mean = |k: fn(&(f64, f64)) -> f64| errors.iter().map(k).sum::<f64>() / n;
@@ -123,6 +125,15 @@ fn the_relation_metric_on_killian_equals_a_computation_from_the_text() {
         score.rotation_mean
     );
     assert!(close(score.rotation_sd, sd(|e| e.1, r_mean)));
+
+    // The median of the 658 errors is the 330th smallest (index round(657 / 2)); the
+    // worst is the first relation of the largest error in the file's order.
+    let mut sorted: Vec<f64> = errors.iter().map(|e| e.0).collect();
+    sorted.sort_by(f64::total_cmp);
+    assert!(close(score.translation_median, sorted[329]));
+    let worst = (0..errors.len()).fold(0, |w, k| if errors[k].0 > errors[w].0 { k } else { w });
+    assert!(close(score.translation_max, errors[worst].0));
+    assert_eq!((score.worst_t1, score.worst_t2), times[worst]);
 }
 
 /// The filter over the first `scans` scans of the log.

@@ -180,7 +180,8 @@ pub fn ate(estimate: PyReadonlyArray2<'_, f64>, truth: PyReadonlyArray2<'_, f64>
 /// Kümmerle et al.'s relation error of `trajectory` (`(n, 4)`: time, x, y, θ) against the
 /// relations file `relations` (e.g. `mit-csail.relations`), as `spcoslam eval relations`
 /// computes it: a dict of `relations`, `unmatched`, `translation_mean`/`_sd` (m),
-/// `rotation_mean`/`_sd` (degrees).
+/// `rotation_mean`/`_sd` (degrees), `translation_median`/`_max` (m) and the worst
+/// relation's times `worst_t1`, `worst_t2`.
 #[pyfunction]
 pub fn relations_error<'py>(
     py: Python<'py>,

@@ -2,10 +2,12 @@
 //! algorithms", Autonomous Robots 27): for each ground-truth relation `(i, j, δ*)`, the
 //! estimate's relative motion `δ = x_i⁻¹ ⊕ x_j` is compared with `δ*` by
 //! `ε = δ*⁻¹ ⊕ δ`; reported are mean ± sd (the population sd: over the relations, divided
-//! by their number) of `|trans(ε)|` (m) and `|rot(ε)|` (deg).
+//! by their number) of `|trans(ε)|` (m) and `|rot(ε)|` (deg). With them, the median and
+//! the worst translational error and the relation it comes from: a few relations that
+//! close a loop can set the mean while the median reads the path's local accuracy.
 
 use crate::io::{read_text, tum, Fields, FileError};
-use crate::math::{mean_sd, Pose2, Spread};
+use crate::math::{mean_sd, quantile, Pose2, Spread};
 use serde::Serialize;
 use std::fmt;
 use std::path::Path;
@@ -47,7 +49,8 @@ pub fn parse_relations(path: &Path, text: &str) -> Result<Vec<Relation>, FileErr
     Ok(out)
 }
 
-/// Mean and standard deviation of the relation errors.
+/// Mean and standard deviation of the relation errors, the translational errors' median
+/// and the worst of them (NaN where no relation was scored).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RelationScore {
     /// Relations scored.
@@ -62,6 +65,14 @@ pub struct RelationScore {
     pub rotation_mean: f64,
     /// Its standard deviation (deg).
     pub rotation_sd: f64,
+    /// Median translational error (m), by [`quantile`]'s nearest-rank rule.
+    pub translation_median: f64,
+    /// The largest translational error (m).
+    pub translation_max: f64,
+    /// The first time stamp of the relation with the largest translational error.
+    pub worst_t1: f64,
+    /// Its second time stamp.
+    pub worst_t2: f64,
 }
 
 /// Time-stamp tolerance (s) pairing a trajectory's poses with the relations' times by
@@ -89,6 +100,7 @@ pub fn score_relations(
     };
     let mut trans = Vec::new();
     let mut rot = Vec::new();
+    let mut worst = (f64::NAN, f64::NAN, f64::NAN);
     let mut unmatched = 0;
     for r in relations {
         let (Some(a), Some(b)) = (find(r.t1), find(r.t2)) else {
@@ -96,11 +108,18 @@ pub fn score_relations(
             continue;
         };
         let e = r.motion.between(&a.between(&b));
-        trans.push(e.translation_norm());
+        let error = e.translation_norm();
+        // (Of equal errors, the first.)
+        if worst.0.is_nan() || error > worst.0 {
+            worst = (error, r.t1, r.t2);
+        }
+        trans.push(error);
         rot.push(e.theta.abs().to_degrees());
     }
     let (tm, ts) = mean_sd(&trans, Spread::Population);
     let (rm, rs) = mean_sd(&rot, Spread::Population);
+    let mut sorted = trans.clone();
+    sorted.sort_by(f64::total_cmp);
     RelationScore {
         relations: trans.len(),
         unmatched,
@@ -108,6 +127,10 @@ pub fn score_relations(
         translation_sd: ts,
         rotation_mean: rm,
         rotation_sd: rs,
+        translation_median: quantile(&sorted, 0.5).unwrap_or(f64::NAN),
+        translation_max: worst.0,
+        worst_t1: worst.1,
+        worst_t2: worst.2,
     }
 }
 
@@ -115,13 +138,17 @@ impl fmt::Display for RelationScore {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{} relations ({} unmatched): translation {:.4} ± {:.4} m, rotation {:.3} ± {:.3} deg (mean ± population sd)",
+            "{} relations ({} unmatched): translation {:.4} ± {:.4} m, rotation {:.3} ± {:.3} deg (mean ± population sd); translation median {:.4} m, worst {:.4} m (t {:.3} → {:.3})",
             self.relations,
             self.unmatched,
             self.translation_mean,
             self.translation_sd,
             self.rotation_mean,
-            self.rotation_sd
+            self.rotation_sd,
+            self.translation_median,
+            self.translation_max,
+            self.worst_t1,
+            self.worst_t2
         )
     }
 }
@@ -228,5 +255,22 @@ mod tests {
         assert!((s.translation_sd - t2 / 2.0).abs() < 1e-12);
         assert!((s.rotation_mean - 0.1f64.to_degrees()).abs() < 1e-9);
         assert!(s.rotation_sd.abs() < 1e-9);
+        // Errors 0 and t2: the median of two is the upper one, the worst is relation 2.
+        assert_eq!(s.translation_median, s.translation_max);
+        assert!((s.translation_max - t2).abs() < 1e-12);
+        assert_eq!((s.worst_t1, s.worst_t2), (1.0, 2.0));
+    }
+
+    #[test]
+    fn no_scored_relation_leaves_the_median_and_the_worst_undefined() {
+        let rels = [Relation {
+            t1: 5.0,
+            t2: 6.0,
+            motion: Pose2::new(1.0, 0.0, 0.0),
+        }];
+        let s = score_relations(&[(0.0, Pose2::default())], &rels, 1e-6);
+        assert_eq!((s.relations, s.unmatched), (0, 1));
+        assert!(s.translation_median.is_nan() && s.translation_max.is_nan());
+        assert!(s.worst_t1.is_nan() && s.worst_t2.is_nan());
     }
 }
