@@ -136,6 +136,15 @@ fn learners_follow_their_particles_through_resampling() {
         learned.resamplings > 0,
         "no resampling happened: the test proves nothing"
     );
+    assert_taught_where_the_best_path_is(&session, &learned);
+}
+
+/// The best particle's path at each teaching frame is where its learner was taught;
+/// returns the number of teaching steps.
+fn assert_taught_where_the_best_path_is(
+    session: &spcoslam::session::Session,
+    learned: &spcoslam::engine::Learned,
+) -> usize {
     let best = &learned.learners[learned.best];
     let frames: Vec<usize> = session
         .observations
@@ -143,7 +152,6 @@ fn learners_follow_their_particles_through_resampling() {
         .filter(|o| o.teaching.is_some())
         .map(|o| o.frame)
         .collect();
-    // The best particle's path at each teaching frame is where its learner was taught.
     for (t, frame) in frames.iter().enumerate() {
         let pose = learned
             .path
@@ -153,6 +161,7 @@ fn learners_follow_their_particles_through_resampling() {
             .expect("a teaching event is a filter update");
         assert_eq!(best.positions[t], [pose.x, pose.y], "step {}", t + 1);
     }
+    frames.len()
 }
 
 #[test]
@@ -342,5 +351,45 @@ fn learning_in_the_loop_equals_learning_from_the_saved_session() {
         let in_loop = strip(score(&lean, l, &p));
         let from_saved = strip(learn_and_score(&saved, method, &p, &Quiet).unwrap());
         assert_eq!(in_loop, from_saved, "{method}");
+    }
+}
+
+#[test]
+fn learners_follow_the_path_a_loop_closure_corrects() {
+    // The ring's biased odometry drifts metres a lap; with the odometry fits and the
+    // loop search on, the filter corrects its best path when it comes round.
+    let scenario =
+        spcoslam::sim::Scenario::load(std::path::Path::new("scenarios/ring.toml")).unwrap();
+    let session = simulate(&scenario, &|_, _, _| {}).unwrap();
+    let mut p = params();
+    // Seed 2 with 8 particles closes one loop (seeds 1–7: 4 of 7 do).
+    p.seed = 2;
+    let shipped = std::path::Path::new("params/loop-closure.toml");
+    p.slam = spcoslam::slam::SlamParams {
+        particles: p.slam.particles,
+        ..spcoslam::slam::SlamParams::read(shipped).unwrap()
+    };
+    let learned = learn(&session, Method::A, &p, &|_, _| {}).unwrap();
+    assert!(
+        learned.loop_closures > 0,
+        "no loop was closed: the test proves nothing"
+    );
+    let steps = assert_taught_where_the_best_path_is(&session, &learned);
+    let best = &learned.learners[learned.best];
+    // The position distributions hold the moved positions: each one's sum is that of
+    // the events assigned to it.
+    let concepts = &best.concepts;
+    for (k, stats) in concepts.positions.iter().enumerate() {
+        let members: Vec<usize> = (0..steps)
+            .filter(|&t| concepts.assignments[t].1 == k)
+            .collect();
+        assert_eq!(stats.n as usize, members.len());
+        for axis in 0..2 {
+            let sum: f64 = members.iter().map(|&t| best.positions[t][axis]).sum();
+            assert!(
+                (stats.sum[axis] - sum).abs() < 1e-9,
+                "k {k}: {stats:?} vs {sum}"
+            );
+        }
     }
 }

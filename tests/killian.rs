@@ -136,15 +136,14 @@ fn the_relation_metric_on_killian_equals_a_computation_from_the_text() {
     assert_eq!((score.worst_t1, score.worst_t2), times[worst]);
 }
 
-/// The filter over the first `scans` scans of the log.
-fn filter_prefix(scans: usize) -> RunOutput {
+/// The filter with `params` over the first `scans` scans of the log.
+fn filter_prefix(scans: usize, params: SlamParams) -> RunOutput {
     let flaser = FlaserLaser {
         fov_deg: 180.0,
         max_range: 80.0,
     };
     let (log, _) = ScanLog::read_log(Path::new(LOG), flaser, false).unwrap();
     let inputs = log.inputs();
-    let params = SlamParams::default();
     let filter = ParticleFilter::new(params, log.geometry, log.beams, log.laser, 1).unwrap();
     run_scans(filter, &inputs[..scans], &|_, _| ControlFlow::Continue(())).unwrap()
 }
@@ -157,15 +156,20 @@ fn a_killian_prefix_is_filtered_identically_on_one_and_two_threads() {
             .build()
             .unwrap()
     };
-    let a = pool(1).install(|| filter_prefix(400));
-    let b = pool(2).install(|| filter_prefix(400));
-    assert!(a.stats.updates > 100, "{} updates", a.stats.updates);
-    assert!(
-        a.scan_poses == b.scan_poses,
-        "paths differ between 1 and 2 threads"
-    );
-    assert!(a.online == b.online);
-    assert_eq!(a.stats, b.stats);
-    let grid = |o: &RunOutput| map_server_grid(&o.map, 0.25).cells;
-    assert!(grid(&a) == grid(&b), "maps differ between 1 and 2 threads");
+    // As shipped, and with the odometry fits and the loop search on.
+    let fitted = SlamParams::read(Path::new("params/loop-closure.toml")).unwrap();
+    for params in [SlamParams::default(), fitted] {
+        let a = pool(1).install(|| filter_prefix(400, params));
+        let b = pool(2).install(|| filter_prefix(400, params));
+        assert!(a.stats.updates > 100, "{} updates", a.stats.updates);
+        assert!(
+            a.scan_poses == b.scan_poses,
+            "paths differ between 1 and 2 threads"
+        );
+        assert!(a.online == b.online);
+        assert_eq!(a.stats, b.stats);
+        assert_eq!(a.stats.loop_searches > 0, params.loop_closure.enabled);
+        let grid = |o: &RunOutput| map_server_grid(&o.map, 0.25).cells;
+        assert!(grid(&a) == grid(&b), "maps differ between 1 and 2 threads");
+    }
 }

@@ -427,6 +427,18 @@ impl ConceptState {
         }
     }
 
+    /// Every event's position is now `moved[t]` (the SLAM path was corrected at a
+    /// loop's closure); the position distributions' statistics are summed again.
+    pub fn move_positions(&mut self, moved: &[[f64; 2]]) {
+        for (r, &p) in self.recorded.iter_mut().zip(moved) {
+            r.position = p;
+        }
+        self.positions.fill(PositionStats::default());
+        for (r, &(_, k)) in self.recorded.iter().zip(&self.assignments) {
+            self.positions[k].add(r.position);
+        }
+    }
+
     /// Adds `event` to the counts under `choice`.
     pub fn record(&mut self, event: &Event, choice: Choice, memory: Option<usize>) {
         let (l, k) = self.indices(choice);
@@ -642,6 +654,29 @@ mod tests {
                 .map(|(&w, _)| w)
         };
         assert_eq!((most_counted(0), most_counted(1)), (Some(0), Some(0)));
+    }
+
+    #[test]
+    fn moved_positions_give_the_state_recorded_at_them() {
+        let labels = [(0, 0), (1, 1), (0, 0), (1, 1), (0, 2)];
+        let mut s = recorded(&labels, None);
+        let moved: Vec<[f64; 2]> = (0..labels.len())
+            .map(|t| [1.5 - 0.3 * t as f64, 0.2 * t as f64])
+            .collect();
+        s.move_positions(&moved);
+        let mut want = ConceptState::default();
+        for (t, &(l, k)) in labels.iter().enumerate() {
+            let r = &s.recorded[t];
+            let e = Event {
+                position: moved[t],
+                words: &r.words,
+                image: &r.image,
+            };
+            want.record_at(&e, l, k, None);
+        }
+        assert_eq!(s.positions, want.positions);
+        assert_eq!(s.concepts, want.concepts);
+        assert_counts_match(&s, None);
     }
 
     #[test]

@@ -235,6 +235,7 @@ pub fn learn_batch(
         snapshots: Vec::new(),
         map: slam.map,
         resamplings: slam.stats.resamplings,
+        loop_closures: slam.stats.loop_closures,
         seconds: started.elapsed().as_secs_f64(),
     })
 }

@@ -126,6 +126,13 @@ impl Learner {
         Ok(weights)
     }
 
+    /// Moves the teaching positions to `moved` (one per step so far), as the SLAM path
+    /// was corrected at a loop's closure: the concepts' position distributions follow.
+    pub fn move_positions(&mut self, moved: &[[f64; 2]]) {
+        self.positions = moved.to_vec();
+        self.concepts.move_positions(moved);
+    }
+
     /// The positions this learner names for the test utterances `queries` (see
     /// [`crate::concepts::locate`]), candidates drawn from the stream of step `step`.
     pub fn answer(

@@ -219,6 +219,9 @@ pub struct Learned {
     pub snapshots: Vec<Snapshot>,
     /// Resamplings of the filter.
     pub resamplings: usize,
+    /// Loops the filter closed (`slam.loop_closure`): each made every particle, and
+    /// every particle's learner, a copy of the then-best one.
+    pub loop_closures: usize,
     /// Wall time (s).
     pub seconds: f64,
 }

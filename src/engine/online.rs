@@ -9,6 +9,7 @@ use crate::lexicon::{best_lattice, Chains, OnlineOptions, OnlineSegmenter, Scale
 use crate::math::Pose2;
 use crate::sensors::LidarConfig;
 use crate::session::{Observation, Session};
+use crate::slam::loop_closure::LoopOutcome;
 use crate::slam::ParticleFilter;
 use crate::speech::Lattice;
 use rayon::prelude::*;
@@ -65,6 +66,8 @@ pub struct OnlineRun<'a> {
     /// nothing per learner.
     learners: Vec<Arc<Learner>>,
     update_frames: Vec<usize>,
+    /// The filter update of each teaching event.
+    teaching_updates: Vec<usize>,
     steps: Vec<StepRecord>,
     snapshots: Vec<Snapshot>,
     /// Per particle, the slot at the last teaching record it descends from.
@@ -106,6 +109,7 @@ impl<'a> OnlineRun<'a> {
             filter,
             learners: vec![first; particles],
             update_frames: Vec::new(),
+            teaching_updates: Vec::new(),
             steps: Vec::new(),
             snapshots: Vec::new(),
             lineage: (0..particles).collect(),
@@ -132,6 +136,7 @@ impl<'a> OnlineRun<'a> {
             .update(observation.odometry, &observation.ranges)?;
         self.update_frames.push(observation.frame);
         if teaching {
+            self.teaching_updates.push(self.update_frames.len() - 1);
             let mut record = teach(
                 &mut self.filter,
                 &mut self.learners,
@@ -170,7 +175,33 @@ impl<'a> OnlineRun<'a> {
                 .collect();
             self.lineage = ancestors.iter().map(|&a| self.lineage[a]).collect();
         }
+        let search = self.params.slam.loop_closure;
+        if search.enabled && self.filter.stats().updates % search.every == 0 {
+            self.close_loop();
+        }
         Ok(())
+    }
+
+    /// The filter's loop search ([`ParticleFilter::close_loop`]); when it corrects the
+    /// best particle's path and makes every particle a copy of it, every particle's
+    /// learner becomes a copy of that particle's, its teaching positions moved onto the
+    /// corrected path.
+    fn close_loop(&mut self) {
+        let best = self.filter.best_index();
+        if !matches!(self.filter.close_loop(), Some(LoopOutcome::Found(_))) {
+            return;
+        }
+        let path = self.filter.path(best);
+        let moved: Vec<[f64; 2]> = self
+            .teaching_updates
+            .iter()
+            .map(|&u| [path[u].1.x, path[u].1.y])
+            .collect();
+        let mut learner = Learner::clone(&self.learners[best]);
+        learner.move_positions(&moved);
+        let learner = Arc::new(learner);
+        self.learners = vec![learner; self.learners.len()];
+        self.lineage = vec![self.lineage[best]; self.lineage.len()];
     }
 
     /// What was learned from the observations taken.
@@ -196,6 +227,7 @@ impl<'a> OnlineRun<'a> {
             map: filter.particles()[best].map.clone(),
             snapshots: self.snapshots,
             resamplings: filter.stats().resamplings,
+            loop_closures: filter.stats().loop_closures,
             seconds: self.started.elapsed().as_secs_f64(),
         }
     }

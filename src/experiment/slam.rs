@@ -146,13 +146,17 @@ fn sorted_ms(seconds: &[f64]) -> Vec<f64> {
 }
 
 /// What `slam` prints of a run over `scans` scans with `particles` particles: its
-/// updates, fallbacks and resamplings, and the median and 95th percentile update times.
+/// updates, fallbacks and resamplings (and loops closed, if searched for), and the median and 95th percentile update times.
 fn slam_summary(r: &RunOutput, scans: usize, particles: usize) -> String {
     let times = sorted_ms(&r.update_seconds);
     let pick = |q: f64| quantile(&times, q).unwrap_or(0.0);
     let s = &r.stats;
+    let loops = match s.loop_searches {
+        0 => String::new(),
+        n => format!(", {} loops closed in {n} searches", s.loop_closures),
+    };
     format!(
-        "{scans} scans, {} updates ({} fallbacks, {} resamplings), {particles} particles; update median {:.1} ms, p95 {:.1} ms",
+        "{scans} scans, {} updates ({} fallbacks, {} resamplings{loops}), {particles} particles; update median {:.1} ms, p95 {:.1} ms",
         s.updates,
         s.fallbacks,
         s.resamplings,

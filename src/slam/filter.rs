@@ -1,13 +1,17 @@
 //! The Rao-Blackwellized particle filter: the SLAM part of SpCoSLAM's Algorithm 1.
 
+use super::loop_closure::{find_loop, LoopOutcome};
 use super::map::{live_patches, OccupancyMap};
 use super::matcher::{fit_proposal, BeamModel, Likelihood, PoseGaussian};
 use super::motion::{motion_log_prior, sample_motion_model};
-use super::params::SlamParams;
+use super::motion_fit::MotionNoiseFit;
+use super::odometry_scale::{scaled, weighted_scale, ScaleFit};
+use super::params::{SlamParams, FIT_PRIOR};
+use super::pose_graph::{optimize, path_edges, Edge};
 use super::resample::{effective_sample_size, normalized_weights, systematic_resample};
 use super::scan::{BeamTable, PreparedScan};
 use crate::config::{budget, BudgetError, ParamError};
-use crate::math::Pose2;
+use crate::math::{MotionNoise, Pose2};
 use crate::rng::{stream, Channel};
 use crate::sensors::LaserGeometry;
 use rand::{Rng, RngExt};
@@ -25,6 +29,8 @@ pub struct Particle {
     pub map: OccupancyMap,
     /// Its latest node in the trajectory tree.
     pub node: usize,
+    /// Its fit of the odometry's scale (used when `fit_odometry_scale` is set).
+    pub odometry_scale: ScaleFit,
 }
 
 /// A node of the trajectory tree: the pose a particle had at one update.
@@ -49,6 +55,10 @@ pub struct FilterStats {
     pub resamplings: usize,
     /// N_eff after each update, before resampling.
     pub effective_sample_sizes: Vec<f64>,
+    /// Loop searches made (`loop_closure.enabled`).
+    pub loop_searches: usize,
+    /// Loops closed: searches that corrected the path.
+    pub loop_closures: usize,
 }
 
 /// Why the filter cannot be built or fed.
@@ -98,6 +108,12 @@ pub struct ParticleFilter {
     tree: Vec<PathNode>,
     /// Odometry reading at each update.
     update_odometry: Vec<Pose2>,
+    /// The ranges of each update's scan, kept for the loop search.
+    update_ranges: Vec<Vec<f32>>,
+    /// Every loop closed so far, as pose-graph edges between update indices.
+    loop_edges: Vec<Edge>,
+    /// The odometry noise's fit so far (used when `fit_motion_noise` is set).
+    noise_fit: MotionNoiseFit,
     stats: FilterStats,
 }
 
@@ -121,6 +137,9 @@ impl ParticleFilter {
             particles: Vec::new(),
             tree: Vec::new(),
             update_odometry: Vec::new(),
+            update_ranges: Vec::new(),
+            loop_edges: Vec::new(),
+            noise_fit: MotionNoiseFit::new(FIT_PRIOR),
             stats: FilterStats::default(),
         })
     }
@@ -156,6 +175,7 @@ impl ParticleFilter {
                 log_weight: 0.0,
                 map: map.clone(),
                 node,
+                odometry_scale: ScaleFit::new(FIT_PRIOR),
             })
             .collect();
         let root = PathNode {
@@ -266,26 +286,14 @@ impl ParticleFilter {
                         log_weight: 0.0,
                         map: map.clone(),
                         node: 0,
+                        odometry_scale: ScaleFit::new(FIT_PRIOR),
                     })
                     .collect();
             }
-            Some(last) => {
-                let u = last.between(&odometry);
-                let seed = self.seed;
-                let model = &self.model;
-                let fallbacks: usize = self
-                    .particles
-                    .par_iter_mut()
-                    .enumerate()
-                    .map(|(i, particle)| {
-                        let mut rng =
-                            stream(seed, Channel::Slam, (update * p.particles + i) as u64);
-                        update_particle(particle, &u, &scan, &p, model, &mut rng)
-                    })
-                    .filter(|&fell_back| fell_back)
-                    .count();
-                self.stats.fallbacks += fallbacks;
-            }
+            Some(last) => self.move_particles(&last.between(&odometry), &scan),
+        }
+        if p.loop_closure.enabled {
+            self.update_ranges.push(ranges.to_vec());
         }
         let (patches, bytes) = live_patches();
         let what = || {
@@ -314,6 +322,124 @@ impl ParticleFilter {
         }
         self.stats.updates += 1;
         Ok(())
+    }
+
+    /// Every particle moved by the odometry motion `odometry` and updated with `scan`
+    /// (in parallel); with `fit_odometry_scale` the motion is the odometry's times the
+    /// fitted scale, with `fit_motion_noise` its noise the fitted one, and both fits
+    /// then learn from the moves made.
+    fn move_particles(&mut self, odometry: &Pose2, scan: &PreparedScan) {
+        let p = self.params;
+        let noise = if p.fit_motion_noise {
+            self.noise_fit.noise(&p.motion)
+        } else {
+            p.motion
+        };
+        let u = if p.fit_odometry_scale {
+            let fits = self.particles.iter().map(|q| &q.odometry_scale);
+            scaled(odometry, weighted_scale(fits, &self.weights()))
+        } else {
+            *odometry
+        };
+        let previous: Vec<Pose2> = self.particles.iter().map(|q| q.pose).collect();
+        let (seed, model, update) = (self.seed, &self.model, self.update_odometry.len());
+        let fallbacks = self
+            .particles
+            .par_iter_mut()
+            .enumerate()
+            .map(|(i, particle)| {
+                let mut rng = stream(seed, Channel::Slam, (update * p.particles + i) as u64);
+                update_particle(particle, (&u, &noise), scan, &p, model, &mut rng)
+            })
+            .filter(|&fell_back| fell_back)
+            .count();
+        self.stats.fallbacks += fallbacks;
+        let moves: Vec<Pose2> = previous
+            .iter()
+            .zip(&self.particles)
+            .map(|(from, q)| from.between(&q.pose))
+            .collect();
+        if p.fit_odometry_scale {
+            for (q, moved) in self.particles.iter_mut().zip(&moves) {
+                q.odometry_scale.add(odometry, moved);
+            }
+        }
+        if p.fit_motion_noise {
+            let weights = self.weights();
+            let floor = p.min_motion_sigma;
+            self.noise_fit.add(&p.motion, floor, &u, &moves, &weights);
+        }
+    }
+
+    /// The loop search at the best particle's newest pose ([`find_loop`]); when it
+    /// finds a loop, the best particle's path is corrected as the pose graph of its
+    /// steps and every loop closed so far says, its map drawn again along the corrected
+    /// path, and every particle becomes a copy of it. Returns the search's outcome
+    /// (`None` when the filter was resumed on a map it did not draw, whose scans it
+    /// does not have).
+    pub fn close_loop(&mut self) -> Option<LoopOutcome> {
+        let best = self.best_index();
+        let nodes = self.lineage(self.particles.get(best)?.node);
+        if nodes.len() != self.update_ranges.len() {
+            return None;
+        }
+        let path: Vec<Pose2> = nodes.iter().map(|&n| self.tree[n].pose).collect();
+        let mut walked = Vec::with_capacity(path.len());
+        let mut length = 0.0;
+        for (k, pose) in path.iter().enumerate() {
+            if k > 0 {
+                length += path[k - 1].between(pose).translation_norm();
+            }
+            walked.push(length);
+        }
+        let points = |k: usize| self.prepared(k, 1).points;
+        let outcome = find_loop(&path, &points, &walked, &self.params.loop_closure);
+        self.stats.loop_searches += 1;
+        if let LoopOutcome::Found(found) = outcome {
+            self.loop_edges.push(found.edge(&path));
+            let mut edges = path_edges(&path);
+            edges.extend_from_slice(&self.loop_edges);
+            let corrected = optimize(&path, &edges);
+            let p = self.params;
+            let mut map = OccupancyMap::new(p.resolution, p.occupied_threshold);
+            for (k, (&n, pose)) in nodes.iter().zip(&corrected).enumerate() {
+                self.tree[n].pose = *pose;
+                integrate_scan(&mut map, pose, &self.prepared(k, p.beam_stride));
+            }
+            let template = Particle {
+                pose: *corrected.last()?,
+                log_weight: 0.0,
+                map,
+                ..self.particles[best].clone()
+            };
+            self.particles = vec![template; self.particles.len()];
+            self.stats.loop_closures += 1;
+        }
+        Some(outcome)
+    }
+
+    /// Update `k`'s scan, prepared with every `stride`-th beam for the likelihood.
+    fn prepared(&self, k: usize, stride: usize) -> PreparedScan {
+        let usable = self.params.usable_range;
+        PreparedScan::new(
+            &self.update_ranges[k],
+            &self.table,
+            &self.laser,
+            usable,
+            stride,
+        )
+    }
+
+    /// The nodes of the lineage ending at `node`, oldest first.
+    fn lineage(&self, node: usize) -> Vec<usize> {
+        let mut out = Vec::new();
+        let mut next = Some(node);
+        while let Some(n) = next {
+            out.push(n);
+            next = self.tree[n].parent;
+        }
+        out.reverse();
+        out
     }
 
     /// Multiplies other factors into the weights: `log w_i += factors[i]`.
@@ -366,29 +492,30 @@ impl ParticleFilter {
 
     /// The whole path of particle `i`: `(update index, pose, odometry at that update)`.
     pub fn path(&self, i: usize) -> Vec<(usize, Pose2, Pose2)> {
-        let mut out = Vec::new();
-        let mut node = self.particles.get(i).map(|q| q.node);
-        while let Some(n) = node {
-            let p = self.tree[n];
-            out.push((p.update, p.pose, self.update_odometry[p.update]));
-            node = p.parent;
-        }
-        out.reverse();
-        out
+        let Some(particle) = self.particles.get(i) else {
+            return Vec::new();
+        };
+        self.lineage(particle.node)
+            .into_iter()
+            .map(|n| {
+                let p = self.tree[n];
+                (p.update, p.pose, self.update_odometry[p.update])
+            })
+            .collect()
     }
 }
 
 /// The particle part of one update; returns whether matching failed.
 fn update_particle<R: Rng + ?Sized>(
     particle: &mut Particle,
-    u: &Pose2,
+    (u, noise): (&Pose2, &MotionNoise),
     scan: &PreparedScan,
     p: &SlamParams,
     model: &BeamModel,
     rng: &mut R,
 ) -> bool {
     let previous = particle.pose;
-    let predicted = sample_motion_model(&previous, u, &p.motion, rng);
+    let predicted = sample_motion_model(&previous, u, noise, rng);
     let likelihood = Likelihood::new(&particle.map, scan, model);
     let best = likelihood.scan_matching(predicted, p);
     let fell_back = best.matched < p.min_matched;
@@ -396,7 +523,7 @@ fn update_particle<R: Rng + ?Sized>(
         particle.pose = predicted;
         particle.log_weight += likelihood.evaluate(&predicted).0;
     } else {
-        let prior = |x: &Pose2| motion_log_prior(&previous, u, x, &p.motion, p.min_motion_sigma);
+        let prior = |x: &Pose2| motion_log_prior(&previous, u, x, noise, p.min_motion_sigma);
         let (gaussian, log_eta) = fit_proposal(&likelihood, &best.pose, prior, p);
         particle.pose = sample_pose(&gaussian, rng);
         particle.log_weight += log_eta;

@@ -13,10 +13,14 @@
 //! Then other weight factors may be added, and [`ParticleFilter::resample_if_needed`].
 
 pub mod filter;
+pub mod loop_closure;
 pub mod map;
 pub mod matcher;
 pub mod motion;
+pub mod motion_fit;
+pub mod odometry_scale;
 pub mod params;
+pub mod pose_graph;
 pub mod resample;
 pub mod run;
 pub mod scan;

@@ -1,5 +1,6 @@
 //! Parameters of the SLAM filter, with gmapping's defaults where it has one.
 
+use super::loop_closure::LoopSearch;
 use crate::config::{ConfigError, ParamCheck, ParamError, SourceFile};
 use crate::math::MotionNoise;
 use serde::{Deserialize, Serialize};
@@ -45,6 +46,16 @@ pub struct SlamParams {
     /// Spacing (m, rad) of the 3×3×3 grid around the optimum on which the proposal
     /// Gaussian is fitted.
     pub proposal_step: [f64; 2],
+    /// Fit the odometry noise's translation and rotation variance scales as the filter
+    /// runs ([`super::motion_fit`]). Off by default: it lets Killian's loops close (its
+    /// odometry is better than gmapping's defaults say) but narrows the default
+    /// simulated session's noise, whose ATE it worsens (README, "SLAM: big loops").
+    pub fit_motion_noise: bool,
+    /// Fit the odometry's scale as the filter runs ([`super::odometry_scale`]). Off by
+    /// default for the same reason.
+    pub fit_odometry_scale: bool,
+    /// The search for returns to old ground ([`LoopSearch`], `[loop_closure]`).
+    pub loop_closure: LoopSearch,
 }
 
 impl Default for SlamParams {
@@ -66,6 +77,9 @@ impl Default for SlamParams {
             refinements: 5,
             min_matched: 0.1,
             proposal_step: [0.02, 0.01],
+            fit_motion_noise: false,
+            fit_odometry_scale: false,
+            loop_closure: LoopSearch::default(),
         }
     }
 }
@@ -131,11 +145,49 @@ impl SlamParams {
             check.fraction(name, value)?;
         }
         check.non_negative("linear_update", self.linear_update)?;
-        check.non_negative("angular_update", self.angular_update)
+        check.non_negative("angular_update", self.angular_update)?;
+        self.loop_closure.validate()
     }
 }
+
+/// Pseudo-updates at the odometry's nominal noise and scale that the online fits start
+/// from (`fit_motion_noise`, `fit_odometry_scale`): ten updates, about 10 m of path at
+/// gmapping's update distance, before the data outweigh the defaults.
+pub const FIT_PRIOR: f64 = 10.0;
 
 /// The most particles a filter may run.
 pub const MAX_PARTICLES: usize = 10_000;
 /// The finest map cell (m).
 pub const MIN_RESOLUTION: f64 = 0.005;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::SourceFile;
+
+    #[test]
+    fn the_shipped_loop_closure_file_turns_on_the_search_and_both_fits() {
+        let read = SlamParams::read(Path::new("params/loop-closure.toml")).unwrap();
+        let want = SlamParams {
+            fit_motion_noise: true,
+            fit_odometry_scale: true,
+            loop_closure: LoopSearch {
+                enabled: true,
+                ..LoopSearch::default()
+            },
+            ..SlamParams::default()
+        };
+        assert_eq!(read, want);
+    }
+
+    #[test]
+    fn a_bad_loop_search_field_is_refused_at_its_line() {
+        let text = "particles = 5\n[loop_closure]\nenabled = true\nmin_gap = 3\n";
+        let file = SourceFile::from_text("p.toml", text);
+        let params: SlamParams = file.parse().unwrap();
+        let e = params.validate().unwrap_err();
+        assert_eq!(e.name, "loop_closure.min_gap");
+        let message = file.error(e.name, e.to_string()).to_string();
+        assert!(message.contains("p.toml:4"), "{message}");
+    }
+}

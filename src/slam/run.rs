@@ -74,6 +74,10 @@ pub fn run_scans<'a>(
             let started = Instant::now();
             filter.update(s.odometry, s.ranges)?;
             filter.resample_if_needed();
+            let search = filter.params().loop_closure;
+            if search.enabled && filter.stats().updates % search.every == 0 {
+                filter.close_loop();
+            }
             update_seconds.push(started.elapsed().as_secs_f64());
             update_stamps.push(s.timestamp);
             let best = filter.best_index();
