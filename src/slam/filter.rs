@@ -292,16 +292,23 @@ impl ParticleFilter {
             }
             Some(last) => self.move_particles(&last.between(&odometry), &scan),
         }
-        if p.loop_closure.enabled {
+        // Kept while they cover every update: a resumed filter lacks its map's scans.
+        if p.loop_closure.enabled && self.update_ranges.len() == update {
             self.update_ranges.push(ranges.to_vec());
         }
         let (patches, bytes) = live_patches();
+        let kept = self.update_ranges.len() * ranges.len() * size_of::<f32>();
         let what = || {
+            let scans = if kept > 0 {
+                " and the scans kept for the loop search"
+            } else {
+                ""
+            };
             format!(
-                "the maps after filter update {update} ({patches} patches of 32 × 32 cells, in every map alive)"
+                "the maps after filter update {update} ({patches} patches of 32 × 32 cells, in every map alive){scans}"
             )
         };
-        budget::check(what, bytes as f64)?;
+        budget::check(what, (bytes + kept) as f64)?;
         for particle in &mut self.particles {
             let parent = (update > 0).then_some(particle.node);
             self.tree.push(PathNode {
