@@ -1,6 +1,6 @@
 //! The Rao-Blackwellized particle filter: the SLAM part of SpCoSLAM's Algorithm 1.
 
-use super::loop_closure::{find_loop, LoopOutcome};
+use super::loop_closure::{find_loop, LoopMatch, LoopOutcome};
 use super::map::{live_patches, OccupancyMap};
 use super::matcher::{fit_proposal, BeamModel, Likelihood, PoseGaussian};
 use super::motion::{motion_log_prior, sample_motion_model};
@@ -112,6 +112,8 @@ pub struct ParticleFilter {
     update_ranges: Vec<Vec<f32>>,
     /// Every loop closed so far, as pose-graph edges between update indices.
     loop_edges: Vec<Edge>,
+    /// The last search's match, if it was larger than the drift bound.
+    unconfirmed: Option<LoopMatch>,
     /// The odometry noise's fit so far (used when `fit_motion_noise` is set).
     noise_fit: MotionNoiseFit,
     stats: FilterStats,
@@ -139,6 +141,7 @@ impl ParticleFilter {
             update_odometry: Vec::new(),
             update_ranges: Vec::new(),
             loop_edges: Vec::new(),
+            unconfirmed: None,
             noise_fit: MotionNoiseFit::new(FIT_PRIOR),
             stats: FilterStats::default(),
         })
@@ -379,7 +382,8 @@ impl ParticleFilter {
     }
 
     /// The loop search at the best particle's newest pose ([`find_loop`]); when it
-    /// finds a loop, the best particle's path is corrected as the pose graph of its
+    /// finds a loop (or confirms the last search's [`LoopOutcome::Unconfirmed`] match,
+    /// returning it as found), the best particle's path is corrected as the pose graph of its
     /// steps and every loop closed so far says, its map drawn again along the corrected
     /// path, and every particle becomes a copy of it. Returns the search's outcome
     /// (`None` when the filter was resumed on a map it did not draw, whose scans it
@@ -400,8 +404,18 @@ impl ParticleFilter {
             walked.push(length);
         }
         let points = |k: usize| self.prepared(k, 1).points;
-        let outcome = find_loop(&path, &points, &walked, &self.params.loop_closure);
+        let mut outcome = find_loop(&path, &points, &walked, &self.params.loop_closure);
         self.stats.loop_searches += 1;
+        // A match beyond the drift bound counts if the next search confirms it.
+        let earlier = self.unconfirmed.take();
+        if let LoopOutcome::Unconfirmed(later) = outcome {
+            match earlier {
+                Some(earlier) if later.confirms(&earlier, &path) => {
+                    outcome = LoopOutcome::Found(later);
+                }
+                _ => self.unconfirmed = Some(later),
+            }
+        }
         if let LoopOutcome::Found(found) = outcome {
             self.loop_edges.push(found.edge(&path));
             let mut edges = path_edges(&path);

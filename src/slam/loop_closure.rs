@@ -17,8 +17,9 @@
 //!    translation within `±window` on coarse cells, then around the best on fine cells.
 //!
 //! A match is refused when it is ambiguous (another nearly as good far from it: a
-//! corridor), on the window's edge, poorly overlapping, or larger than the drift the
-//! path walked since could make.
+//! corridor), on the window's edge, poorly overlapping, or larger than twice the drift
+//! the path walked since could make; between once and twice that drift it counts only
+//! when the next search finds the same ([`LoopOutcome::Unconfirmed`]).
 
 use crate::config::{ParamCheck, ParamError};
 use crate::grid::{distance_transform, Grid, GridGeometry};
@@ -119,7 +120,8 @@ const FINE: f64 = 0.05;
 const RIVAL_RATIO: f64 = 0.9;
 /// … and farther than this from it (m) makes the match ambiguous.
 const RIVAL_DISTANCE: f64 = 2.0;
-/// A correction may be at most `SLACK + DRIFT · (path walked since the anchor)` (m).
+/// A correction may be at most `SLACK + DRIFT · (path walked since the anchor)` (m)
+/// unless the next search confirms it, and never twice that.
 const SLACK: f64 = 0.5;
 /// See [`SLACK`]: 5 % of the path, well above the drift of scan-matched odometry.
 const DRIFT: f64 = 0.05;
@@ -128,6 +130,8 @@ const DRIFT: f64 = 0.05;
 const MIN_GAIN: f64 = 0.1;
 /// Corrections smaller than this (m, rad) are not made: the path already agrees.
 const MIN_CORRECTION: [f64; 2] = [0.2, 0.02];
+/// Two matches confirm each other when they put the newest pose this close (m, rad).
+const CONFIRMED: [f64; 2] = [0.5, 0.05];
 /// Fewest query points for a search.
 const MIN_POINTS: usize = 20;
 /// Standard deviations (m, rad) of a loop's edge in the pose graph.
@@ -148,6 +152,19 @@ pub struct LoopMatch {
 }
 
 impl LoopMatch {
+    /// Whether `self`, found at a later search on `path`, confirms the `earlier` match:
+    /// its correction, carried along the path since, puts the newest pose within
+    /// 0.5 m and 0.05 rad of this one.
+    pub fn confirms(&self, earlier: &LoopMatch, path: &[Pose2]) -> bool {
+        let Some(then) = path.get(earlier.newest) else {
+            return false;
+        };
+        let carried = earlier.corrected.compose(&then.between(&path[self.newest]));
+        let apart = (carried.x - self.corrected.x).hypot(carried.y - self.corrected.y);
+        let turn = normalize_angle(carried.theta - self.corrected.theta).abs();
+        self.newest > earlier.newest && apart <= CONFIRMED[0] && turn <= CONFIRMED[1]
+    }
+
     /// The match as a pose-graph edge from the anchor to the newest pose of `path`.
     pub fn edge(&self, path: &[Pose2]) -> Edge {
         Edge {
@@ -168,6 +185,9 @@ pub enum LoopOutcome {
     Consistent,
     /// A match was found and refused, for this reason.
     Refused(&'static str),
+    /// A match larger than the drift bound but within twice it: a loop to close if the
+    /// next search finds the same ([`LoopMatch::confirms`]).
+    Unconfirmed(LoopMatch),
     /// A loop to close.
     Found(LoopMatch),
 }
@@ -244,15 +264,20 @@ pub fn find_loop(
     let Some(anchor) = anchor else {
         return LoopOutcome::Refused("no old update near the match");
     };
-    if shift > SLACK + DRIFT * (walked[newest] - walked[anchor]) {
-        return LoopOutcome::Refused("the correction is larger than the path's drift can be");
-    }
-    LoopOutcome::Found(LoopMatch {
+    let found = LoopMatch {
         anchor,
         newest,
         corrected,
         overlap,
-    })
+    };
+    let bound = SLACK + DRIFT * (walked[newest] - walked[anchor]);
+    if shift > 2.0 * bound {
+        return LoopOutcome::Refused("the correction is larger than the path's drift can be");
+    }
+    if shift > bound {
+        return LoopOutcome::Unconfirmed(found);
+    }
+    LoopOutcome::Found(found)
 }
 
 /// The end points of the last `query_updates` updates within `range` of the newest
@@ -645,6 +670,39 @@ mod tests {
         // Consistent now: searching the corrected path finds nothing to correct.
         let again = find_loop(&solved, &points, &walked, &search);
         assert!(matches!(again, LoopOutcome::Consistent), "{again:?}");
+    }
+
+    #[test]
+    fn a_match_confirms_an_earlier_one_that_its_path_carries_to_it() {
+        // A straight path in 1 m steps; a search at update 10 put the robot 3 m
+        // further along and turned 0.1 rad.
+        let path: Vec<Pose2> = (0..=15).map(|k| Pose2::new(k as f64, 0.0, 0.0)).collect();
+        let earlier = LoopMatch {
+            anchor: 2,
+            newest: 10,
+            corrected: Pose2::new(13.0, 0.0, 0.1),
+            overlap: 0.7,
+        };
+        // Five updates on, the same correction carried: 5 m along the turned heading.
+        let carried = earlier.corrected.compose(&Pose2::new(5.0, 0.0, 0.0));
+        let later = |corrected: Pose2| LoopMatch {
+            newest: 15,
+            corrected,
+            ..earlier
+        };
+        assert!(later(carried).confirms(&earlier, &path));
+        let shifted = Pose2::new(carried.x + 0.8, carried.y, carried.theta);
+        assert!(!later(shifted).confirms(&earlier, &path));
+        let turned = Pose2::new(carried.x, carried.y, carried.theta + 0.1);
+        assert!(!later(turned).confirms(&earlier, &path));
+        // Carried along the turned heading, the earlier correction is 0.5 m to the
+        // left of the uncorrected path's line; a match 0.2 m to its right is 0.7 m off.
+        let across = Pose2::new(carried.x, carried.y - 0.7, carried.theta);
+        assert!(!later(across).confirms(&earlier, &path));
+        assert!(
+            !earlier.confirms(&earlier, &path),
+            "a match does not confirm itself"
+        );
     }
 
     #[test]
