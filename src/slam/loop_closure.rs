@@ -32,9 +32,9 @@ use super::pose_graph::Edge;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LoopSearch {
-    /// Search at all. Off by default: on the default simulated session the odometry
-    /// fits that Killian needs with it cost 0.009 m of ATE, and the online learner's
-    /// concepts do not yet follow a correction (README, "SLAM: big loops").
+    /// Search at all. Off by default until the learner's figures of record are measured
+    /// with it (`params/loop-closure.toml` turns it on with the odometry fits that
+    /// Killian needs; README, "SLAM: big loops").
     pub enabled: bool,
     /// Search every this many filter updates.
     pub every: usize,

@@ -47,9 +47,10 @@ pub struct SlamParams {
     /// Gaussian is fitted.
     pub proposal_step: [f64; 2],
     /// Fit the odometry noise's translation and rotation variance scales as the filter
-    /// runs ([`super::motion_fit`]). Off by default: it lets Killian's loops close (its
-    /// odometry is better than gmapping's defaults say) but narrows the default
-    /// simulated session's noise, whose ATE it worsens (README, "SLAM: big loops").
+    /// runs ([`super::motion_fit`]). Off by default, with the loop search, until the
+    /// learner's figures of record are measured with them: it lets Killian's loops
+    /// close (its odometry is better than gmapping's defaults say; README, "SLAM: big
+    /// loops").
     pub fit_motion_noise: bool,
     /// Fit the odometry's scale as the filter runs ([`super::odometry_scale`]). Off by
     /// default for the same reason.
