@@ -24,7 +24,8 @@ raises ``Collision``. Long calls let go of the interpreter and stop on Ctrl-C.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Dict, List, Optional
+from os import PathLike
+from typing import Any, Dict, List, Optional, Union
 
 import numpy as np
 
@@ -91,9 +92,12 @@ def learn(
     method: str = "A",
     particles: int = 30,
     seed: Optional[int] = None,
+    slam_params: Optional[Union[str, PathLike[str]]] = None,
 ) -> Result:
     """Learns ``session`` with ``method`` (``A``, ``A-paper``, ``B``, ``C``, ``D``,
     ``A-no-images``, ``A-no-lm-update``, ``A+``) and ``particles`` particles, the
-    learner's streams seeded by ``seed`` (the session's if ``None``), and scores it as
-    ``spcoslam learn`` does."""
-    return Result(**_learn(session, method, particles, seed))
+    learner's streams seeded by ``seed`` (the session's if ``None``), the SLAM filter's
+    parameters read from the TOML file ``slam_params`` if given (as ``--slam-params``,
+    e.g. ``params/loop-closure.toml``; ``particles`` overrides its own), and scores it
+    as ``spcoslam learn`` does."""
+    return Result(**_learn(session, method, particles, seed, slam_params))

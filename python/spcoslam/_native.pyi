@@ -91,7 +91,11 @@ def simulate(
     on_frame: Optional[Callable[[Observation], Any]] = None,
 ) -> Session: ...
 def learn(
-    session: Session, method: str = "A", particles: int = 30, seed: Optional[int] = None
+    session: Session,
+    method: str = "A",
+    particles: int = 30,
+    seed: Optional[int] = None,
+    slam_params: Optional[Union[str, PathLike[str]]] = None,
 ) -> Dict[str, Any]: ...
 def truth(session: Session, seed: Optional[int] = None) -> Dict[str, Any]: ...
 def score(

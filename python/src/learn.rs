@@ -13,6 +13,7 @@ use spcoslam::eval::relations::{parse_relations, score_matched, DEFAULT_TOLERANC
 use spcoslam::experiment::{labels_of, model_file, truth_card, Scored};
 use spcoslam::io::map_server;
 use spcoslam::slam::map_server_grid;
+use spcoslam::slam::SlamParams;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -26,23 +27,28 @@ enum Stopped {
 
 /// Learns `session` with `method` (`A`, `A-paper`, `B`, `C`, `D`, `A-no-images`,
 /// `A-no-lm-update`, `A+`) and `particles` particles, the learner's streams seeded by
-/// `seed` (the session's if `None`), and scores it as `spcoslam learn` does. Returns a
+/// `seed` (the session's if `None`), the SLAM filter's parameters read from the TOML
+/// file `slam_params` if given (as `--slam-params`: any field of `SlamParams`, e.g.
+/// `params/loop-closure.toml`; `particles` overrides its `particles`), and scores it as
+/// `spcoslam learn` does. Returns a
 /// dict: `scorecard`, `steps` (per teaching step), `model` (as `model.json`), `labels`
 /// (as `labels.json`), `path` (`(n, 4)`: time, x, y, θ of the max-weight particle at
 /// the filter updates) and `map` (its occupancy grid, map_server values: 0 free, 100
 /// occupied, −1 unknown; row 0 the bottom row).
 #[pyfunction]
-#[pyo3(signature = (session, method = "A", particles = 30, seed = None))]
+#[pyo3(signature = (session, method = "A", particles = 30, seed = None, slam_params = None))]
 pub fn learn<'py>(
     py: Python<'py>,
     session: &Session,
     method: &str,
     particles: usize,
     seed: Option<u64>,
+    slam_params: Option<std::path::PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let method: Method = method.parse().map_err(|e| refused(&e))?;
     let session = Arc::clone(&session.inner);
     let mut params = EngineParams::with_seed(seed.unwrap_or(session.meta.seed));
+    params.slam = SlamParams::read_or_default(slam_params.as_deref()).map_err(|e| refused(&e))?;
     params.slam.particles = particles;
     params.validate().map_err(|e| refused(&e))?;
     if method.online() && session.observations.iter().any(|o| o.ranges.is_empty()) {

@@ -109,3 +109,21 @@ def test_segment_reads_a_recognizers_lattices_in_any_encoding_as_the_cli_does(cl
         spcoslam.segment(fixtures / "sjis-loglik")
     with pytest.raises(spcoslam.SpcoslamError, match="encodings are"):
         spcoslam.segment(fixtures / "utf8-cost", encoding="latin-1")
+
+
+def test_slam_params_from_a_file_learn_as_the_cli_does(cli, repo, small_session, tmp_path):
+    params = repo / "params" / "loop-closure.toml"
+    result = spcoslam.learn(small_session, "A", particles=4, slam_params=params)
+    small_session.save(tmp_path / "s")
+    subprocess.run(
+        [cli, "learn", "--quiet", "--session", tmp_path / "s", "--method", "A", "--particles", "4",
+         "--slam-params", params, "--out", tmp_path / "r"],
+        check=True,
+    )
+    assert result.model == json.loads((tmp_path / "r" / "A" / "model.json").read_text())
+    tum = [line.split() for line in (tmp_path / "r" / "A" / "trajectory.tum").read_text().splitlines() if not line.startswith("#")]
+    np.testing.assert_allclose(result.path[:, :3], [[float(r[0]), float(r[1]), float(r[2])] for r in tum], atol=1e-9)
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[loop_closure]\nmin_gap = 3\n")
+    with pytest.raises(spcoslam.SpcoslamError, match=r"bad\.toml:2.*min_gap"):
+        spcoslam.learn(small_session, "A", particles=4, slam_params=bad)
