@@ -226,13 +226,10 @@ pub fn find_loop(
     }
     let coarse = Field::around(&old, &here, reach + extent, COARSE);
     let coarse_query = thinned(&query, COARSE);
-    let mut centre = here;
-    let mut best = Err(Coarse::Refused("no search"));
-    for _ in 0..WINDOWS {
-        best = coarse_search(&coarse, &coarse_query, &centre, search);
-        match best {
-            Err(Coarse::OnEdge(edge)) => centre = edge,
-            _ => break,
+    let mut best = coarse_search(&coarse, &coarse_query, &here, search);
+    for _ in 1..WINDOWS {
+        if let Err(Coarse::OnEdge(edge)) = best {
+            best = coarse_search(&coarse, &coarse_query, &edge, search);
         }
     }
     let best = match best {
@@ -243,14 +240,13 @@ pub fn find_loop(
         Err(Coarse::Refused(why)) => return LoopOutcome::Refused(why),
     };
     let fine = Field::around(&old, &best, extent + COARSE, FINE);
-    let overlap_at = |pose: &Pose2| fine.overlap(&query, pose);
     let corrected = fine_search(&fine, &query, &best, search.range);
     let shift = (corrected.x - here.x).hypot(corrected.y - here.y);
     let turn = normalize_angle(corrected.theta - here.theta).abs();
     if shift < MIN_CORRECTION[0] && turn < MIN_CORRECTION[1] {
         return LoopOutcome::Consistent;
     }
-    let overlap = overlap_at(&corrected);
+    let overlap = fine.overlap(&query, &corrected);
     if overlap < search.min_overlap {
         return LoopOutcome::Refused("the match overlaps the old map too little");
     }
@@ -349,7 +345,10 @@ struct Field {
 }
 
 impl Field {
-    fn new(points: &[[f64; 2]], min: [f64; 2], max: [f64; 2], cell: f64) -> Self {
+    /// The field of `points` over the square of half side `reach` round `centre`.
+    fn around(points: &[[f64; 2]], centre: &Pose2, reach: f64, cell: f64) -> Self {
+        let min = [centre.x - reach, centre.y - reach];
+        let max = [centre.x + reach, centre.y + reach];
         let geometry = GridGeometry::covering(min, max, cell);
         let mut occupied = Grid::filled(geometry, false);
         for p in points {
@@ -374,13 +373,6 @@ impl Field {
             score,
             close,
         }
-    }
-
-    /// The field of `points` over the square of half side `reach` round `centre`.
-    fn around(points: &[[f64; 2]], centre: &Pose2, reach: f64, cell: f64) -> Self {
-        let min = [centre.x - reach, centre.y - reach];
-        let max = [centre.x + reach, centre.y + reach];
-        Self::new(points, min, max, cell)
     }
 
     /// The cell of world point `p`, as a flat index.
@@ -524,16 +516,6 @@ fn fine_search(field: &Field, query: &[[f64; 2]], start: &Pose2, range: f64) -> 
     best.1
 }
 
-/// The spread of a loop's correction along a path: how far each pose of `corrected`
-/// moved from `before` (m), for reports.
-pub fn spread(before: &[Pose2], corrected: &[Pose2]) -> Vec<f64> {
-    before
-        .iter()
-        .zip(corrected)
-        .map(|(a, b)| (a.x - b.x).hypot(a.y - b.y))
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -665,7 +647,11 @@ mod tests {
         let solved = optimize(&drifted, &edges);
         let after = (solved[end].x - found.corrected.x).hypot(solved[end].y - found.corrected.y);
         assert!(after < 0.1, "{after}");
-        let moved = spread(&drifted, &solved);
+        let moved: Vec<f64> = drifted
+            .iter()
+            .zip(&solved)
+            .map(|(a, b)| (a.x - b.x).hypot(a.y - b.y))
+            .collect();
         assert!(moved[0] == 0.0 && moved[end] > 1.0);
         // Consistent now: searching the corrected path finds nothing to correct.
         let again = find_loop(&solved, &points, &walked, &search);

@@ -70,19 +70,6 @@ pub fn optimize(poses: &[Pose2], edges: &[Edge]) -> Vec<Pose2> {
     x
 }
 
-/// The cost `Σ eᵀ Ω e` of `poses` under `edges`.
-pub fn cost(poses: &[Pose2], edges: &[Edge]) -> f64 {
-    edges
-        .iter()
-        .map(|e| {
-            let l = Linearised::new(e, poses);
-            (0..3)
-                .map(|k| l.weight[k] * l.error[k] * l.error[k])
-                .sum::<f64>()
-        })
-        .sum()
-}
-
 type Vec3 = [f64; 3];
 type Mat3 = [[f64; 3]; 3];
 
@@ -250,6 +237,19 @@ fn dot(a: &[Vec3], b: &[Vec3]) -> f64 {
 mod tests {
     use super::*;
     use std::f64::consts::FRAC_PI_2;
+
+    /// The cost `Σ eᵀ Ω e` of `poses` under `edges`.
+    fn cost(poses: &[Pose2], edges: &[Edge]) -> f64 {
+        edges
+            .iter()
+            .map(|e| {
+                let l = Linearised::new(e, poses);
+                (0..3)
+                    .map(|k| l.weight[k] * l.error[k] * l.error[k])
+                    .sum::<f64>()
+            })
+            .sum()
+    }
 
     /// A 4 × 4 m square walked in 1 m steps with every left turn 0.05 rad too wide, and
     /// the return to the start measured exactly.
