@@ -11,19 +11,38 @@ use super::Grid;
 /// For every cell, the distance (m) from its centre to the centre of the nearest cell
 /// where `occupied` is true; `f64::INFINITY` everywhere if no cell is occupied.
 pub fn distance_transform(occupied: &Grid<bool>) -> Grid<f64> {
+    let squared = squared_distance_transform(occupied);
+    Grid {
+        geometry: squared.geometry,
+        cells: squared
+            .cells
+            .into_iter()
+            .map(|d| distance(d, squared.geometry.resolution))
+            .collect(),
+    }
+}
+
+/// The distance (m) of a cell whose squared distance is `squared` cells², on cells of
+/// side `resolution`, as [`distance_transform`] gives it.
+pub fn distance(squared: u64, resolution: f64) -> f64 {
+    if squared == u64::MAX {
+        f64::INFINITY
+    } else {
+        (squared as f64).sqrt() * resolution
+    }
+}
+
+/// For every cell, the squared distance (cells², exact) from its centre to the centre of
+/// the nearest cell where `occupied` is true; `u64::MAX` everywhere if no cell is
+/// occupied.
+pub fn squared_distance_transform(occupied: &Grid<bool>) -> Grid<u64> {
     let g = occupied.geometry;
     let far = (g.width + g.height) as u64;
     Grid {
         geometry: g,
         cells: squared_distances(occupied, far)
             .into_iter()
-            .map(|d| {
-                if d < far * far {
-                    (d as f64).sqrt() * g.resolution
-                } else {
-                    f64::INFINITY
-                }
-            })
+            .map(|d| if d < far * far { d } else { u64::MAX })
             .collect(),
     }
 }

@@ -3,7 +3,7 @@
 
 pub mod edt;
 
-pub use edt::distance_transform;
+pub use edt::{distance, distance_transform, squared_distance_transform};
 
 use serde::{Deserialize, Serialize};
 

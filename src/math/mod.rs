@@ -10,5 +10,5 @@ pub mod stats;
 pub use cholesky2::Cholesky2;
 pub use log_space::{ln_sum_exp, log_sum_exp};
 pub use motion::MotionNoise;
-pub use pose::{normalize_angle, Pose2};
+pub use pose::{normalize_angle, Pose2, Transform2};
 pub use stats::{mean_sd, quantile, Spread};

@@ -69,8 +69,19 @@ impl Pose2 {
 
     /// Maps a point given in this pose's frame into the world frame.
     pub fn transform_point(&self, p: [f64; 2]) -> [f64; 2] {
-        let (s, c) = self.theta.sin_cos();
-        [self.x + c * p[0] - s * p[1], self.y + s * p[0] + c * p[1]]
+        self.transform().apply(p)
+    }
+
+    /// The map of [`Pose2::transform_point`] with its sine and cosine computed once,
+    /// for many points.
+    pub fn transform(&self) -> Transform2 {
+        let (sin, cos) = self.theta.sin_cos();
+        Transform2 {
+            x: self.x,
+            y: self.y,
+            sin,
+            cos,
+        }
     }
 
     /// Euclidean length of the translational part.
@@ -82,6 +93,24 @@ impl Pose2 {
     pub fn quaternion(&self) -> [f64; 4] {
         let (s, c) = (self.theta / 2.0).sin_cos();
         [0.0, 0.0, s, c]
+    }
+}
+
+/// A pose's map from its frame into the world frame, `p ↦ R(θ) p + t`, its rotation
+/// held as sine and cosine ([`Pose2::transform`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transform2 {
+    x: f64,
+    y: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl Transform2 {
+    /// Maps a point given in the pose's frame into the world frame.
+    pub fn apply(&self, p: [f64; 2]) -> [f64; 2] {
+        let (s, c) = (self.sin, self.cos);
+        [self.x + c * p[0] - s * p[1], self.y + s * p[0] + c * p[1]]
     }
 }
 

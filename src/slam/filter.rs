@@ -1,6 +1,6 @@
 //! The Rao-Blackwellized particle filter: the SLAM part of SpCoSLAM's Algorithm 1.
 
-use super::loop_closure::{find_loop, LoopMatch, LoopOutcome};
+use super::loop_closure::{find_loop, LoopMatch, LoopOutcome, ScanPoints};
 use super::map::{live_patches, OccupancyMap};
 use super::matcher::{fit_proposal, BeamModel, Likelihood, PoseGaussian};
 use super::motion::{motion_log_prior, sample_motion_model};
@@ -9,7 +9,7 @@ use super::odometry_scale::{scaled, weighted_scale, ScaleFit};
 use super::params::{SlamParams, FIT_PRIOR};
 use super::pose_graph::{optimize, path_edges, Edge};
 use super::resample::{effective_sample_size, normalized_weights, systematic_resample};
-use super::scan::{BeamTable, PreparedScan};
+use super::scan::{end_points, BeamTable, PreparedScan};
 use crate::config::{budget, BudgetError, ParamError};
 use crate::math::{MotionNoise, Pose2};
 use crate::rng::{stream, Channel};
@@ -403,7 +403,13 @@ impl ParticleFilter {
             }
             walked.push(length);
         }
-        let points = |k: usize| self.prepared(k, 1).points;
+        let usable = self.params.usable_range;
+        let of_update =
+            |k: usize| end_points(&self.update_ranges[k], &self.table, &self.laser, usable);
+        let points = ScanPoints {
+            of_update: &of_update,
+            reach: usable.min(self.table.geometry().max_range) + self.laser.translation_norm(),
+        };
         let mut outcome = find_loop(&path, &points, &walked, &self.params.loop_closure);
         self.stats.loop_searches += 1;
         // A match beyond the drift bound counts if the next search confirms it.
@@ -555,10 +561,11 @@ fn update_particle<R: Rng + ?Sized>(
 
 /// `updated_occupancy_grid`: every usable beam of `scan` traced from the laser at `pose`.
 pub fn integrate_scan(map: &mut OccupancyMap, pose: &Pose2, scan: &PreparedScan) {
-    let origin = pose.transform_point(scan.origin);
+    let to_world = pose.transform();
+    let origin = to_world.apply(scan.origin);
     for (&q, direction) in scan.points.iter().zip(&scan.directions) {
         let world = direction.map(|d| d + pose.theta);
-        map.integrate_beam(origin, pose.transform_point(q), true, world);
+        map.integrate_beam(origin, to_world.apply(q), true, world);
     }
 }
 

@@ -22,7 +22,7 @@
 //! when the next search finds the same ([`LoopOutcome::Unconfirmed`]).
 
 use crate::config::{ParamCheck, ParamError};
-use crate::grid::{distance_transform, Grid, GridGeometry};
+use crate::grid::{distance, squared_distance_transform, Grid, GridGeometry};
 use crate::math::{normalize_angle, Pose2};
 use serde::{Deserialize, Serialize};
 
@@ -192,12 +192,20 @@ pub enum LoopOutcome {
     Found(LoopMatch),
 }
 
-/// The search at the last pose of `path` (one pose per update); `points(k)` gives the
-/// end points of update `k`'s scan in the robot frame, `walked[k]` the path's length up
-/// to update `k`.
+/// The scans along a path, as the search reads them.
+pub struct ScanPoints<'a> {
+    /// The end points of update `k`'s scan in the robot frame.
+    pub of_update: &'a dyn Fn(usize) -> Vec<[f64; 2]>,
+    /// No end point lies farther than this (m) from its robot pose: an update farther
+    /// from the search's square has none in it.
+    pub reach: f64,
+}
+
+/// The search at the last pose of `path` (one pose per update); `points` gives the
+/// scans' end points, `walked[k]` the path's length up to update `k`.
 pub fn find_loop(
     path: &[Pose2],
-    points: &dyn Fn(usize) -> Vec<[f64; 2]>,
+    points: &ScanPoints,
     walked: &[f64],
     search: &LoopSearch,
 ) -> LoopOutcome {
@@ -219,8 +227,7 @@ pub fn find_loop(
     }
     let extent = query.iter().fold(0.0f64, |m, q| m.max(q[0].hypot(q[1]))) + 1.0;
     let old = old_points(&path[..=old_end], points, &here, reach + extent);
-    let fine_here = Field::around(&old, &here, extent, FINE);
-    let before = fine_here.overlap(&query, &here);
+    let before = Occupied::around(&old, &here, extent, FINE).overlap(&query, &here);
     if before >= search.consistent {
         return LoopOutcome::Consistent;
     }
@@ -246,7 +253,7 @@ pub fn find_loop(
     if shift < MIN_CORRECTION[0] && turn < MIN_CORRECTION[1] {
         return LoopOutcome::Consistent;
     }
-    let overlap = fine.overlap(&query, &corrected);
+    let overlap = fine.occupied.overlap(&query, &corrected);
     if overlap < search.min_overlap {
         return LoopOutcome::Refused("the match overlaps the old map too little");
     }
@@ -278,19 +285,15 @@ pub fn find_loop(
 
 /// The end points of the last `query_updates` updates within `range` of the newest
 /// pose, in its frame, one per fine cell.
-fn query_points(
-    path: &[Pose2],
-    points: &dyn Fn(usize) -> Vec<[f64; 2]>,
-    search: &LoopSearch,
-) -> Vec<[f64; 2]> {
+fn query_points(path: &[Pose2], points: &ScanPoints, search: &LoopSearch) -> Vec<[f64; 2]> {
     let newest = path.len() - 1;
     let to_local = path[newest].inverse();
     let first = (newest + 1).saturating_sub(search.query_updates);
     let mut query = Vec::new();
     for (k, at) in path.iter().enumerate().skip(first) {
-        let pose = to_local.compose(at);
-        for p in points(k) {
-            let q = pose.transform_point(p);
+        let to_newest = to_local.compose(at).transform();
+        for p in (points.of_update)(k) {
+            let q = to_newest.apply(p);
             if q[0].hypot(q[1]) <= search.range {
                 query.push(q);
             }
@@ -301,20 +304,20 @@ fn query_points(
 
 /// The end points of the updates of `old` (path poses, oldest first) within the square
 /// of half side `reach` round `centre`, in the world frame.
-fn old_points(
-    old: &[Pose2],
-    points: &dyn Fn(usize) -> Vec<[f64; 2]>,
-    centre: &Pose2,
-    reach: f64,
-) -> Vec<[f64; 2]> {
-    let inside = |w: &[f64; 2]| (w[0] - centre.x).abs() < reach && (w[1] - centre.y).abs() < reach;
+fn old_points(old: &[Pose2], points: &ScanPoints, centre: &Pose2, reach: f64) -> Vec<[f64; 2]> {
+    let within =
+        |x: f64, y: f64, half: f64| (x - centre.x).abs() < half && (y - centre.y).abs() < half;
     let mut out = Vec::new();
     for (k, pose) in old.iter().enumerate() {
+        if !within(pose.x, pose.y, reach + points.reach) {
+            continue;
+        }
+        let to_world = pose.transform();
         out.extend(
-            points(k)
+            (points.of_update)(k)
                 .into_iter()
-                .map(|p| pose.transform_point(p))
-                .filter(inside),
+                .map(|p| to_world.apply(p))
+                .filter(|w| within(w[0], w[1], reach)),
         );
     }
     out
@@ -335,17 +338,31 @@ fn thinned(points: &[[f64; 2]], cell: f64) -> Vec<[f64; 2]> {
     kept.into_iter().map(|i| points[i]).collect()
 }
 
-/// A likelihood field of the old end points on one grid, and their distances.
-struct Field {
-    geometry: GridGeometry,
-    /// `exp(−d²/2h²)` with `h` the cell side.
-    score: Vec<f32>,
-    /// Whether a cell lies within two cells of an old point.
-    close: Vec<bool>,
-}
+/// The cells of one grid that hold an old end point.
+struct Occupied(Grid<bool>);
 
-impl Field {
-    /// The field of `points` over the square of half side `reach` round `centre`.
+/// The cell offsets within two cells of a cell, centre to centre: what "within two cells
+/// of an old point" means for [`Occupied::overlap`].
+const NEAR: [(i64, i64); 21] = {
+    let mut near = [(0, 0); 21];
+    let mut n = 0;
+    let mut di = -2;
+    while di <= 2 {
+        let mut dj = -2;
+        while dj <= 2 {
+            if di * di + dj * dj <= 4 {
+                near[n] = (di, dj);
+                n += 1;
+            }
+            dj += 1;
+        }
+        di += 1;
+    }
+    near
+};
+
+impl Occupied {
+    /// The cells of `points` over the square of half side `reach` round `centre`.
     fn around(points: &[[f64; 2]], centre: &Pose2, reach: f64, cell: f64) -> Self {
         let min = [centre.x - reach, centre.y - reach];
         let max = [centre.x + reach, centre.y + reach];
@@ -356,50 +373,77 @@ impl Field {
                 occupied.cells[geometry.index(i, j)] = true;
             }
         }
-        let distances = distance_transform(&occupied);
-        let h2 = 2.0 * cell * cell;
-        let score = distances
-            .cells
-            .iter()
-            .map(|d| (-(d * d) / h2).exp() as f32)
-            .collect();
-        let close = distances
-            .cells
-            .iter()
-            .map(|&d| d <= 2.0 * cell + 1e-9)
-            .collect();
-        Self {
-            geometry,
-            score,
-            close,
-        }
+        Self(occupied)
     }
 
-    /// The cell of world point `p`, as a flat index.
-    fn index(&self, p: [f64; 2]) -> Option<usize> {
-        self.geometry
-            .cell_of(p)
-            .map(|(i, j)| self.geometry.index(i, j))
-    }
-
-    /// The mean score of `query` (robot frame) at `pose`.
-    fn mean_score(&self, query: &[[f64; 2]], pose: &Pose2) -> f64 {
-        let sum: f64 = query
-            .iter()
-            .filter_map(|&q| self.index(pose.transform_point(q)))
-            .map(|i| f64::from(self.score[i]))
-            .sum();
-        sum / query.len() as f64
+    /// Whether cell `(i, j)` lies within two cells of an occupied one.
+    fn close(&self, (i, j): (usize, usize)) -> bool {
+        let g = self.0.geometry;
+        NEAR.iter().any(|&(di, dj)| {
+            let (ci, cj) = (i as i64 + di, j as i64 + dj);
+            (0..g.width as i64).contains(&ci)
+                && (0..g.height as i64).contains(&cj)
+                && self.0.cells[g.index(ci as usize, cj as usize)]
+        })
     }
 
     /// The fraction of `query` at `pose` within two cells of an old point.
     fn overlap(&self, query: &[[f64; 2]], pose: &Pose2) -> f64 {
+        let to_world = pose.transform();
         let close = query
             .iter()
-            .filter_map(|&q| self.index(pose.transform_point(q)))
-            .filter(|&i| self.close[i])
+            .filter_map(|&q| self.0.geometry.cell_of(to_world.apply(q)))
+            .filter(|&cell| self.close(cell))
             .count();
         close as f64 / query.len() as f64
+    }
+}
+
+/// A likelihood field of the old end points on one grid.
+struct Field {
+    occupied: Occupied,
+    /// `exp(−d²/2h²)`, `d` the distance to the nearest old point, `h` the cell side.
+    score: Vec<f32>,
+}
+
+/// Squared distances (cells²) below which the field's score is looked up: at 16 cells
+/// and beyond, `exp(−d²/2h²) ≤ e^−128` lies below the least `f32` subnormal, so 0.
+const SCORED: u64 = 256;
+
+impl Field {
+    /// The field of `points` over the square of half side `reach` round `centre`.
+    fn around(points: &[[f64; 2]], centre: &Pose2, reach: f64, cell: f64) -> Self {
+        let occupied = Occupied::around(points, centre, reach, cell);
+        let h2 = 2.0 * cell * cell;
+        let scores: Vec<f32> = (0..SCORED)
+            .map(|k| {
+                let d = distance(k, cell);
+                (-(d * d) / h2).exp() as f32
+            })
+            .collect();
+        let score = squared_distance_transform(&occupied.0)
+            .cells
+            .iter()
+            .map(|&k| scores.get(k as usize).copied().unwrap_or(0.0))
+            .collect();
+        Self { occupied, score }
+    }
+
+    /// The grid's geometry.
+    fn geometry(&self) -> GridGeometry {
+        self.occupied.0.geometry
+    }
+
+    /// The mean score of `query` (robot frame) at `pose`.
+    fn mean_score(&self, query: &[[f64; 2]], pose: &Pose2) -> f64 {
+        let g = self.geometry();
+        let to_world = pose.transform();
+        let sum: f64 = query
+            .iter()
+            .filter_map(|&q| g.cell_of(to_world.apply(q)))
+            .map(|(i, j)| f64::from(self.score[g.index(i, j)]))
+            .sum();
+        sum / query.len() as f64
     }
 }
 
@@ -411,7 +455,7 @@ fn coarse_search(
     here: &Pose2,
     search: &LoopSearch,
 ) -> Result<Pose2, Coarse> {
-    let g = field.geometry;
+    let g = field.geometry();
     let half = (search.window / COARSE).round() as i64;
     let side = (2 * half + 1) as usize;
     let step = COARSE / search.range;
@@ -420,10 +464,10 @@ fn coarse_search(
     let mut best = vec![(f32::NEG_INFINITY, 0i64); side * side];
     let mut sums = vec![0.0f32; side * side];
     for a in -turns..=turns {
-        let pose = Pose2::new(here.x, here.y, here.theta + a as f64 * step);
+        let to_world = Pose2::new(here.x, here.y, here.theta + a as f64 * step).transform();
         sums.fill(0.0);
         for &q in query {
-            let w = pose.transform_point(q);
+            let w = to_world.apply(q);
             let ci = ((w[0] - g.origin[0]) / COARSE).floor() as i64;
             let cj = ((w[1] - g.origin[1]) / COARSE).floor() as i64;
             for tj in -half..=half {
@@ -602,7 +646,11 @@ mod tests {
             drifted.push(drifted[k - 1].compose(&moved));
         }
         let scans: Vec<Vec<[f64; 2]>> = truth.iter().map(|p| seen(&walls, p)).collect();
-        let points = |k: usize| scans[k].clone();
+        let of_update = |k: usize| scans[k].clone();
+        let points = ScanPoints {
+            of_update: &of_update,
+            reach: 12.0,
+        };
         let mut walked = vec![0.0];
         for w in drifted.windows(2) {
             walked.push(walked.last().unwrap() + w[0].between(&w[1]).translation_norm());
@@ -689,6 +737,30 @@ mod tests {
             !earlier.confirms(&earlier, &path),
             "a match does not confirm itself"
         );
+    }
+
+    proptest::proptest! {
+        /// The overlap's neighbourhood and the field's looked-up scores are what the
+        /// exact distance transform gives: a cell is close where it lies within two
+        /// cells of an old point, and scores `exp(−d²/2h²)` in single precision.
+        #[test]
+        fn occupied_cells_and_scores_agree_with_the_distance_transform(
+            points in proptest::collection::vec((-2.0..2.0f64, -2.0..2.0f64), 0..12),
+        ) {
+            let points: Vec<[f64; 2]> = points.into_iter().map(|(x, y)| [x, y]).collect();
+            let cell = 0.05;
+            let field = Field::around(&points, &Pose2::default(), 1.0, cell);
+            let distances = crate::grid::distance_transform(&field.occupied.0);
+            let g = field.geometry();
+            for j in 0..g.height {
+                for i in 0..g.width {
+                    let d = distances.cells[g.index(i, j)];
+                    proptest::prop_assert_eq!(field.occupied.close((i, j)), d <= 2.0 * cell + 1e-9);
+                    let score = (-(d * d) / (2.0 * cell * cell)).exp() as f32;
+                    proptest::prop_assert_eq!(field.score[g.index(i, j)].to_bits(), score.to_bits());
+                }
+            }
+        }
     }
 
     #[test]

@@ -60,15 +60,9 @@ impl PreparedScan {
         usable_range: f64,
         stride: usize,
     ) -> Self {
-        let max = table.geometry.max_range;
         let mut points = Vec::with_capacity(ranges.len());
         let mut likelihood_points = Vec::with_capacity(ranges.len() / stride.max(1) + 1);
-        for (k, (&r, cs)) in ranges.iter().zip(&table.cos_sin).enumerate() {
-            let r = f64::from(r);
-            if !(r.is_finite() && r > 0.0 && r < max && r <= usable_range) {
-                continue;
-            }
-            let p = laser.transform_point([r * cs[0], r * cs[1]]);
+        for (k, p) in usable_returns(ranges, table, laser, usable_range) {
             if k % stride.max(1) == 0 {
                 likelihood_points.push([p[0] as f32, p[1] as f32]);
             }
@@ -82,6 +76,39 @@ impl PreparedScan {
             origin: [laser.x, laser.y],
         }
     }
+}
+
+/// The end points of a scan's usable returns in the robot frame, as
+/// [`PreparedScan::new`] keeps them, without their surfaces.
+pub fn end_points(
+    ranges: &[f32],
+    table: &BeamTable,
+    laser: &Pose2,
+    usable_range: f64,
+) -> Vec<[f64; 2]> {
+    usable_returns(ranges, table, laser, usable_range)
+        .map(|(_, p)| p)
+        .collect()
+}
+
+/// Each usable return's beam index and end point in the robot frame.
+fn usable_returns<'a>(
+    ranges: &'a [f32],
+    table: &'a BeamTable,
+    laser: &Pose2,
+    usable_range: f64,
+) -> impl Iterator<Item = (usize, [f64; 2])> + 'a {
+    let max = table.geometry.max_range;
+    let to_robot = laser.transform();
+    ranges
+        .iter()
+        .zip(&table.cos_sin)
+        .enumerate()
+        .filter_map(move |(k, (&r, cs))| {
+            let r = f64::from(r);
+            let usable = r.is_finite() && r > 0.0 && r < max && r <= usable_range;
+            usable.then(|| (k, to_robot.apply([r * cs[0], r * cs[1]])))
+        })
 }
 
 /// The direction of the surface at each point: that of the chord between its two
