@@ -183,20 +183,23 @@ fn the_batch_baseline_labels_every_event() {
 #[test]
 fn the_methods_without_images_learn_places_too() {
     let session = small_session();
-    let p = params();
+    // Over four learner seeds: on one 16-step session of 8 particles a single seed's
+    // EAR(K) ranges over 0.5–1.0 (learner seeds 1–8, 2026-12-25).
     for method in [Method::B, Method::C] {
-        let learned = learn(&session, method, &p, &|_, _| {}).unwrap();
-        let (card, _) = score_learning(&session, &learned, &p.concepts, p.lexicon.scales, 5);
-        assert!(
-            card.best.nmi_i >= 0.7,
-            "{method}: NMI(i) {}",
-            card.best.nmi_i
-        );
-        assert!(
-            card.best.ear_k > 0.5,
-            "{method}: EAR(K) {}",
-            card.best.ear_k
-        );
+        let mut ear_k = Vec::new();
+        for seed in 1..=4 {
+            let p = EngineParams { seed, ..params() };
+            let learned = learn(&session, method, &p, &|_, _| {}).unwrap();
+            let (card, _) = score_learning(&session, &learned, &p.concepts, p.lexicon.scales, 5);
+            assert!(
+                card.best.nmi_i >= 0.7,
+                "{method}, seed {seed}: NMI(i) {}",
+                card.best.nmi_i
+            );
+            ear_k.push(card.best.ear_k);
+        }
+        let mean = ear_k.iter().sum::<f64>() / ear_k.len() as f64;
+        assert!(mean > 0.6, "{method}: EAR(K) {ear_k:?}");
     }
 }
 
@@ -357,18 +360,13 @@ fn learning_in_the_loop_equals_learning_from_the_saved_session() {
 #[test]
 fn learners_follow_the_path_a_loop_closure_corrects() {
     // The ring's biased odometry drifts metres a lap; with the odometry fits and the
-    // loop search on, the filter corrects its best path when it comes round.
+    // loop search (the defaults), the filter corrects its best path when it comes round.
     let scenario =
         spcoslam::sim::Scenario::load(std::path::Path::new("scenarios/ring.toml")).unwrap();
     let session = simulate(&scenario, &|_, _, _| {}).unwrap();
     let mut p = params();
     // Seed 2 with 8 particles closes one loop (seeds 1–7: 4 of 7 do).
     p.seed = 2;
-    let shipped = std::path::Path::new("params/loop-closure.toml");
-    p.slam = spcoslam::slam::SlamParams {
-        particles: p.slam.particles,
-        ..spcoslam::slam::SlamParams::read(shipped).unwrap()
-    };
     let learned = learn(&session, Method::A, &p, &|_, _| {}).unwrap();
     assert!(
         learned.loop_closures > 0,

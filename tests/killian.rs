@@ -156,9 +156,9 @@ fn a_killian_prefix_is_filtered_identically_on_one_and_two_threads() {
             .build()
             .unwrap()
     };
-    // As shipped, and with the odometry fits and the loop search on.
-    let fitted = SlamParams::read(Path::new("params/loop-closure.toml")).unwrap();
-    for params in [SlamParams::default(), fitted] {
+    // As shipped, and without the odometry fits and the loop search.
+    let unfitted = SlamParams::read(Path::new("params/no-loop-closure.toml")).unwrap();
+    for params in [SlamParams::default(), unfitted] {
         let a = pool(1).install(|| filter_prefix(400, params));
         let b = pool(2).install(|| filter_prefix(400, params));
         assert!(a.stats.updates > 100, "{} updates", a.stats.updates);

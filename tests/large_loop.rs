@@ -19,7 +19,8 @@ fn the_filter_closes_the_ring_where_odometry_drifts_metres() {
     let odometry: Vec<Pose2> = session.observations.iter().map(|o| o.odometry).collect();
     let slam = ate_rmse(&estimate, &session.truth.poses);
     let odo = ate_rmse(&odometry, &session.truth.poses);
-    // Measured with filter seeds 1–5: 0.115–0.169 m, odometry 18.2 m (README, SLAM).
+    // Measured with filter seeds 1–5: 0.063–0.129 m (0.115–0.169 without the loop search
+    // and the odometry fits), odometry 18.2 m (README, SLAM).
     // The bound is loose: a ring that fails to close is metres off.
     assert!(
         odo > 10.0,

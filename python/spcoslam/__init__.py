@@ -98,6 +98,6 @@ def learn(
     ``A-no-images``, ``A-no-lm-update``, ``A+``) and ``particles`` particles, the
     learner's streams seeded by ``seed`` (the session's if ``None``), the SLAM filter's
     parameters read from the TOML file ``slam_params`` if given (as ``--slam-params``,
-    e.g. ``params/loop-closure.toml``; ``particles`` overrides its own), and scores it
+    e.g. ``params/no-loop-closure.toml``; ``particles`` overrides its own), and scores it
     as ``spcoslam learn`` does."""
     return Result(**_learn(session, method, particles, seed, slam_params))

@@ -29,7 +29,7 @@ enum Stopped {
 /// `A-no-lm-update`, `A+`) and `particles` particles, the learner's streams seeded by
 /// `seed` (the session's if `None`), the SLAM filter's parameters read from the TOML
 /// file `slam_params` if given (as `--slam-params`: any field of `SlamParams`, e.g.
-/// `params/loop-closure.toml`; `particles` overrides its `particles`), and scores it as
+/// `params/no-loop-closure.toml`; `particles` overrides its `particles`), and scores it as
 /// `spcoslam learn` does. Returns a
 /// dict: `scorecard`, `steps` (per teaching step), `model` (as `model.json`), `labels`
 /// (as `labels.json`), `path` (`(n, 4)`: time, x, y, θ of the max-weight particle at

@@ -112,7 +112,7 @@ def test_segment_reads_a_recognizers_lattices_in_any_encoding_as_the_cli_does(cl
 
 
 def test_slam_params_from_a_file_learn_as_the_cli_does(cli, repo, small_session, tmp_path):
-    params = repo / "params" / "loop-closure.toml"
+    params = repo / "params" / "no-loop-closure.toml"
     result = spcoslam.learn(small_session, "A", particles=4, slam_params=params)
     small_session.save(tmp_path / "s")
     subprocess.run(

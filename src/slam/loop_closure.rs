@@ -32,9 +32,9 @@ use super::pose_graph::Edge;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LoopSearch {
-    /// Search at all. Off by default until the learner's figures of record are measured
-    /// with it (`params/loop-closure.toml` turns it on with the odometry fits that
-    /// Killian needs; README, "SLAM: big loops").
+    /// Search at all. On by default: without it Killian's big loops stay open (4.81 m
+    /// of relation error on seed 1 against 0.075; `params/no-loop-closure.toml` turns it
+    /// off with the odometry fits; README, "SLAM: big loops").
     pub enabled: bool,
     /// Search every this many filter updates.
     pub every: usize,
@@ -62,7 +62,7 @@ pub struct LoopSearch {
 impl Default for LoopSearch {
     fn default() -> Self {
         Self {
-            enabled: false,
+            enabled: true,
             every: 5,
             min_gap: 50,
             query_updates: 30,

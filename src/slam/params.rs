@@ -47,13 +47,14 @@ pub struct SlamParams {
     /// Gaussian is fitted.
     pub proposal_step: [f64; 2],
     /// Fit the odometry noise's translation and rotation variance scales as the filter
-    /// runs ([`super::motion_fit`]). Off by default, with the loop search, until the
-    /// learner's figures of record are measured with them: it lets Killian's loops
-    /// close (its odometry is better than gmapping's defaults say; README, "SLAM: big
-    /// loops").
+    /// runs ([`super::motion_fit`]). On by default: gmapping's fixed noise lets a
+    /// single update turn by 20–55° on Killian, whose odometry is better than it says,
+    /// and diffuses the particles along the sparse-lidar scenario's corridor, whose
+    /// odometry is better too; fitted, both hold (README, "SLAM: big loops").
     pub fit_motion_noise: bool,
-    /// Fit the odometry's scale as the filter runs ([`super::odometry_scale`]). Off by
-    /// default for the same reason.
+    /// Fit the odometry's scale as the filter runs ([`super::odometry_scale`]). On by
+    /// default: a travel read long or short bends a big loop before it closes (the
+    /// ring scenario's odometry reads 2 % long).
     pub fit_odometry_scale: bool,
     /// The search for returns to old ground ([`LoopSearch`], `[loop_closure]`).
     pub loop_closure: LoopSearch,
@@ -78,8 +79,8 @@ impl Default for SlamParams {
             refinements: 5,
             min_matched: 0.1,
             proposal_step: [0.02, 0.01],
-            fit_motion_noise: false,
-            fit_odometry_scale: false,
+            fit_motion_noise: true,
+            fit_odometry_scale: true,
             loop_closure: LoopSearch::default(),
         }
     }
@@ -167,13 +168,13 @@ mod tests {
     use crate::config::SourceFile;
 
     #[test]
-    fn the_shipped_loop_closure_file_turns_on_the_search_and_both_fits() {
-        let read = SlamParams::read(Path::new("params/loop-closure.toml")).unwrap();
+    fn the_shipped_no_loop_closure_file_turns_off_the_search_and_both_fits() {
+        let read = SlamParams::read(Path::new("params/no-loop-closure.toml")).unwrap();
         let want = SlamParams {
-            fit_motion_noise: true,
-            fit_odometry_scale: true,
+            fit_motion_noise: false,
+            fit_odometry_scale: false,
             loop_closure: LoopSearch {
-                enabled: true,
+                enabled: false,
                 ..LoopSearch::default()
             },
             ..SlamParams::default()
