@@ -42,7 +42,8 @@ pub struct SlamArgs {
     #[arg(long, default_value_t = 80.0, value_parser = super::positive)]
     pub max_range: f64,
     /// A TOML file of filter parameters (any field of `SlamParams`; others keep their
-    /// defaults). --particles and --resolution override it.
+    /// defaults), e.g. params/no-loop-closure.toml for gmapping's filter without the
+    /// loop search and the odometry fits. --particles and --resolution override it.
     #[arg(long)]
     pub params: Option<PathBuf>,
     /// Skip malformed log lines (and count them) instead of stopping.

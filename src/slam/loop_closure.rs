@@ -465,29 +465,17 @@ fn coarse_search(
     let mut sums = vec![0.0f32; side * side];
     for a in -turns..=turns {
         let to_world = Pose2::new(here.x, here.y, here.theta + a as f64 * step).transform();
+        let cells: Vec<(i64, i64)> = query
+            .iter()
+            .map(|&q| {
+                let w = to_world.apply(q);
+                let ci = ((w[0] - g.origin[0]) / COARSE).floor() as i64;
+                let cj = ((w[1] - g.origin[1]) / COARSE).floor() as i64;
+                (ci, cj)
+            })
+            .collect();
         sums.fill(0.0);
-        for &q in query {
-            let w = to_world.apply(q);
-            let ci = ((w[0] - g.origin[0]) / COARSE).floor() as i64;
-            let cj = ((w[1] - g.origin[1]) / COARSE).floor() as i64;
-            for tj in -half..=half {
-                let j = cj + tj;
-                if j < 0 || j >= g.height as i64 {
-                    continue;
-                }
-                let row = &mut sums[(tj + half) as usize * side..][..side];
-                let lo = (-half).max(-ci);
-                let hi = half.min(g.width as i64 - 1 - ci);
-                if lo > hi {
-                    continue;
-                }
-                let cells = &field.score[g.index((ci + lo) as usize, j as usize)..]
-                    [..(hi - lo + 1) as usize];
-                for (s, c) in row[(lo + half) as usize..].iter_mut().zip(cells) {
-                    *s += c;
-                }
-            }
-        }
+        correlate(field, &cells, half, &mut sums);
         for (b, &s) in best.iter_mut().zip(&sums) {
             if s > b.0 {
                 *b = (s, a);
@@ -523,6 +511,60 @@ fn coarse_search(
         return Err(Coarse::Refused(why));
     }
     Ok(at)
+}
+
+/// Adds to `sums[t]`, for every translation `t` (cells, within `±half` on each axis), the
+/// field's score at each of `cells` moved by `t`, in the order of `cells`. Four cells
+/// whose window lies inside the grid are added in one pass over the sums, each sum's
+/// additions in the same order as one cell at a time, so the sums are the same to the bit.
+fn correlate(field: &Field, cells: &[(i64, i64)], half: i64, sums: &mut [f32]) {
+    let g = field.geometry();
+    let side = (2 * half + 1) as usize;
+    let inside = |&(ci, cj): &(i64, i64)| {
+        ci >= half && ci + half < g.width as i64 && cj >= half && cj + half < g.height as i64
+    };
+    let mut rest = cells;
+    while let Some(&first) = rest.first() {
+        if let Some(four @ [_, _, _, _]) = rest.get(..4).filter(|b| b.iter().all(inside)) {
+            for tj in -half..=half {
+                let window = |&(ci, cj): &(i64, i64)| {
+                    &field.score[g.index((ci - half) as usize, (cj + tj) as usize)..][..side]
+                };
+                let [r0, r1, r2, r3] = [&four[0], &four[1], &four[2], &four[3]].map(window);
+                let row = &mut sums[(tj + half) as usize * side..][..side];
+                for (i, s) in row.iter_mut().enumerate() {
+                    *s = *s + r0[i] + r1[i] + r2[i] + r3[i];
+                }
+            }
+            rest = &rest[4..];
+        } else {
+            add_cell(field, first, half, sums);
+            rest = &rest[1..];
+        }
+    }
+}
+
+/// [`correlate`] for one cell, its window clipped to the grid.
+fn add_cell(field: &Field, (ci, cj): (i64, i64), half: i64, sums: &mut [f32]) {
+    let g = field.geometry();
+    let side = (2 * half + 1) as usize;
+    for tj in -half..=half {
+        let j = cj + tj;
+        if j < 0 || j >= g.height as i64 {
+            continue;
+        }
+        let row = &mut sums[(tj + half) as usize * side..][..side];
+        let lo = (-half).max(-ci);
+        let hi = half.min(g.width as i64 - 1 - ci);
+        if lo > hi {
+            continue;
+        }
+        let cells =
+            &field.score[g.index((ci + lo) as usize, j as usize)..][..(hi - lo + 1) as usize];
+        for (s, c) in row[(lo + half) as usize..].iter_mut().zip(cells) {
+            *s += c;
+        }
+    }
 }
 
 /// Why the coarse stage gives no pose.
@@ -760,6 +802,29 @@ mod tests {
                     proptest::prop_assert_eq!(field.score[g.index(i, j)].to_bits(), score.to_bits());
                 }
             }
+        }
+    }
+
+    proptest::proptest! {
+        /// The correlation's sums are those of adding one cell at a time, to the bit,
+        /// for cells inside the grid, at its edges and beyond them.
+        #[test]
+        fn the_correlation_adds_four_cells_at_a_time_as_one_at_a_time(
+            points in proptest::collection::vec((-3.0..3.0f64, -3.0..3.0f64), 1..40),
+            cells in proptest::collection::vec((-5i64..45, -5i64..45), 0..40),
+        ) {
+            let points: Vec<[f64; 2]> = points.into_iter().map(|(x, y)| [x, y]).collect();
+            let field = Field::around(&points, &Pose2::default(), 2.0, 0.1);
+            let half = 4;
+            let side = (2 * half + 1) as usize;
+            let mut together = vec![0.0f32; side * side];
+            correlate(&field, &cells, half, &mut together);
+            let mut alone = vec![0.0f32; side * side];
+            for &cell in &cells {
+                add_cell(&field, cell, half, &mut alone);
+            }
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            proptest::prop_assert_eq!(bits(&together), bits(&alone));
         }
     }
 
