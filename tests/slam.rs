@@ -272,6 +272,42 @@ fn on_a_simulated_session_the_best_path_beats_odometry_by_far() {
 }
 
 #[test]
+fn the_smoothing_step_moves_update_scans_little_and_towards_the_truth() {
+    let s = session(6, 11);
+    let out = run(&s, 30);
+    let frame_of: std::collections::BTreeMap<u64, usize> = s
+        .observations
+        .iter()
+        .enumerate()
+        .map(|(k, o)| (o.time.to_bits(), k))
+        .collect();
+    let mut filtered = Vec::new();
+    let mut smoothed = Vec::new();
+    let mut truth = Vec::new();
+    for (t, pose) in &out.update_poses {
+        let k = frame_of[&t.to_bits()];
+        filtered.push(*pose);
+        smoothed.push(out.scan_poses[k].1);
+        truth.push(s.truth.poses[k]);
+    }
+    let moved: Vec<f64> = filtered
+        .iter()
+        .zip(&smoothed)
+        .map(|(a, b)| a.between(b).translation_norm())
+        .collect();
+    let most = moved.iter().copied().fold(0.0, f64::max);
+    assert!(most > 0.0, "no update scan was localized again");
+    // Two cells: a correction of the proposal's spread, not a relocation.
+    assert!(most < 0.1, "an update scan moved {most} m");
+    let (before, after) = (ate_rmse(&filtered, &truth), ate_rmse(&smoothed, &truth));
+    eprintln!("ATE at the updates: filter {before:.4} m, smoothed {after:.4} m");
+    assert!(
+        after <= before,
+        "smoothing {after} against the filter's {before}"
+    );
+}
+
+#[test]
 fn bad_parameters_are_refused() {
     let g = LaserGeometry {
         start_angle: 0.0,

@@ -41,7 +41,8 @@ pub fn session_scans(observations: &[Observation]) -> Vec<ScanInput<'_>> {
 /// What a run produces.
 #[derive(Debug, Clone)]
 pub struct RunOutput {
-    /// The final best particle's path, one pose per input scan.
+    /// The final best particle's path, one pose per input scan, each scan then
+    /// localized in the final map with every beam (a smoothing step after the filter).
     pub scan_poses: Vec<(f64, Pose2)>,
     /// The same path at update scans only.
     pub update_poses: Vec<(f64, Pose2)>,
@@ -63,13 +64,11 @@ pub fn run_scans<'a>(
     progress: &dyn Fn(usize, usize) -> ControlFlow<()>,
 ) -> Result<RunOutput, SlamError> {
     let mut last_update = Vec::with_capacity(scans.len());
-    let mut is_update = Vec::with_capacity(scans.len());
     let mut update_stamps = Vec::new();
     let mut online = Vec::new();
     let mut update_seconds = Vec::new();
     for (k, s) in scans.iter().enumerate() {
         let update = s.force || filter.needs_update(&s.odometry);
-        is_update.push(update);
         if update {
             let started = Instant::now();
             filter.update(s.odometry, s.ranges)?;
@@ -104,36 +103,14 @@ pub fn run_scans<'a>(
                 filter.params().occupied_threshold,
             )
         });
-    // Scans between updates: the odometry since the last update, then localized in the
-    // final map (a smoothing step: the filter itself only sees update scans).
-    let params = *filter.params();
     let scan_poses = scans
         .par_iter()
         .zip(&last_update)
-        .zip(&is_update)
-        .map(|((s, &u), &update)| {
+        .map(|(s, &u)| {
+            // The pose at the last update (this one, at an update) and the odometry since.
             let (_, pose, odom) = path[u];
-            let dead_reckoned = pose.compose(&odom.between(&s.odometry));
-            if update {
-                return (s.timestamp, dead_reckoned);
-            }
-            let prepared = PreparedScan::new(
-                s.ranges,
-                filter.beam_table(),
-                filter.laser(),
-                params.usable_range,
-                params.beam_stride,
-            );
-            let m = Likelihood::new(&map, &prepared, filter.beam_model())
-                .scan_matching(dead_reckoned, &params);
-            (
-                s.timestamp,
-                if m.matched >= params.min_matched {
-                    m.pose
-                } else {
-                    dead_reckoned
-                },
-            )
+            let start = pose.compose(&odom.between(&s.odometry));
+            (s.timestamp, localized(&filter, &map, s.ranges, start))
         })
         .collect();
     let update_poses = path
@@ -182,4 +159,34 @@ pub fn map_server_grid(map: &OccupancyMap, threshold: f64) -> Grid<u8> {
         }
     }
     grid
+}
+
+/// A smoothing step after the filter: the scan `ranges` localized in the final `map`
+/// by hill climbing from `start` (the best particle's pose at an update scan, its pose
+/// at the last update and the odometry since at any other), or `start` where too few
+/// beams match.
+///
+/// Every beam is used, not every `beam_stride`-th: the stride keeps the filter's
+/// weights from counting dependent beams as independent evidence, but here only the
+/// optimum is taken, and more beams place it more precisely. An update scan is
+/// localized too: its pose was drawn from the improved proposal, spread about the
+/// match by the proposal's covariance, and the final map holds the scans after it as
+/// well. Measured on seeds 1–5 (README, "SLAM"): MIT-CSAIL 0.0467 → 0.0453 m, Killian
+/// 0.074 → 0.067 m, the ring and the office alike or a little better.
+fn localized(filter: &ParticleFilter, map: &OccupancyMap, ranges: &[f32], start: Pose2) -> Pose2 {
+    let params = filter.params();
+    let every_beam = 1;
+    let prepared = PreparedScan::new(
+        ranges,
+        filter.beam_table(),
+        filter.laser(),
+        params.usable_range,
+        every_beam,
+    );
+    let m = Likelihood::new(map, &prepared, filter.beam_model()).scan_matching(start, params);
+    if m.matched >= params.min_matched {
+        m.pose
+    } else {
+        start
+    }
 }
