@@ -333,3 +333,22 @@ fn bad_parameters_are_refused() {
     let mut f = ParticleFilter::new(SlamParams::default(), g, 10, Pose2::default(), 1).unwrap();
     assert!(f.update(Pose2::default(), &[1.0; 9]).is_err());
 }
+
+#[test]
+fn without_out_a_slam_run_goes_to_a_fresh_directory_named_by_its_input_and_seed() {
+    let log: String = std::fs::read_to_string("../shared/data/mit-csail/mit-csail.clf")
+        .expect("the MIT-CSAIL log in ../shared")
+        .lines()
+        .take(120)
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let dir = common::workdir(&[("small.clf", &log)]);
+    let cwd = dir.path();
+    for expected in ["small-seed3-slam", "small-seed3-slam-2"] {
+        let (ok, err) =
+            common::spcoslam("slam --log small.clf --particles 2 --seed 3 --quiet", cwd);
+        assert!(ok, "{err}");
+        assert!(err.contains(expected), "{err}");
+        assert!(cwd.join("runs").join(expected).join("scans.tum").is_file());
+    }
+}

@@ -94,11 +94,11 @@ fn positive(s: &str) -> Result<f64, String> {
     }
 }
 
-/// Parses arguments and runs; errors are printed with their causes.
 /// The exit status of a command whose output's reader went away (128 + SIGPIPE), as a
 /// shell reports one killed writing to a closed pipe.
 const BROKEN_PIPE: u8 = 141;
 
+/// Parses arguments and runs; errors are printed with their causes.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     // Stopped by Ctrl-C or a termination signal, a run leaves what it completed and

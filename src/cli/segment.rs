@@ -137,9 +137,7 @@ impl SegmentArgs {
         };
         self.chains.unwrap_or(default)
     }
-}
 
-impl SegmentArgs {
     /// Session mode's settings.
     fn session_args(&self) -> SessionArgs<'_> {
         let options = OnlineOptions {

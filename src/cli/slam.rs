@@ -1,13 +1,12 @@
 //! `spcoslam slam`: the SLAM filter on a CARMEN log or a simulated session.
 
-use super::output::progress_bar;
+use super::output::{progress_bar, OutputArgs};
 use anyhow::{bail, Result};
 use clap::Args;
 use indicatif::ProgressBar;
 use spcoslam::experiment::{slam_into, FlaserLaser, ScanLog};
 use spcoslam::session::load_session;
 use spcoslam::slam::SlamParams;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -20,12 +19,6 @@ pub struct SlamArgs {
     /// A simulated session directory.
     #[arg(long)]
     pub session: Option<PathBuf>,
-    /// Output directory.
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Replace a non-empty output directory.
-    #[arg(long)]
-    pub force: bool,
     /// Number of particles.
     #[arg(long, default_value_t = SlamParams::default().particles, value_parser = super::at_least_one)]
     pub particles: usize,
@@ -49,9 +42,8 @@ pub struct SlamArgs {
     /// Skip malformed log lines (and count them) instead of stopping.
     #[arg(long)]
     pub lenient: bool,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub output: OutputArgs,
 }
 
 /// The scans of `--log` or `--session`.
@@ -97,17 +89,26 @@ pub fn run(args: &SlamArgs) -> Result<()> {
         .flatten()
         .map(PathBuf::as_path)
         .collect();
-    let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
+    let bar = args.output.shows_progress().then(|| {
         progress_bar(
             log.scans.len(),
             "slam [{bar:40}] {pos}/{len} scans {elapsed}",
         )
     });
     let progress = |done: usize, _: usize| bar.iter().for_each(|b| b.set_position(done as u64));
-    let out = (args.out.as_path(), args.force);
+    let input = inputs
+        .first()
+        .and_then(|p| p.file_stem())
+        .unwrap_or_default();
+    let asked = args.output.dir_or_fresh(&format!(
+        "runs/{}-seed{}-slam",
+        input.to_string_lossy(),
+        args.seed
+    ));
+    let out = (asked.as_path(), args.output.force);
     let (dir, summary) = slam_into(&log, (&params, args.seed), out, &inputs, &progress)?;
     bar.iter().for_each(ProgressBar::finish_and_clear);
-    super::output::note_if_moved(&args.out, &dir);
+    super::output::note_if_moved(&asked, &dir);
     let seconds = started.elapsed().as_secs_f64();
     eprintln!(
         "slam: {summary}; {seconds:.1} s in all -> {}",

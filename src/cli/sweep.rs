@@ -6,7 +6,7 @@ use super::run::{parse_methods, ModelOptions, NavOptions};
 use super::simulate::load_scenario;
 use anyhow::Result;
 use clap::Args;
-use spcoslam::experiment::{merge, run_sweep, SweepPlan};
+use spcoslam::experiment::{merge, run_sweep, Shard, SweepPlan};
 use spcoslam::sim::Scenario;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -31,8 +31,8 @@ pub struct SweepArgs {
     #[command(flatten)]
     pub nav: NavOptions,
     /// Run only shard i of n (1-based): trials j with j mod n = i − 1.
-    #[arg(long, value_parser = parse_shard)]
-    pub shard: Option<(usize, usize)>,
+    #[arg(long)]
+    pub shard: Option<Shard>,
     /// Trials run at once (each also uses every core for its particles).
     #[arg(long, default_value_t = 2, value_parser = super::at_least_one)]
     pub parallel: usize,
@@ -51,24 +51,6 @@ pub struct MergeArgs {
     /// merge's, replaced).
     #[arg(long)]
     pub out: PathBuf,
-}
-
-fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let (i, n) = s
-        .split_once('/')
-        .ok_or_else(|| format!("`{s}`: a shard is i/n, e.g. 3/10"))?;
-    let (i, n): (usize, usize) = (
-        i.trim()
-            .parse()
-            .map_err(|_| format!("`{s}`: shard index `{i}` is not a number"))?,
-        n.trim()
-            .parse()
-            .map_err(|_| format!("`{s}`: shard count `{n}` is not a number"))?,
-    );
-    if n == 0 || i == 0 || i > n {
-        return Err(format!("`{s}`: need 1 ≤ i ≤ n"));
-    }
-    Ok((i, n))
 }
 
 /// Runs `spcoslam sweep`.
@@ -110,7 +92,7 @@ fn sweep_scenario(scenario: &Scenario, args: &SweepArgs, out: &Path) -> Result<(
         trials: args.trials,
         methods: parse_methods(&args.methods)?,
         params: args.model.engine_params(scenario.seed, args.model.slam()?),
-        shard: args.shard.unwrap_or((1, 1)),
+        shard: args.shard.unwrap_or(Shard::WHOLE),
         parallel: args.parallel,
         force: args.output.force,
         navigation: args.nav.navigation(),

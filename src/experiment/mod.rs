@@ -21,6 +21,7 @@ pub mod run_dir;
 pub mod segment_lattices;
 pub mod segment_session;
 pub mod session_summary;
+pub mod shard;
 pub mod slam;
 pub mod sweep;
 
@@ -40,5 +41,6 @@ pub use segment_session::{
     segment_csv, segment_session, SegmentRow, SegmentSessionParams, SegmentedSession,
 };
 pub use session_summary::session_summary;
+pub use shard::{Shard, ShardError};
 pub use slam::{slam_into, FlaserLaser, ScanLog};
 pub use sweep::{merge, read_trials, run_sweep, settings, Aggregate, SweepPlan};

@@ -6,6 +6,7 @@ use super::in_the_loop::{scored_with_drives, simulate_and_learn};
 use super::learn::{check_snapshots, truth_card};
 use super::navigate::Navigation;
 use super::run_dir::write_slam_params;
+use super::shard::Shard;
 use super::{ExperimentError, Observer, Quiet};
 use crate::engine::{EngineParams, Learned, Method};
 use crate::io::{is_non_empty_dir, read_text, write_atomic, FileError};
@@ -28,8 +29,8 @@ pub struct SweepPlan {
     /// The learners' parameters (each trial's seed replaces theirs, and its snapshots are
     /// the steps of `navigation`).
     pub params: EngineParams,
-    /// Run only shard `i` of `n` (1-based): trials j with j mod n = i − 1.
-    pub shard: (usize, usize),
+    /// The share of the trials to run ([`Shard::WHOLE`]: all).
+    pub shard: Shard,
     /// Trials run at once.
     pub parallel: usize,
     /// Run kept trials again instead of keeping them.
@@ -72,10 +73,7 @@ impl SweepPlan {
 
     /// The trials of this shard.
     pub fn mine(&self) -> Vec<usize> {
-        let (shard, shards) = self.shard;
-        (0..self.trials)
-            .filter(|j| j % shards == shard - 1)
-            .collect()
+        (0..self.trials).filter(|&j| self.shard.holds(j)).collect()
     }
 }
 
@@ -130,12 +128,12 @@ pub fn run_sweep(
     write_slam_params(&plan.params.slam, out)?;
     let setup = plan.setup();
     let mine = plan.mine();
-    let (shard, shards) = plan.shard;
     let names: Vec<&str> = plan.methods.iter().map(|m| m.name()).collect();
     observer.note(&format!(
-        "sweep {}: trials {mine:?} of {} (shard {shard}/{shards}), methods {}",
+        "sweep {}: trials {mine:?} of {} (shard {}), methods {}",
         plan.scenario.name,
         plan.trials,
+        plan.shard,
         names.join(",")
     ));
     let pool = rayon::ThreadPoolBuilder::new()
