@@ -14,19 +14,50 @@ use rand_distr::{Beta, Distribution, Gamma};
 const DISCOUNT_PRIOR: (f64, f64) = (1.0, 1.0);
 const STRENGTH_PRIOR: (f64, f64) = (1.0, 1.0);
 
+/// The highest order a model can have: the spelling model's trigram.
+pub const MAX_ORDER: usize = 3;
+
+/// A context of at most `MAX_ORDER − 1` symbols, held inline and zero-padded: a key
+/// hashed and compared as a few words, where a `Vec<u32>` key cost a slice hash and a
+/// `memcmp` call per look-up (7 % of a default run, in the lattice walk's word
+/// probabilities).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+struct Context {
+    len: usize,
+    symbols: [u32; MAX_ORDER - 1],
+}
+
+impl Context {
+    /// The context `symbols` (at most `MAX_ORDER − 1` of them, as [`Hpylm::context`]
+    /// cuts a history).
+    fn of(symbols: &[u32]) -> Self {
+        let mut inline = [0; MAX_ORDER - 1];
+        inline[..symbols.len()].copy_from_slice(symbols);
+        Self {
+            len: symbols.len(),
+            symbols: inline,
+        }
+    }
+
+    fn as_slice(&self) -> &[u32] {
+        &self.symbols[..self.len]
+    }
+}
+
 /// An HPYLM of order `n` (contexts of up to `n − 1` symbols).
 #[derive(Debug, Clone)]
 pub struct Hpylm {
     order: usize,
     discount: Vec<f64>,
     strength: Vec<f64>,
-    restaurants: DetHashMap<Vec<u32>, Restaurant>,
+    restaurants: DetHashMap<Context, Restaurant>,
 }
 
 impl Hpylm {
-    /// An empty model of order `order` (≥ 1), `d = 0.5`, `θ = 1` at every depth.
+    /// An empty model of order `order` (clamped to 1..=[`MAX_ORDER`]), `d = 0.5`,
+    /// `θ = 1` at every depth.
     pub fn new(order: usize) -> Self {
-        let order = order.max(1);
+        let order = order.clamp(1, MAX_ORDER);
         Self {
             order,
             discount: vec![0.5; order],
@@ -60,7 +91,7 @@ impl Hpylm {
         let ctx = self.context(history);
         let mut p = base;
         for m in 0..=ctx.len() {
-            match self.restaurants.get(&ctx[ctx.len() - m..]) {
+            match self.restaurants.get(&Context::of(&ctx[ctx.len() - m..])) {
                 Some(r) => p = r.predictive(w, p, self.discount[m], self.strength[m]),
                 None => break,
             }
@@ -70,14 +101,17 @@ impl Hpylm {
 
     /// The restaurant of context `ctx`, if it holds anyone.
     pub fn restaurant(&self, ctx: &[u32]) -> Option<&Restaurant> {
-        self.restaurants.get(ctx)
+        if ctx.len() >= self.order {
+            return None;
+        }
+        self.restaurants.get(&Context::of(ctx))
     }
 
     /// Every restaurant of contexts of `depth` symbols, with its context.
     pub fn restaurants_at(&self, depth: usize) -> impl Iterator<Item = (&[u32], &Restaurant)> {
         self.restaurants
             .iter()
-            .filter(move |(k, _)| k.len() == depth)
+            .filter(move |(k, _)| k.len == depth)
             .map(|(k, r)| (k.as_slice(), r))
     }
 
@@ -110,9 +144,12 @@ impl Hpylm {
         out.push(base);
         let mut p = base;
         for m in 0..=ctx.len() {
-            p = self.restaurants.get(&ctx[ctx.len() - m..]).map_or(p, |r| {
-                r.predictive(w, p, self.discount[m], self.strength[m])
-            });
+            p = self
+                .restaurants
+                .get(&Context::of(&ctx[ctx.len() - m..]))
+                .map_or(p, |r| {
+                    r.predictive(w, p, self.discount[m], self.strength[m])
+                });
             out.push(p);
         }
         out
@@ -127,10 +164,10 @@ impl Hpylm {
         base: f64,
         rng: &mut R,
     ) -> bool {
-        let ctx = self.context(history).to_vec();
-        let chain = self.chain(&ctx, w, base);
+        let ctx = self.context(history);
+        let chain = self.chain(ctx, w, base);
         for m in (0..=ctx.len()).rev() {
-            let key = ctx[ctx.len() - m..].to_vec();
+            let key = Context::of(&ctx[ctx.len() - m..]);
             let r = self.restaurants.entry(key).or_default();
             if !r.add(w, chain[m], self.discount[m], self.strength[m], rng) {
                 return false;
@@ -147,13 +184,13 @@ impl Hpylm {
         w: u32,
         rng: &mut R,
     ) -> Option<bool> {
-        let ctx = self.context(history).to_vec();
+        let ctx = self.context(history);
         for m in (0..=ctx.len()).rev() {
-            let key = &ctx[ctx.len() - m..];
-            let r = self.restaurants.get_mut(key)?;
+            let key = Context::of(&ctx[ctx.len() - m..]);
+            let r = self.restaurants.get_mut(&key)?;
             let emptied = r.remove(w, rng)?;
             if r.is_empty() {
-                self.restaurants.remove(key);
+                self.restaurants.remove(&key);
             }
             if !emptied {
                 return Some(false);
@@ -168,7 +205,7 @@ impl Hpylm {
             .restaurants
             .iter()
             .map(|(ctx, r)| SavedRestaurant {
-                context: ctx.clone(),
+                context: ctx.as_slice().to_vec(),
                 dishes: r.seating(),
             })
             .collect();
@@ -192,7 +229,7 @@ impl Hpylm {
         orders: std::ops::RangeInclusive<usize>,
     ) -> Result<Self, SavedModelError> {
         let order = saved.order;
-        if !orders.contains(&order) {
+        if !orders.contains(&order) || order > MAX_ORDER {
             let message = format!("{order}: must be {} to {}", orders.start(), orders.end());
             return Err(SavedModelError::new("order", message));
         }
@@ -212,7 +249,7 @@ impl Hpylm {
                 return Err(SavedModelError::new(format!("strength[{m}]"), message));
             }
         }
-        let mut restaurants: DetHashMap<Vec<u32>, Restaurant> = DetHashMap::default();
+        let mut restaurants: DetHashMap<Context, Restaurant> = DetHashMap::default();
         for (i, r) in saved.restaurants.iter().enumerate() {
             let field = |part: String| format!("restaurants[{i}]{part}");
             let invalid =
@@ -244,7 +281,7 @@ impl Hpylm {
             }
             let seated = Restaurant::seated(&r.dishes)
                 .map_err(|(j, message)| invalid(format!(".dishes[{j}]"), message))?;
-            restaurants.insert(ctx.clone(), seated);
+            restaurants.insert(Context::of(ctx), seated);
         }
         // Customers each parent context receives of each dish: its children's tables.
         let mut sent: DetHashMap<(&[u32], u32), u32> = DetHashMap::default();
@@ -258,7 +295,7 @@ impl Hpylm {
             let Some(parent_ctx) = r.context.get(1..) else {
                 continue;
             };
-            let parent = restaurants.get(parent_ctx);
+            let parent = restaurants.get(&Context::of(parent_ctx));
             for (j, (w, tables)) in r.dishes.iter().enumerate() {
                 let held = parent.map_or(0, |p| p.dish(*w).0);
                 let all = sent[&(parent_ctx, *w)];
@@ -296,10 +333,11 @@ impl Hpylm {
             let (mut shape, mut rate) = STRENGTH_PRIOR;
             // Restaurants in context order, not the map's: the draws must not depend on
             // the hash table's layout, which a new standard library may change.
-            let mut busy: Vec<(&Vec<u32>, &Restaurant)> = self
+            let mut busy: Vec<(&[u32], &Restaurant)> = self
                 .restaurants
                 .iter()
-                .filter(|(key, r)| key.len() == m && r.customers() >= 2)
+                .filter(|(key, r)| key.len == m && r.customers() >= 2)
+                .map(|(key, r)| (key.as_slice(), r))
                 .collect();
             busy.sort_unstable_by(|a, b| a.0.cmp(b.0));
             // A restaurant of one customer has no auxiliary variable; one of a single
@@ -454,5 +492,20 @@ mod tests {
         assert_eq!(base_draws, 0);
         assert!(m.is_empty());
         assert_eq!(m.prob(&[3], 2, 0.1), 0.1);
+    }
+
+    #[test]
+    fn a_context_is_found_by_its_symbols_and_none_beyond_the_order() {
+        let mut m = Hpylm::new(3);
+        let mut rng = stream(6, Channel::Lexicon, 0);
+        m.add(&[9, 4, 1], 2, 0.1, &mut rng);
+        // The history's last two symbols are the context; shorter ones are its parents.
+        for ctx in [&[4, 1][..], &[1], &[]] {
+            let r = m.restaurant(ctx).expect("every level of the chain is seated");
+            assert_eq!(r.customers(), 1, "{ctx:?}");
+        }
+        assert!(m.restaurant(&[0, 1]).is_none());
+        assert!(m.restaurant(&[9, 4, 1]).is_none());
+        assert_eq!(Hpylm::new(7).order(), MAX_ORDER);
     }
 }
