@@ -44,7 +44,8 @@ pub struct RunOutput {
     /// The final best particle's path, one pose per input scan, each scan then
     /// localized in the final map with every beam (a smoothing step after the filter).
     pub scan_poses: Vec<(f64, Pose2)>,
-    /// The same path at update scans only.
+    /// The final best particle's own path at the update scans: the poses its map was
+    /// built from, not localized again.
     pub update_poses: Vec<(f64, Pose2)>,
     /// The online estimate: at each update, the then-best particle's pose.
     pub online: Vec<(f64, Pose2)>,
