@@ -96,15 +96,13 @@ pub fn run(args: &SlamArgs) -> Result<()> {
         )
     });
     let progress = |done: usize, _: usize| bar.iter().for_each(|b| b.set_position(done as u64));
-    let input = inputs
-        .first()
-        .and_then(|p| p.file_stem())
-        .unwrap_or_default();
-    let asked = args.output.dir_or_fresh(&format!(
-        "runs/{}-seed{}-slam",
-        input.to_string_lossy(),
-        args.seed
-    ));
+    // Named by the log or session (`.` and `..` have no name of their own).
+    let input = inputs.first().and_then(|p| std::path::absolute(p).ok());
+    let name = input.as_deref().and_then(Path::file_stem);
+    let name = name.map_or("input".into(), |n| n.to_string_lossy());
+    let asked = args
+        .output
+        .dir_or_fresh(&format!("runs/{name}-seed{}-slam", args.seed));
     let out = (asked.as_path(), args.output.force);
     let (dir, summary) = slam_into(&log, (&params, args.seed), out, &inputs, &progress)?;
     bar.iter().for_each(ProgressBar::finish_and_clear);

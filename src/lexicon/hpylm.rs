@@ -501,7 +501,9 @@ mod tests {
         m.add(&[9, 4, 1], 2, 0.1, &mut rng);
         // The history's last two symbols are the context; shorter ones are its parents.
         for ctx in [&[4, 1][..], &[1], &[]] {
-            let r = m.restaurant(ctx).expect("every level of the chain is seated");
+            let r = m
+                .restaurant(ctx)
+                .expect("every level of the chain is seated");
             assert_eq!(r.customers(), 1, "{ctx:?}");
         }
         assert!(m.restaurant(&[0, 1]).is_none());
