@@ -96,7 +96,7 @@ pub fn run(args: &SlamArgs) -> Result<()> {
         )
     });
     let progress = |done: usize, _: usize| bar.iter().for_each(|b| b.set_position(done as u64));
-    // Named by the log or session (`.` and `..` have no name of their own).
+    // Named by the log or session, made absolute so that `.` is named by its directory.
     let input = inputs.first().and_then(|p| std::path::absolute(p).ok());
     let name = input.as_deref().and_then(Path::file_stem);
     let name = name.map_or("input".into(), |n| n.to_string_lossy());

@@ -57,7 +57,7 @@ impl FromStr for Shard {
         };
         let (i, n) = s
             .split_once('/')
-            .ok_or(refused("a shard is i/n, e.g. 3/10"))?;
+            .ok_or_else(|| refused("a shard is i/n, e.g. 3/10"))?;
         let i = i
             .trim()
             .parse()

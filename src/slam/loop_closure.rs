@@ -33,7 +33,7 @@ use super::pose_graph::Edge;
 #[serde(deny_unknown_fields, default)]
 pub struct LoopSearch {
     /// Search at all. On by default: without it Killian's big loops stay open (4.81 m
-    /// of relation error on seed 1 against 0.075; `params/no-loop-closure.toml` turns it
+    /// of relation error on seed 1 against 0.068; `params/no-loop-closure.toml` turns it
     /// off with the odometry fits; README, "SLAM: big loops").
     pub enabled: bool,
     /// Search every this many filter updates.
