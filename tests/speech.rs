@@ -170,3 +170,51 @@ fn every_test_utterance_spells_its_name_without_errors_and_fewer_do_with_them() 
     let (noisy, _) = heard("[speech]\nerror_rate = 0.5\nrecovery = 0.0\n");
     assert!(noisy < queries, "{noisy} of {queries}");
 }
+
+#[test]
+fn the_default_sessions_names_and_those_their_lattices_outvote() {
+    use spcoslam::eval::name_evidence::name_evidence;
+    use spcoslam::sim::{simulate, Scenario};
+    let evidence = |seed| {
+        let mut scenario = Scenario::embedded("scenarios/office.toml").unwrap();
+        scenario.seed = seed;
+        name_evidence(&simulate(&scenario, &|_: &str, _: usize, _: usize| {}).unwrap())
+    };
+    let names = evidence(2017);
+    assert_eq!(names.len(), 9);
+    assert_eq!(names.iter().map(|n| n.lattices).sum::<usize>(), 50);
+    let mut dead_ends = names
+        .iter()
+        .find(|n| n.name == "ikidomari")
+        .unwrap()
+        .places
+        .clone();
+    dead_ends.sort();
+    assert_eq!(dead_ends, ["dead-end-east", "dead-end-west"]);
+    assert!(names
+        .iter()
+        .all(|n| n.spelled <= n.lattices && !n.outvoted()));
+    // Seed 2019: three names misheard alike more often than heard right, as a script
+    // reading the session's files found independently (docs/experiments.md, "Names the
+    // lattices outvote").
+    let outvoted: Vec<(String, usize, String, usize)> = evidence(2019)
+        .into_iter()
+        .filter(|n| n.outvoted())
+        .map(|n| {
+            let (rival, count) = n.rival.unwrap();
+            (n.name, n.spelled, rival, count)
+        })
+        .collect();
+    let expected = [
+        ("jiqkeNshitsu", 2, "chiqkeNshitsu", 3),
+        ("kyuukeijo", 2, "kyuukeejo", 3),
+        ("robii", 2, "robie", 3),
+    ];
+    let expected: Vec<(String, usize, String, usize)> = expected
+        .iter()
+        .map(|&(n, s, r, c)| (n.to_string(), s, r.to_string(), c))
+        .collect();
+    let mut outvoted = outvoted;
+    outvoted.sort();
+    assert_eq!(outvoted, expected);
+}

@@ -6,6 +6,7 @@ pub mod clustering;
 pub mod labels;
 pub mod learning;
 pub mod map_quality;
+pub mod name_evidence;
 pub mod naming;
 pub mod navigation;
 pub mod place_recognition;

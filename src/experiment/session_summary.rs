@@ -1,10 +1,13 @@
 //! What `simulate` and `run` say of a simulated session.
 
+use crate::eval::name_evidence::name_evidence;
 use crate::eval::place_recognition::names_heard_in_queries;
 use crate::session::Session;
 
-/// The session in two lines: scenario, seed, teaching steps, frames, time and distance
-/// driven; then its test utterances, and how many of their lattices spell the name.
+/// The session in three lines: scenario, seed, teaching steps, frames, time and
+/// distance driven; its test utterances, and how many of their lattices spell the name;
+/// its names, and how many of them the teaching lattices outvote
+/// ([`crate::eval::name_evidence`]).
 pub fn session_summary(session: &Session) -> String {
     let meta = &session.meta;
     let poses = session.truth.poses.windows(2);
@@ -17,5 +20,31 @@ pub fn session_summary(session: &Session) -> String {
         meta.steps,
         meta.frames,
         meta.frames as f64 * meta.frame_period,
+    ) + &outvoted_line(session)
+}
+
+/// The names line of [`session_summary`] (empty for a session without teaching).
+fn outvoted_line(session: &Session) -> String {
+    let names = name_evidence(session);
+    if names.is_empty() {
+        return String::new();
+    }
+    let outvoted: Vec<String> = names
+        .iter()
+        .filter(|n| n.outvoted())
+        .filter_map(|n| {
+            let (rival, count) = n.rival.as_ref()?;
+            Some(format!("{} {} against {rival} {count}", n.name, n.spelled))
+        })
+        .collect();
+    let listed = if outvoted.is_empty() {
+        String::new()
+    } else {
+        format!(": {}", outvoted.join(", "))
+    };
+    format!(
+        "\nnames taught: {}, {} of them outvoted: a spelling one syllable away is on more of their teaching lattices{listed} (a learner naming each concept as its lattices agree names those wrong)",
+        names.len(),
+        outvoted.len(),
     )
 }
