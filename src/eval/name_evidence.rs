@@ -88,7 +88,7 @@ pub fn name_evidence(session: &Session) -> Vec<NameEvidence> {
 }
 
 /// How many of `lattices` spell `name`, and the rival most of them spell, with its count.
-pub fn attestation(
+fn attestation(
     name: &[Syllable],
     lattices: &[&Lattice],
 ) -> (usize, Option<(Vec<Syllable>, usize)>) {
