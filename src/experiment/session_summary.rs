@@ -37,14 +37,15 @@ fn outvoted_line(session: &Session) -> String {
             Some(format!("{} {} against {rival} {count}", n.name, n.spelled))
         })
         .collect();
-    let listed = if outvoted.is_empty() {
-        String::new()
-    } else {
-        format!(": {}", outvoted.join(", "))
-    };
+    let taught = names.len();
+    if outvoted.is_empty() {
+        return format!(
+            "\nnames taught: {taught}, none outvoted (no spelling one syllable away is on more of a name's teaching lattices than the name)"
+        );
+    }
     format!(
-        "\nnames taught: {}, {} of them outvoted: a spelling one syllable away is on more of their teaching lattices{listed} (a learner naming each concept as its lattices agree names those wrong)",
-        names.len(),
+        "\nnames taught: {taught}, {} of them outvoted: a spelling one syllable away is on more of their teaching lattices: {} (a learner naming each concept as its lattices agree names those wrong)",
         outvoted.len(),
+        outvoted.join(", "),
     )
 }
