@@ -37,9 +37,15 @@ pub struct NameEvidence {
 }
 
 impl NameEvidence {
+    /// The rival and its count, if it is spelled by more of the lattices than the name.
+    pub fn outvoted_by(&self) -> Option<(&str, usize)> {
+        let (rival, count) = self.rival.as_ref()?;
+        (*count > self.spelled).then_some((rival.as_str(), *count))
+    }
+
     /// Whether a rival is spelled by more of the lattices than the name.
     pub fn outvoted(&self) -> bool {
-        self.rival.as_ref().is_some_and(|r| r.1 > self.spelled)
+        self.outvoted_by().is_some()
     }
 }
 
@@ -197,8 +203,8 @@ mod tests {
         let name = parse_romaji("robii").unwrap();
         let (spelled, rival) = attestation(&name, &[&both]);
         assert_eq!(spelled, 1);
-        // Every rival it spells counts once; the first of them in syllable order is kept.
-        assert_eq!(rival.map(|r| r.1), Some(1));
+        // The one rival it spells, once.
+        assert_eq!(rival, Some((parse_romaji("robie").unwrap(), 1)));
     }
 
     #[test]

@@ -31,9 +31,8 @@ fn outvoted_line(session: &Session) -> String {
     }
     let outvoted: Vec<String> = names
         .iter()
-        .filter(|n| n.outvoted())
         .filter_map(|n| {
-            let (rival, count) = n.rival.as_ref()?;
+            let (rival, count) = n.outvoted_by()?;
             Some(format!("{} {} against {rival} {count}", n.name, n.spelled))
         })
         .collect();
